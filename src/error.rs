@@ -1,0 +1,101 @@
+//! The crate's typed errors.
+//!
+//! Every error that comes from bad input names the file (or the built-in scene) and, where
+//! it is known, the line or the element at fault, so that the command-line tool can print
+//! it as one line.
+
+use std::path::{Path, PathBuf};
+
+/// Where a problem was found: a file on disk, or a built-in scene's name.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Source(pub String);
+
+impl Source {
+    /// A source that is a file path.
+    pub fn path(p: &Path) -> Self {
+        Source(p.display().to_string())
+    }
+}
+
+impl std::fmt::Display for Source {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Errors of the library. Display gives one line, prefixed by the file it concerns.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be opened, read or written.
+    #[error("{path}: {action}: {source}")]
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// What was attempted ("cannot read", "cannot write", ...).
+        action: &'static str,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file's syntax is broken at a known line (1-based).
+    #[error("{file}:{line}: {message}")]
+    Syntax {
+        /// The file concerned.
+        file: Source,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The content parses but is not acceptable (out-of-range index, NaN, ρ ≥ 1, ...).
+    #[error("{file}: {message}")]
+    Invalid {
+        /// The file or built-in scene concerned.
+        file: Source,
+        /// What is wrong, naming the element where it is known.
+        message: String,
+    },
+    /// An option given on the command line or to a library call is out of range.
+    #[error("invalid option: {0}")]
+    Option(String),
+}
+
+impl Error {
+    /// An [`Error::Io`] for reading `path`.
+    pub fn read(path: &Path, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.to_path_buf(),
+            action: "cannot read",
+            source,
+        }
+    }
+
+    /// An [`Error::Io`] for writing `path`.
+    pub fn write(path: &Path, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.to_path_buf(),
+            action: "cannot write",
+            source,
+        }
+    }
+
+    /// An [`Error::Invalid`] about `source`.
+    pub fn invalid(source: &Source, message: impl Into<String>) -> Self {
+        Error::Invalid {
+            file: source.clone(),
+            message: message.into(),
+        }
+    }
+
+    /// An [`Error::Syntax`] at `line` (1-based) of `source`.
+    pub fn syntax(source: &Source, line: usize, message: impl Into<String>) -> Self {
+        Error::Syntax {
+            file: source.clone(),
+            line,
+            message: message.into(),
+        }
+    }
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

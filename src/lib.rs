@@ -1,0 +1,24 @@
+//! # hofcr — hierarchical higher-order face cluster radiosity
+//!
+//! Diffuse global illumination for scenes holding highly tessellated objects, after
+//! Borgo, Cignoni and Gobbetti's technical report on hierarchical higher-order face cluster
+//! radiosity (`shared/paper/hhfcr-report.txt`), with the corrections of `shared/DESIGN.md`.
+//!
+//! The pipeline flows one way through the modules: [`mesh`] (scenes and files) →
+//! [`cluster`] (face cluster hierarchy) → [`basis`], [`transport`], [`visibility`],
+//! [`oracle`] → [`solver`] → [`display`]; [`reference`] holds the independent checks.
+#![warn(missing_docs)]
+
+pub mod basis;
+pub mod cluster;
+pub mod display;
+pub mod error;
+pub mod mesh;
+pub mod oracle;
+pub mod output;
+pub mod reference;
+pub mod solver;
+pub mod transport;
+pub mod visibility;
+
+pub use error::{Error, Result};

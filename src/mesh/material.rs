@@ -1,0 +1,164 @@
+//! RGB colours and diffuse materials.
+
+use crate::error::{Error, Result, Source};
+use serde::{Deserialize, Serialize};
+
+/// A linear RGB triple: reflectance (dimensionless, each channel in [0, 1)) or radiant
+/// exitance / irradiance (W/m²).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Rgb(pub [f32; 3]);
+
+impl Rgb {
+    /// Black.
+    pub const ZERO: Rgb = Rgb([0.0; 3]);
+
+    /// The same value in every channel.
+    pub const fn splat(v: f32) -> Rgb {
+        Rgb([v, v, v])
+    }
+
+    /// The largest channel (the oracle reduces RGB errors this way, DESIGN §3 "Oracle").
+    pub fn max_channel(self) -> f32 {
+        self.0[0].max(self.0[1]).max(self.0[2])
+    }
+
+    /// The smallest channel.
+    pub fn min_channel(self) -> f32 {
+        self.0[0].min(self.0[1]).min(self.0[2])
+    }
+
+    /// Rec. 709 luminance Y = 0.2126 R + 0.7152 G + 0.0722 B (DESIGN §6 error measure).
+    pub fn luminance(self) -> f32 {
+        0.2126 * self.0[0] + 0.7152 * self.0[1] + 0.0722 * self.0[2]
+    }
+
+    /// True when every channel is finite.
+    pub fn is_finite(self) -> bool {
+        self.0.iter().all(|c| c.is_finite())
+    }
+
+    /// True when any channel is non-zero.
+    pub fn is_nonzero(self) -> bool {
+        self.0.iter().any(|&c| c != 0.0)
+    }
+
+    /// Channel-wise product.
+    pub fn mul(self, o: Rgb) -> Rgb {
+        Rgb([self.0[0] * o.0[0], self.0[1] * o.0[1], self.0[2] * o.0[2]])
+    }
+
+    /// Scaled by `s`.
+    pub fn scale(self, s: f32) -> Rgb {
+        Rgb([self.0[0] * s, self.0[1] * s, self.0[2] * s])
+    }
+}
+
+/// The sRGB electro-optical transfer function: an 8-bit sRGB value to linear [0, 1].
+pub fn srgb_to_linear(v: f32) -> f32 {
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The largest reflectance a PLY vertex colour is clamped to (DESIGN §4): ρ = 1 makes the
+/// radiosity iteration diverge in a closed scene.
+pub const MAX_VERTEX_REFLECTANCE: f32 = 0.95;
+
+/// The reflectance given to meshes that come without a material (DESIGN §4).
+pub const DEFAULT_REFLECTANCE: f32 = 0.5;
+
+/// A Lambertian material: diffuse reflectance ρ ∈ [0, 1) and emittance e ≥ 0 (W/m²,
+/// emitted from the front face, the counter-clockwise side).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Material {
+    /// A name for messages (the MTL name, or a description).
+    pub name: String,
+    /// Diffuse reflectance per channel, in [0, 1).
+    pub reflectance: Rgb,
+    /// Emittance (radiant exitance of the light itself) per channel, W/m², ≥ 0.
+    pub emittance: Rgb,
+}
+
+impl Material {
+    /// The default grey material for meshes without one.
+    pub fn default_grey() -> Material {
+        Material {
+            name: "default".to_string(),
+            reflectance: Rgb::splat(DEFAULT_REFLECTANCE),
+            emittance: Rgb::ZERO,
+        }
+    }
+
+    /// True when the material emits light.
+    pub fn is_emitter(&self) -> bool {
+        self.emittance.is_nonzero()
+    }
+
+    /// Checks the physical ranges: every reflectance channel finite and in [0, 1) (ρ ≥ 1
+    /// makes the iteration diverge) and every emittance channel finite and ≥ 0.
+    pub fn validate(&self, source: &Source) -> Result<()> {
+        for (c, &r) in self.reflectance.0.iter().enumerate() {
+            if !r.is_finite() || !(0.0..1.0).contains(&r) {
+                return Err(Error::invalid(
+                    source,
+                    format!(
+                        "material '{}': reflectance {} in channel {} is outside [0, 1) \
+                         (reflectance of 1 or more makes the solution diverge)",
+                        self.name,
+                        r,
+                        channel_name(c)
+                    ),
+                ));
+            }
+        }
+        for (c, &e) in self.emittance.0.iter().enumerate() {
+            if !e.is_finite() || e < 0.0 {
+                return Err(Error::invalid(
+                    source,
+                    format!(
+                        "material '{}': emittance {} in channel {} must be finite and non-negative",
+                        self.name,
+                        e,
+                        channel_name(c)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn channel_name(c: usize) -> &'static str {
+    ["red", "green", "blue"][c.min(2)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_endpoints() {
+        assert_eq!(srgb_to_linear(0.0), 0.0);
+        assert!((srgb_to_linear(1.0) - 1.0).abs() < 1e-6);
+        assert!((srgb_to_linear(0.5) - 0.214_041).abs() < 1e-5);
+    }
+
+    #[test]
+    fn validation_rejects_out_of_range() {
+        let src = Source("x.mtl".into());
+        let mut m = Material::default_grey();
+        assert!(m.validate(&src).is_ok());
+        m.reflectance = Rgb([0.5, 1.0, 0.5]);
+        let e = m.validate(&src).unwrap_err().to_string();
+        assert!(e.contains("x.mtl") && e.contains("green") && e.contains("[0, 1)"), "{e}");
+        m.reflectance = Rgb([0.5, f32::NAN, 0.5]);
+        assert!(m.validate(&src).is_err());
+        m.reflectance = Rgb::splat(0.5);
+        m.emittance = Rgb([-1.0, 0.0, 0.0]);
+        assert!(m.validate(&src).unwrap_err().to_string().contains("emittance"));
+        m.emittance = Rgb([f32::INFINITY, 0.0, 0.0]);
+        assert!(m.validate(&src).is_err());
+    }
+}

@@ -1,0 +1,6 @@
+//! Solvers (report §3.4, Algorithm 1; DESIGN §3 "Shooting", "Gathering"): the element
+//! hierarchy over the face clusters, the linkless shooting solver, the Jacobi gathering
+//! solver, the dense Galerkin reference solver, convergence and statistics.
+//!
+//! Not built yet: the issues on transport, hierarchical vector radiosity and Jacobi
+//! gathering fill this module.
