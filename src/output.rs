@@ -30,7 +30,9 @@ where
         let mut w = BufWriter::new(file);
         fill(&mut w)?;
         w.flush().map_err(|e| Error::write(path, e))?;
-        let file = w.into_inner().map_err(|e| Error::write(path, e.into_error()))?;
+        let file = w
+            .into_inner()
+            .map_err(|e| Error::write(path, e.into_error()))?;
         file.sync_all().map_err(|e| Error::write(path, e))?;
         std::fs::rename(&tmp, path).map_err(|e| Error::write(path, e))
     })();

@@ -1,1 +1,359 @@
-fn main() {}
+//! `hofcr`: the command-line tool (DESIGN §4).
+
+#[path = "hofcr/cluster_cmd.rs"]
+mod cluster_cmd;
+#[path = "hofcr/info.rs"]
+mod info;
+
+use clap::{Args, Parser, Subcommand};
+use hofcr::solver::{
+    ClusterNormal, EmitterEstimate, HalfSpacePush, SelfTransfer, SolveOptions, SolverKind,
+    VisibilityKind,
+};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Hierarchical higher-order face cluster radiosity.
+#[derive(Parser)]
+#[command(name = "hofcr", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The main job: bake the built-in sculpture scene, write an image, print timings.
+    Demo {
+        /// Folder for the outputs.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Solve a scene and write its outputs (by extension: .csv .ply .glb .png .exr .hdr .irrmap).
+    Bake(Box<BakeArgs>),
+    /// Build the face cluster hierarchy of every model of a mesh or scene.
+    Cluster(ClusterArgs),
+    /// The Monte Carlo yardstick: per-vertex (and per-probe) irradiance with exact visibility.
+    Reference(ReferenceArgs),
+    /// Re-render a vector irradiance map against its scene.
+    Render(RenderArgs),
+    /// The speed/accuracy charts.
+    Chart {
+        /// Arguments of the chart command.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Describe a scene, a .hfc model file or a .irrmap vector irradiance map.
+    Info {
+        /// MODEL.hfc, SCENE (path or builtin:NAME[:TRIANGLES]) or MAP.irrmap.
+        target: String,
+    },
+}
+
+fn parse_switch<T: std::str::FromStr<Err = String>>(s: &str) -> Result<T, String> {
+    s.parse()
+}
+
+/// The options of `bake` (DESIGN §4).
+#[derive(Args, Debug)]
+pub struct BakeArgs {
+    /// SCENE: a path (.obj, .ply, .toml, .hfc) or builtin:NAME[:TRIANGLES].
+    pub scene: String,
+    /// Radiosity basis.
+    #[arg(long, default_value = "constant", value_parser = ["constant", "linear", "bilinear", "quadratic", "cubic"])]
+    pub radiosity_basis: String,
+    /// Irradiance basis.
+    #[arg(long, default_value = "linear", value_parser = ["constant", "linear", "bilinear", "quadratic", "cubic"])]
+    pub irradiance_basis: String,
+    /// Solver: shoot, gather or dense.
+    #[arg(long, default_value = "shoot", value_parser = parse_switch::<SolverKind>)]
+    pub solver: SolverKind,
+    /// Link error threshold, relative to the largest emitted power of an object.
+    #[arg(long, default_value_t = 1e-3)]
+    pub link_error: f64,
+    /// Convergence tolerance, relative to the largest emittance.
+    #[arg(long, default_value_t = 1e-3)]
+    pub tolerance: f64,
+    /// Iteration cap.
+    #[arg(long)]
+    pub max_iterations: Option<u32>,
+    /// Visibility: multires or exact.
+    #[arg(long, default_value = "multires", value_parser = parse_switch::<VisibilityKind>)]
+    pub visibility: VisibilityKind,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Minimum element area, as a fraction of the scene's total area.
+    #[arg(long, default_value_t = 1e-6)]
+    pub min_area: f64,
+    /// Maximum sub-face subdivision depth below a leaf triangle.
+    #[arg(long, default_value_t = 8)]
+    pub max_depth: u32,
+    /// Element budget.
+    #[arg(long)]
+    pub max_elements: Option<u64>,
+    /// Visibility stop rule factor κ.
+    #[arg(long, default_value_t = 1.0)]
+    pub kappa: f64,
+    /// Cluster cost weights P,O,S (planarity, orientation, shape).
+    #[arg(long)]
+    pub cluster_weights: Option<String>,
+    /// Renderer for image outputs: software or gpu.
+    #[arg(long, default_value = "software", value_parser = ["software", "gpu"])]
+    pub renderer: String,
+    /// Camera EYE_X,EYE_Y,EYE_Z,AT_X,AT_Y,AT_Z,FOV_DEG.
+    #[arg(long, value_parser = parse_camera, allow_hyphen_values = true)]
+    pub camera: Option<[f32; 7]>,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: u32,
+    /// Emitter projected-area estimate: energy or mean (the report's).
+    #[arg(long, default_value = "energy", value_parser = parse_switch::<EmitterEstimate>)]
+    pub emitter_estimate: EmitterEstimate,
+    /// Cluster normal: sum (Σ A n) or unit (the report's).
+    #[arg(long, default_value = "sum", value_parser = parse_switch::<ClusterNormal>)]
+    pub cluster_normal: ClusterNormal,
+    /// Self-transfer factor: midpoint or upper (the report's).
+    #[arg(long, default_value = "midpoint", value_parser = parse_switch::<SelfTransfer>)]
+    pub self_transfer: SelfTransfer,
+    /// Half-space rule on push: on or off.
+    #[arg(long, default_value = "on", value_parser = parse_switch::<HalfSpacePush>)]
+    pub half_space_push: HalfSpacePush,
+    /// Set the four switches above to the report's choices.
+    #[arg(long)]
+    pub paper_literal: bool,
+    /// Output files (by extension); repeatable.
+    #[arg(long, required = true)]
+    pub out: Vec<PathBuf>,
+    /// Statistics JSON file.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// Probe points CSV (x,y,z,nx,ny,nz).
+    #[arg(long)]
+    pub probes: Option<PathBuf>,
+    /// Where the probe results go (default: PROBES with .out.csv).
+    #[arg(long)]
+    pub probes_out: Option<PathBuf>,
+}
+
+impl BakeArgs {
+    /// The solve options these arguments describe, validated.
+    pub fn solve_options(&self) -> hofcr::Result<SolveOptions> {
+        let mut o = SolveOptions {
+            solver: self.solver,
+            link_error: self.link_error,
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            visibility: self.visibility,
+            threads: self.threads,
+            min_area: self.min_area,
+            max_depth: self.max_depth,
+            max_elements: self.max_elements,
+            kappa: self.kappa,
+            emitter_estimate: self.emitter_estimate,
+            cluster_normal: self.cluster_normal,
+            self_transfer: self.self_transfer,
+            half_space_push: self.half_space_push,
+        };
+        if self.paper_literal {
+            o = o.paper_literal();
+        }
+        o.validate()?;
+        Ok(o)
+    }
+}
+
+/// The options of `cluster`.
+#[derive(Args, Debug)]
+pub struct ClusterArgs {
+    /// MESH: a mesh file or any SCENE.
+    pub mesh: String,
+    /// The .hfc model file to write.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Statistics JSON file.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// Cluster cost weights P,O,S.
+    #[arg(long)]
+    pub cluster_weights: Option<String>,
+}
+
+/// The options of `reference`.
+#[derive(Args, Debug)]
+pub struct ReferenceArgs {
+    /// SCENE.
+    pub scene: String,
+    /// Paths per vertex (and per probe).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub samples: u64,
+    /// Output CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Probe points CSV.
+    #[arg(long)]
+    pub probes: Option<PathBuf>,
+    /// Where the probe results go.
+    #[arg(long)]
+    pub probes_out: Option<PathBuf>,
+    /// Worker threads.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// The options of `render`.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// MAP.irrmap.
+    pub map: PathBuf,
+    /// The scene the map was baked from.
+    #[arg(long)]
+    pub scene: String,
+    /// Output image (.png, .exr, .hdr).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Camera EYE_X,EYE_Y,EYE_Z,AT_X,AT_Y,AT_Z,FOV_DEG.
+    #[arg(long, value_parser = parse_camera, allow_hyphen_values = true)]
+    pub camera: Option<[f32; 7]>,
+    /// Renderer: software or gpu.
+    #[arg(long, default_value = "software", value_parser = ["software", "gpu"])]
+    pub renderer: String,
+    /// Image width.
+    #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: u32,
+    /// Image height.
+    #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: u32,
+}
+
+fn parse_camera(s: &str) -> Result<[f32; 7], String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<f32>()
+                .map_err(|_| format!("'{t}' is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    let arr: [f32; 7] = v.try_into().map_err(|v: Vec<f32>| {
+        format!(
+            "expected 7 numbers EYE_X,EYE_Y,EYE_Z,AT_X,AT_Y,AT_Z,FOV_DEG, got {}",
+            v.len()
+        )
+    })?;
+    if arr.iter().any(|x| !x.is_finite()) || !(arr[6] > 0.0 && arr[6] < 180.0) {
+        return Err("camera values must be finite and the field of view in (0, 180)".into());
+    }
+    Ok(arr)
+}
+
+/// What a subcommand run ended with.
+pub enum Outcome {
+    /// Success.
+    Done,
+    /// The machinery is not built yet: exit status 2.
+    NotImplemented(String),
+}
+
+/// The extensions `bake --out` accepts.
+const BAKE_OUTPUTS: [&str; 7] = ["csv", "ply", "glb", "png", "exr", "hdr", "irrmap"];
+
+/// Loads a scene and prints its warnings to stderr.
+pub fn load_scene_reporting(spec: &str) -> hofcr::Result<hofcr::mesh::Scene> {
+    let scene = hofcr::mesh::load_scene(spec)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(scene)
+}
+
+fn check_out_extensions(outs: &[PathBuf], allowed: &[&str]) -> hofcr::Result<()> {
+    for o in outs {
+        let ext = o
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        if !allowed.contains(&ext.as_str()) {
+            return Err(hofcr::Error::Option(format!(
+                "{}: unknown output type (expected one of .{})",
+                o.display(),
+                allowed.join(", .")
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn set_threads(threads: Option<usize>) -> hofcr::Result<()> {
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(hofcr::Error::Option("--threads must be at least 1".into()));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| hofcr::Error::Option(format!("--threads: {e}")))?;
+    }
+    Ok(())
+}
+
+fn run(cli: Cli) -> hofcr::Result<Outcome> {
+    match cli.command {
+        Command::Demo { .. } => Ok(Outcome::NotImplemented(
+            "the demo (it bakes builtin:sculpture with the shooting solver and renders it; \
+             the solver and display issues build it)"
+                .into(),
+        )),
+        Command::Bake(args) => {
+            let _options = args.solve_options()?;
+            check_out_extensions(&args.out, &BAKE_OUTPUTS)?;
+            set_threads(args.threads)?;
+            let _scene = load_scene_reporting(&args.scene)?;
+            Ok(Outcome::NotImplemented(format!(
+                "bake with --solver {} (the solvers are built by the transport, hierarchical \
+                 radiosity and gathering issues)",
+                args.solver
+            )))
+        }
+        Command::Cluster(args) => cluster_cmd::run(&args),
+        Command::Reference(args) => {
+            check_out_extensions(std::slice::from_ref(&args.out), &["csv"])?;
+            set_threads(args.threads)?;
+            let _scene = load_scene_reporting(&args.scene)?;
+            Ok(Outcome::NotImplemented(
+                "the Monte Carlo reference estimator (issue on multiresolution visibility and the \
+                 Monte Carlo yardstick)"
+                    .into(),
+            ))
+        }
+        Command::Render(args) => {
+            check_out_extensions(std::slice::from_ref(&args.out), &["png", "exr", "hdr"])?;
+            Ok(Outcome::NotImplemented(format!(
+                "rendering {} (the .irrmap format comes with the issue on the vector irradiance map)",
+                args.map.display()
+            )))
+        }
+        Command::Chart { .. } => Ok(Outcome::NotImplemented(
+            "the speed/accuracy charts (issue on speed against accuracy)".into(),
+        )),
+        Command::Info { target } => info::run(&target),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(Outcome::Done) => ExitCode::SUCCESS,
+        Ok(Outcome::NotImplemented(what)) => {
+            eprintln!("not implemented yet: {what}");
+            ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

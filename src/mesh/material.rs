@@ -41,15 +41,28 @@ impl Rgb {
     pub fn is_nonzero(self) -> bool {
         self.0.iter().any(|&c| c != 0.0)
     }
+}
 
+impl std::ops::Mul for Rgb {
+    type Output = Rgb;
     /// Channel-wise product.
-    pub fn mul(self, o: Rgb) -> Rgb {
+    fn mul(self, o: Rgb) -> Rgb {
         Rgb([self.0[0] * o.0[0], self.0[1] * o.0[1], self.0[2] * o.0[2]])
     }
+}
 
-    /// Scaled by `s`.
-    pub fn scale(self, s: f32) -> Rgb {
-        Rgb([self.0[0] * s, self.0[1] * s, self.0[2] * s])
+impl std::ops::Mul<f32> for Rgb {
+    type Output = Rgb;
+    /// Every channel scaled by `s`.
+    fn mul(self, s: f32) -> Rgb {
+        Rgb(self.0.map(|c| c * s))
+    }
+}
+
+/// Adds `area × e` to a per-channel power sum (f64, so large scenes sum exactly enough).
+pub(crate) fn add_power(power: &mut [f64; 3], area: f64, e: Rgb) {
+    for (p, c) in power.iter_mut().zip(e.0) {
+        *p += area * f64::from(c);
     }
 }
 
@@ -152,12 +165,20 @@ mod tests {
         assert!(m.validate(&src).is_ok());
         m.reflectance = Rgb([0.5, 1.0, 0.5]);
         let e = m.validate(&src).unwrap_err().to_string();
-        assert!(e.contains("x.mtl") && e.contains("green") && e.contains("[0, 1)"), "{e}");
+        assert!(
+            e.contains("x.mtl") && e.contains("green") && e.contains("[0, 1)"),
+            "{e}"
+        );
         m.reflectance = Rgb([0.5, f32::NAN, 0.5]);
         assert!(m.validate(&src).is_err());
         m.reflectance = Rgb::splat(0.5);
         m.emittance = Rgb([-1.0, 0.0, 0.0]);
-        assert!(m.validate(&src).unwrap_err().to_string().contains("emittance"));
+        assert!(
+            m.validate(&src)
+                .unwrap_err()
+                .to_string()
+                .contains("emittance")
+        );
         m.emittance = Rgb([f32::INFINITY, 0.0, 0.0]);
         assert!(m.validate(&src).is_err());
     }

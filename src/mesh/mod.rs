@@ -4,10 +4,179 @@
 //! Data flows one way out of this module: later stages read a [`Scene`] and never change
 //! it.
 
+mod builtin;
 mod material;
+mod obj;
+mod ply;
 mod scene;
+mod toml_scene;
 mod trimesh;
 
-pub use material::{srgb_to_linear, Material, Rgb, DEFAULT_REFLECTANCE, MAX_VERTEX_REFLECTANCE};
+pub use builtin::{BUILTIN_NAMES, builtin_scene, sculpture_surface};
+pub use material::{DEFAULT_REFLECTANCE, MAX_VERTEX_REFLECTANCE, Material, Rgb, srgb_to_linear};
+pub use obj::{ObjFile, read_obj, write_obj};
+pub use ply::{PlyEncoding, read_ply, write_ply};
 pub use scene::{Camera, Instance, Model, Scene, Similarity, VertexBlock};
-pub use trimesh::{Aabb, Mesh, MeshParts, DEGENERATE_RELATIVE_AREA};
+pub use toml_scene::read_toml_scene;
+pub use trimesh::{Aabb, DEGENERATE_RELATIVE_AREA, Mesh, MeshParts};
+
+use crate::error::{Error, Result, Source};
+use std::path::Path;
+use std::sync::Arc;
+
+/// Loads a SCENE argument of DESIGN §4: `builtin:NAME[:TRIANGLES]`, or a path to an `.obj`
+/// (with its `.mtl`), `.ply` or `.toml` scene file. Warnings (missing MTL, clamped colours,
+/// dropped degenerate triangles, no emitter) are collected in [`Scene::warnings`].
+pub fn load_scene(spec: &str) -> Result<Scene> {
+    let mut scene = if let Some(rest) = spec.strip_prefix("builtin:") {
+        builtin_scene(rest)?
+    } else {
+        let path = Path::new(spec);
+        match extension(path).as_deref() {
+            Some("obj") => single_file_scene(path, ModelFile::Obj(read_obj(path)?)),
+            Some("ply") => single_file_scene(path, ModelFile::Ply(read_ply(path)?)),
+            Some("toml") => read_toml_scene(path)?,
+            Some("hfc") => {
+                return Err(Error::Option(format!(
+                    "{spec}: not implemented yet: reading .hfc model files (issue on performance)"
+                )));
+            }
+            _ => {
+                return Err(Error::Option(format!(
+                    "{spec}: unknown scene type (expected .obj, .ply, .toml or builtin:NAME)"
+                )));
+            }
+        }
+    };
+    scene.name = spec.to_string();
+    scene.warn_degenerate();
+    scene.check_emitters();
+    Ok(scene)
+}
+
+/// The lower-cased extension of a path.
+pub(crate) fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+}
+
+/// A mesh file as loaded, before it is placed in a scene.
+pub(crate) enum ModelFile {
+    Obj(ObjFile),
+    Ply((Mesh, Vec<String>)),
+}
+
+/// The models a mesh file added to a scene, with what its output block needs.
+pub(crate) struct LoadedFile {
+    /// Indices of the file's models in [`Scene::models`].
+    pub models: Vec<u32>,
+    /// The file's vertex count.
+    pub vertex_count: u32,
+    /// The vertices no face uses: file index and model-space position.
+    pub unused: Vec<(u32, glam::Vec3)>,
+    /// The file.
+    pub source: Source,
+}
+
+/// Places every model of a loaded file in `scene` with one transform and an optional
+/// material override, as one output block.
+pub(crate) fn place_file(
+    scene: &mut Scene,
+    file: &LoadedFile,
+    transform: Similarity,
+    material_override: Option<Material>,
+    name: &str,
+) {
+    let block = scene.blocks.len() as u32;
+    scene.blocks.push(VertexBlock {
+        source: file.source.clone(),
+        vertex_count: file.vertex_count,
+        unused: file
+            .unused
+            .iter()
+            .map(|&(i, p)| (i, transform.point(p)))
+            .collect(),
+    });
+    for &m in &file.models {
+        let mesh_name = scene.models[m as usize].mesh.name().to_string();
+        let inst_name = if file.models.len() == 1 || mesh_name.is_empty() {
+            name.to_string()
+        } else {
+            format!("{name}/{mesh_name}")
+        };
+        scene.instances.push(Instance {
+            name: inst_name,
+            model: m,
+            transform,
+            material_override: material_override.clone(),
+            block,
+        });
+    }
+}
+
+fn single_file_scene(path: &Path, file: ModelFile) -> Scene {
+    let mut scene = Scene::default();
+    let loaded = add_file_models(&mut scene, path, file);
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    place_file(&mut scene, &loaded, Similarity::IDENTITY, None, &name);
+    scene
+}
+
+/// Adds the models of a loaded file to `scene`.
+pub(crate) fn add_file_models(scene: &mut Scene, path: &Path, file: ModelFile) -> LoadedFile {
+    let source = Source::path(path);
+    match file {
+        ModelFile::Obj(obj) => {
+            scene.warnings.extend(obj.warnings);
+            let models = obj
+                .objects
+                .into_iter()
+                .map(|(mesh, map)| {
+                    scene.add_model(Model {
+                        mesh: Arc::new(mesh),
+                        source: source.clone(),
+                        source_vertices: Some(map),
+                    })
+                })
+                .collect();
+            LoadedFile {
+                models,
+                vertex_count: obj.vertex_count,
+                unused: obj.unused,
+                source,
+            }
+        }
+        ModelFile::Ply((mesh, warnings)) => {
+            scene.warnings.extend(warnings);
+            let vertex_count = mesh.vertex_count() as u32;
+            let unused = unused_vertices(&mesh);
+            let m = scene.add_model(Model {
+                mesh: Arc::new(mesh),
+                source: source.clone(),
+                source_vertices: None,
+            });
+            LoadedFile {
+                models: vec![m],
+                vertex_count,
+                unused,
+                source,
+            }
+        }
+    }
+}
+
+/// The vertices of `mesh` that no triangle uses, with their positions.
+pub(crate) fn unused_vertices(mesh: &Mesh) -> Vec<(u32, glam::Vec3)> {
+    let mut used = vec![false; mesh.vertex_count()];
+    for &v in mesh.triangles().iter().flatten() {
+        used[v as usize] = true;
+    }
+    used.iter()
+        .enumerate()
+        .filter(|(_, u)| !**u)
+        .map(|(i, _)| (i as u32, mesh.positions()[i]))
+        .collect()
+}

@@ -1,7 +1,7 @@
 //! Scenes: models (meshes stored once) placed by instances (a similarity transform and an
 //! optional material override, DESIGN §3 "Instances").
 
-use super::material::Material;
+use super::material::{Material, add_power};
 use super::trimesh::{Aabb, Mesh};
 use crate::error::{Error, Result, Source};
 use glam::{DVec3, Quat, Vec3};
@@ -40,8 +40,7 @@ impl Similarity {
                  (mirroring and collapsing are refused)"
             ));
         }
-        if !rotation.is_finite() || rotation.length_squared() == 0.0 || !translation.is_finite()
-        {
+        if !rotation.is_finite() || rotation.length_squared() == 0.0 || !translation.is_finite() {
             return Err("the transform has a non-finite component".to_string());
         }
         Ok(Similarity {
@@ -220,7 +219,10 @@ impl Scene {
 
     /// Degenerate triangles dropped while loading, summed over models.
     pub fn degenerate_dropped(&self) -> usize {
-        self.models.iter().map(|m| m.mesh.degenerate_dropped()).sum()
+        self.models
+            .iter()
+            .map(|m| m.mesh.degenerate_dropped())
+            .sum()
     }
 
     /// Number of distinct materials in use (overrides included).
@@ -264,14 +266,16 @@ impl Scene {
         for inst in &self.instances {
             let mesh = &self.model_of(inst).mesh;
             let k = inst.transform.area_factor();
-            for t in 0..mesh.triangle_count() {
-                let e = self.material(inst, t).emittance;
-                if e.is_nonzero() {
-                    let a = mesh.area(t) * k;
-                    for c in 0..3 {
-                        p[c] += a * f64::from(e.0[c]);
-                    }
+            let own = match &inst.material_override {
+                Some(m) => {
+                    let mut q = [0.0; 3];
+                    add_power(&mut q, mesh.total_area(), m.emittance);
+                    q
                 }
+                None => mesh.emitted_power(),
+            };
+            for (pc, oc) in p.iter_mut().zip(own) {
+                *pc += k * oc;
             }
         }
         p
@@ -381,7 +385,9 @@ impl Scene {
         if !(x.is_finite() && x > 0.0) {
             return Err(Error::invalid(
                 source,
-                format!("{what}: scale {x} is not allowed (mirroring or collapsing; use a scale > 0)"),
+                format!(
+                    "{what}: scale {x} is not allowed (mirroring or collapsing; use a scale > 0)"
+                ),
             ));
         }
         Ok(x)

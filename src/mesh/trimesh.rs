@@ -1,7 +1,7 @@
 //! The indexed triangle mesh: f32 positions, u32 triangles, a material per triangle and
 //! optional per-vertex reflectance.
 
-use super::material::{Material, Rgb};
+use super::material::{Material, Rgb, add_power};
 use crate::error::{Error, Result, Source};
 use glam::{DVec3, Vec3};
 
@@ -120,7 +120,10 @@ impl Mesh {
             format!("object '{name}': ")
         };
         if triangles.is_empty() {
-            return Err(Error::invalid(source, format!("{label}the mesh has no faces")));
+            return Err(Error::invalid(
+                source,
+                format!("{label}the mesh has no faces"),
+            ));
         }
         if triangle_materials.len() != triangles.len() {
             return Err(Error::invalid(
@@ -306,10 +309,7 @@ impl Mesh {
         for t in 0..self.triangles.len() {
             let e = self.material_of(t).emittance;
             if e.is_nonzero() {
-                let a = self.area(t);
-                for c in 0..3 {
-                    p[c] += a * f64::from(e.0[c]);
-                }
+                add_power(&mut p, self.area(t), e);
             }
         }
         p

@@ -2,5 +2,12 @@
 //! hierarchy over the face clusters, the linkless shooting solver, the Jacobi gathering
 //! solver, the dense Galerkin reference solver, convergence and statistics.
 //!
-//! Not built yet: the issues on transport, hierarchical vector radiosity and Jacobi
-//! gathering fill this module.
+//! So far only the options exist ([`SolveOptions`]); the issues on transport, hierarchical
+//! vector radiosity and Jacobi gathering build the solvers.
+
+mod options;
+
+pub use options::{
+    ClusterNormal, EmitterEstimate, HalfSpacePush, SelfTransfer, SolveOptions, SolverKind,
+    VisibilityKind,
+};

@@ -1,0 +1,56 @@
+//! `hofcr info`: describes a scene (and, once their issues land, .hfc and .irrmap files).
+
+use crate::{Outcome, load_scene_reporting};
+use std::time::Instant;
+
+/// Runs `hofcr info TARGET`.
+pub fn run(target: &str) -> hofcr::Result<Outcome> {
+    let lower = target.to_ascii_lowercase();
+    if lower.ends_with(".irrmap") {
+        return Ok(Outcome::NotImplemented(
+            "reading .irrmap files (issue on the vector irradiance map)".into(),
+        ));
+    }
+    if lower.ends_with(".hfc") {
+        return Ok(Outcome::NotImplemented(
+            "reading .hfc model files (issue on performance and scale)".into(),
+        ));
+    }
+    let start = Instant::now();
+    let scene = load_scene_reporting(target)?;
+    let load = start.elapsed().as_secs_f64();
+    print!("{}", describe(&scene, load));
+    Ok(Outcome::Done)
+}
+
+/// The report printed by `hofcr info SCENE`.
+pub fn describe(scene: &hofcr::mesh::Scene, load_seconds: f64) -> String {
+    let b = scene.bounds();
+    let p = scene.emitted_power();
+    let (emitting_objects, emitting_tris) = scene.emitters();
+    let fmt3 = |v: glam::Vec3| format!("({:.6}, {:.6}, {:.6})", v.x, v.y, v.z);
+    let mut s = String::new();
+    s += &format!("scene: {}\n", scene.name);
+    s += &format!("triangles: {}\n", scene.triangle_count());
+    s += &format!("vertices: {}\n", scene.vertex_count());
+    s += &format!("objects: {}\n", scene.blocks.len());
+    s += &format!("models: {}\n", scene.models.len());
+    s += &format!("instances: {}\n", scene.instances.len());
+    s += &format!("materials: {}\n", scene.material_count());
+    s += &format!("emitters: {emitting_objects} objects, {emitting_tris} triangles\n");
+    s += &format!(
+        "emitted power: {:.6} W (r {:.6}, g {:.6}, b {:.6})\n",
+        (p[0] + p[1] + p[2]) / 3.0,
+        p[0],
+        p[1],
+        p[2]
+    );
+    s += &format!("bounding box: min {} max {}\n", fmt3(b.min), fmt3(b.max));
+    s += &format!("surface area: {:.6} m2\n", scene.total_area());
+    s += &format!(
+        "degenerate triangles dropped: {}\n",
+        scene.degenerate_dropped()
+    );
+    s += &format!("load time: {load_seconds:.3} s\n");
+    s
+}

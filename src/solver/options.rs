@@ -1,0 +1,245 @@
+//! The solve options of the command-line contract (DESIGN §4), including the switches of
+//! the error decomposition (DESIGN §6) that select the report's literal choices.
+
+use std::fmt;
+use std::str::FromStr;
+
+macro_rules! switch_enum {
+    ($(#[$doc:meta])* $name:ident { $($(#[$vdoc:meta])* $variant:ident = $text:literal),+ $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum $name {
+            $($(#[$vdoc])* $variant),+
+        }
+
+        impl $name {
+            /// Every value, in declaration order.
+            pub const ALL: &'static [$name] = &[$($name::$variant),+];
+
+            /// The command-line spelling.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $($name::$variant => $text),+
+                }
+            }
+        }
+
+        impl fmt::Display for $name {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+
+        impl FromStr for $name {
+            type Err = String;
+            fn from_str(s: &str) -> Result<Self, String> {
+                $name::ALL
+                    .iter()
+                    .copied()
+                    .find(|v| v.as_str() == s)
+                    .ok_or_else(|| {
+                        let all: Vec<&str> = $name::ALL.iter().map(|v| v.as_str()).collect();
+                        format!("'{s}' is not one of {}", all.join(", "))
+                    })
+            }
+        }
+    };
+}
+
+switch_enum! {
+    /// Which iteration solves the system.
+    SolverKind {
+        /// Linkless hierarchical shooting (report Algorithm 1), the default.
+        Shoot = "shoot",
+        /// Jacobi gathering over stored links.
+        Gather = "gather",
+        /// Dense Galerkin ground truth on the leaf elements (small scenes only).
+        Dense = "dense",
+    }
+}
+
+switch_enum! {
+    /// How visibility between two points is answered.
+    VisibilityKind {
+        /// Through the face cluster hierarchy (report §3.3.1), the default.
+        Multires = "multires",
+        /// Exact ray–triangle tests over a BVH (the reference).
+        Exact = "exact",
+    }
+}
+
+switch_enum! {
+    /// The projected-area estimate of a cluster emitter (DESIGN §3).
+    EmitterEstimate {
+        /// Â = ⌊A⌋ + c (⌈A⌉ − ⌊A⌋), integrating to πA: a cluster of radiosity b emits bA.
+        Energy = "energy",
+        /// The mean of the bounds (3.2)/(3.3), the report's choice (loses 25% of a sphere's power).
+        Mean = "mean",
+    }
+}
+
+switch_enum! {
+    /// The cluster normal in (3.11) and ΔB′ (DESIGN §3 "The cluster normal").
+    ClusterNormal {
+        /// Unnormalised Σ A_k n_k / A_i: never creates energy.
+        Sum = "sum",
+        /// The unit average normal, the report's wording (creates energy by A/A_n).
+        Unit = "unit",
+    }
+}
+
+switch_enum! {
+    /// The self-transfer factor F_ii used in ΔB′ = (1 − F_ii) ρ n·ΔE (DESIGN §3).
+    SelfTransfer {
+        /// The midpoint of the corrected bounds.
+        Midpoint = "midpoint",
+        /// The upper bound ⌈F_ii⌉ = 1 − A_n/A_i, the report's only usable bound.
+        Upper = "upper",
+    }
+}
+
+switch_enum! {
+    /// Whether push applies the half-space rule (n_child · E_0 > 0, DESIGN §3 "Push/pull").
+    HalfSpacePush {
+        /// Push only into children facing the parent's irradiance vector.
+        On = "on",
+        /// Push to every child.
+        Off = "off",
+    }
+}
+
+/// Everything a solve takes besides the scene and the basis pair (DESIGN §4 defaults).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveOptions {
+    /// Which solver.
+    pub solver: SolverKind,
+    /// Link error threshold, relative to the largest emitted power of an object.
+    pub link_error: f64,
+    /// Convergence: stop when ‖ΔB‖∞ < tolerance × max emittance.
+    pub tolerance: f64,
+    /// Iteration cap.
+    pub max_iterations: Option<u32>,
+    /// Visibility mode.
+    pub visibility: VisibilityKind,
+    /// Worker threads (None: all cores).
+    pub threads: Option<usize>,
+    /// Minimum element area relative to the scene's total area.
+    pub min_area: f64,
+    /// Maximum sub-face subdivision depth below a leaf triangle.
+    pub max_depth: u32,
+    /// Element budget.
+    pub max_elements: Option<u64>,
+    /// Visibility stop rule factor κ.
+    pub kappa: f64,
+    /// Emitter projected-area estimate.
+    pub emitter_estimate: EmitterEstimate,
+    /// Cluster normal convention.
+    pub cluster_normal: ClusterNormal,
+    /// Self-transfer factor convention.
+    pub self_transfer: SelfTransfer,
+    /// Half-space push rule.
+    pub half_space_push: HalfSpacePush,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            solver: SolverKind::Shoot,
+            link_error: 1e-3,
+            tolerance: 1e-3,
+            max_iterations: None,
+            visibility: VisibilityKind::Multires,
+            threads: None,
+            min_area: 1e-6,
+            max_depth: 8,
+            max_elements: None,
+            kappa: 1.0,
+            emitter_estimate: EmitterEstimate::Energy,
+            cluster_normal: ClusterNormal::Sum,
+            self_transfer: SelfTransfer::Midpoint,
+            half_space_push: HalfSpacePush::On,
+        }
+    }
+}
+
+impl SolveOptions {
+    /// Sets the four error-decomposition switches to the report's literal choices
+    /// (`--paper-literal`).
+    pub fn paper_literal(mut self) -> Self {
+        self.emitter_estimate = EmitterEstimate::Mean;
+        self.cluster_normal = ClusterNormal::Unit;
+        self.self_transfer = SelfTransfer::Upper;
+        self.half_space_push = HalfSpacePush::On;
+        self
+    }
+
+    /// Checks the numeric ranges; the message names the option.
+    pub fn validate(&self) -> crate::Result<()> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(crate::Error::Option(format!(
+                    "--{name} must be a finite number > 0, got {v}"
+                )))
+            }
+        };
+        positive("link-error", self.link_error)?;
+        positive("tolerance", self.tolerance)?;
+        positive("kappa", self.kappa)?;
+        if !(self.min_area.is_finite() && (0.0..1.0).contains(&self.min_area)) {
+            return Err(crate::Error::Option(format!(
+                "--min-area must be in [0, 1) (a fraction of the scene's area), got {}",
+                self.min_area
+            )));
+        }
+        if self.threads == Some(0) {
+            return Err(crate::Error::Option("--threads must be at least 1".into()));
+        }
+        if self.max_elements == Some(0) {
+            return Err(crate::Error::Option(
+                "--max-elements must be at least 1".into(),
+            ));
+        }
+        if self.max_depth > 24 {
+            return Err(crate::Error::Option(format!(
+                "--max-depth {} is too deep (at most 24 sub-face levels)",
+                self.max_depth
+            )));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn switches_round_trip_and_reject_unknown() {
+        for v in EmitterEstimate::ALL {
+            assert_eq!(v.as_str().parse::<EmitterEstimate>().unwrap(), *v);
+        }
+        let e = "bogus".parse::<SolverKind>().unwrap_err();
+        assert!(e.contains("shoot, gather, dense"), "{e}");
+    }
+
+    #[test]
+    fn paper_literal_sets_the_reports_choices() {
+        let o = SolveOptions::default().paper_literal();
+        assert_eq!(o.emitter_estimate, EmitterEstimate::Mean);
+        assert_eq!(o.cluster_normal, ClusterNormal::Unit);
+        assert_eq!(o.self_transfer, SelfTransfer::Upper);
+        assert!(o.validate().is_ok());
+        let bad = SolveOptions {
+            link_error: -1.0,
+            ..SolveOptions::default()
+        };
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("--link-error")
+        );
+    }
+}
