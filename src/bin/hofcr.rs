@@ -69,10 +69,10 @@ pub struct BakeArgs {
     #[arg(long, default_value = "shoot", value_parser = parse_switch::<SolverKind>)]
     pub solver: SolverKind,
     /// Link error threshold, relative to the largest emitted power of an object.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1e-3)]
     pub link_error: f64,
     /// Convergence tolerance, relative to the largest emittance.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1e-3)]
     pub tolerance: f64,
     /// Iteration cap.
     #[arg(long)]
@@ -84,7 +84,7 @@ pub struct BakeArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// Minimum element area, as a fraction of the scene's total area.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1e-6)]
     pub min_area: f64,
     /// Maximum sub-face subdivision depth below a leaf triangle.
     #[arg(long, default_value_t = 8)]
@@ -93,7 +93,7 @@ pub struct BakeArgs {
     #[arg(long)]
     pub max_elements: Option<u64>,
     /// Visibility stop rule factor κ.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     pub kappa: f64,
     /// Cluster cost weights P,O,S (planarity, orientation, shape).
     #[arg(long)]
