@@ -347,6 +347,12 @@ fn add_rectangle(
     transform: Similarity,
 ) -> Result<()> {
     let part_source = Source(format!("{source} [{what}]"));
+    if !parts.positions.iter().all(|p| p.is_finite()) {
+        return Err(Error::invalid(
+            source,
+            format!("{what}: corner and edges must be finite numbers"),
+        ));
+    }
     let mesh = Mesh::new(&part_source, parts).map_err(|_| {
         Error::invalid(
             source,
