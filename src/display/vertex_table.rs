@@ -85,10 +85,10 @@ impl VertexTable {
                     let s = model.source_vertex(v) as usize;
                     if s < n {
                         position[s] = inst.transform.point(*p);
-                        if inst.material_override.is_none() {
-                            if let Some(vr) = mesh.vertex_reflectance() {
-                                colour[s] = Some(vr[v]);
-                            }
+                        if let (None, Some(vr)) =
+                            (&inst.material_override, mesh.vertex_reflectance())
+                        {
+                            colour[s] = Some(vr[v]);
                         }
                     }
                 }
