@@ -1,4 +1,7 @@
 //! Light transport (report §3.2, (3.9)–(3.11); DESIGN §3 "Galerkin coupling"): cubature
-//! rules, the transport vector m(x, y), Galerkin coupling coefficients and form-factor bounds.
-//!
-//! Not built yet: the issue on transport fills this module.
+//! rules, and (with the transport issue) the transport vector m(x, y), Galerkin coupling
+//! coefficients and form-factor bounds.
+
+mod cubature;
+
+pub use cubature::{MAX_ORDER, Node, RectangleRule, TriangleRule, gauss_legendre};
