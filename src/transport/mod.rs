@@ -3,5 +3,7 @@
 //! coefficients and form-factor bounds.
 
 mod cubature;
+mod kernel;
 
 pub use cubature::{MAX_ORDER, Node, RectangleRule, TriangleRule, gauss_legendre};
+pub use kernel::{cluster_kernel, polygon_irradiance_vector, transport_vector};
