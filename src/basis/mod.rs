@@ -1,6 +1,33 @@
-//! Basis families (report §3.2, §3.3.4; DESIGN §3 "Bases", "Push/pull", "Memory"): the
-//! orthonormal constant, linear, bilinear, quadratic and cubic bases on rectangles and
-//! triangles, the valid (radiosity, irradiance) pairs, push-pull matrices and the memory
-//! formulas.
+//! Basis families (report §3.2, §3.3.4, §4; DESIGN §3 "Bases", "Element frames",
+//! "Push/pull", "Memory"): the orthonormal constant, linear, bilinear, quadratic and cubic
+//! bases on rectangles and triangles, the valid (radiosity, irradiance) pairs, push-pull
+//! matrices and the memory formulas.
 //!
-//! Not built yet: the issue on basis families fills this module.
+//! - [`Basis`] and the markers [`Constant`], [`Linear`], [`Bilinear`], [`Quadratic`],
+//!   [`Cubic`]: evaluation on both [`Domain`]s, coefficient arrays ([`Basis::Array`]).
+//! - [`SubBasis`]: the compile-time R ⊆ E relation; [`BasisPair`]: the 15 valid pairs at
+//!   run time, with [`BasisPair::dispatch`] into generic code ([`PairVisitor`]).
+//! - [`PushPull`]: the child matrices between [`RectFrame`]s in 3D (by cubature) and the
+//!   four fixed [`TriangleChild`] matrices; push of scalar, RGB and vector irradiance
+//!   coefficients (with the [`HalfSpaceRule`]); pull of radiosity with area weights.
+//! - [`memory`]: the byte counts of report §4.
+
+mod cubature;
+mod family;
+pub mod memory;
+mod pair;
+mod push_pull;
+mod rect;
+mod triangle;
+
+pub use family::{
+    ArrayItem, Basis, BasisKind, BasisVisitor, Bilinear, Constant, Cubic, Domain, Linear,
+    Quadratic, UnknownBasis,
+};
+pub use pair::{BasisPair, InvalidPair, PairVisitor, ParsePairError, SubBasis};
+pub use push_pull::{
+    Affine2, Coefficient, HalfSpaceRule, PushPull, PushedIrradiance, RgbVector, pull, push_direct,
+    push_matrix_f64,
+};
+pub use rect::{FrameError, RectFrame};
+pub use triangle::TriangleChild;

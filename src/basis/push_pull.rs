@@ -1,0 +1,307 @@
+//! Push-pull matrices between an element and its children (report §3.3.4; DESIGN §3
+//! "Push/pull"): P_{α'α} = ∫_child Φ_child,α' Φ_parent,α / ∫_child Φ_child,α'², with the child's
+//! domain mapped into the parent's.
+
+use std::sync::OnceLock;
+
+use glam::{DVec3, Vec3};
+
+use super::cubature::for_each_node;
+use super::{ArrayItem, Basis, Cubic, Domain, RectFrame, SubBasis, TriangleChild};
+use crate::mesh::Rgb;
+
+/// An affine map p ↦ linear · p + offset of the plane, from a child's domain coordinates to
+/// its parent's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Affine2 {
+    /// The linear part, row-major: `linear[i][j]` is ∂(parent coordinate i)/∂(child j).
+    pub linear: [[f64; 2]; 2],
+    /// The image of the child's origin.
+    pub offset: [f64; 2],
+}
+
+impl Affine2 {
+    /// The identity map.
+    pub const IDENTITY: Affine2 = Affine2 {
+        linear: [[1.0, 0.0], [0.0, 1.0]],
+        offset: [0.0, 0.0],
+    };
+
+    /// The image of `p`.
+    #[inline]
+    pub fn apply(&self, [x, y]: [f64; 2]) -> [f64; 2] {
+        let [[a, b], [c, d]] = self.linear;
+        [
+            a * x + b * y + self.offset[0],
+            c * x + d * y + self.offset[1],
+        ]
+    }
+
+    /// |det linear|: the child's domain area over its image's, the area ratio of a
+    /// coplanar child.
+    pub fn area_ratio(&self) -> f64 {
+        let [[a, b], [c, d]] = self.linear;
+        (a * d - b * c).abs()
+    }
+}
+
+/// Something push and pull can combine linearly: a scalar, an RGB triple, a vector or an
+/// RGB vector.
+pub trait Coefficient: ArrayItem {
+    /// self += w · x.
+    fn add_scaled(&mut self, w: f32, x: &Self);
+}
+
+impl Coefficient for f32 {
+    #[inline]
+    fn add_scaled(&mut self, w: f32, x: &Self) {
+        *self += w * x;
+    }
+}
+
+impl Coefficient for f64 {
+    #[inline]
+    fn add_scaled(&mut self, w: f32, x: &Self) {
+        *self += f64::from(w) * x;
+    }
+}
+
+impl Coefficient for Rgb {
+    #[inline]
+    fn add_scaled(&mut self, w: f32, x: &Self) {
+        for (s, x) in self.0.iter_mut().zip(x.0) {
+            *s += w * x;
+        }
+    }
+}
+
+impl Coefficient for Vec3 {
+    #[inline]
+    fn add_scaled(&mut self, w: f32, x: &Self) {
+        *self += w * *x;
+    }
+}
+
+impl Coefficient for DVec3 {
+    #[inline]
+    fn add_scaled(&mut self, w: f32, x: &Self) {
+        *self += f64::from(w) * *x;
+    }
+}
+
+/// One vector irradiance coefficient: a 3D vector per RGB channel (W/m²); 36 bytes, the
+/// 36 N_e of a leaf in report §4.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RgbVector(pub [Vec3; 3]);
+
+impl Coefficient for RgbVector {
+    #[inline]
+    fn add_scaled(&mut self, w: f32, x: &Self) {
+        for (s, x) in self.0.iter_mut().zip(x.0) {
+            *s += w * x;
+        }
+    }
+}
+
+/// Whether vector irradiance is pushed only into children that face it (report §3.3.4):
+/// vector irradiance is valid only in one half-space.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum HalfSpaceRule {
+    /// Push a channel only when n_child · E_0 > 0 for the parent's constant coefficient E_0
+    /// (the report's rule, the default).
+    #[default]
+    On,
+    /// Push every channel (`--half-space-push off`, for the error decomposition of DESIGN §6).
+    Off,
+}
+
+/// The result of pushing vector irradiance: the child's coefficients and which channels
+/// passed the half-space rule (a refused channel's coefficients are zero).
+#[derive(Clone, Copy, Debug)]
+pub struct PushedIrradiance<E: Basis> {
+    /// The child's coefficients.
+    pub coeffs: E::Array<RgbVector>,
+    /// Per RGB channel, whether it was pushed.
+    pub pushed: [bool; 3],
+}
+
+/// The N_e × N_e push-pull matrix of a child for the irradiance basis E, stored in f32
+/// (the report's 4 N_e² bytes). Row α' is the child's function, column α the parent's.
+///
+/// Because the families are prefixes of one sequence, the matrix of a radiosity basis
+/// R ⊆ E is the leading N_b × N_b block of this one; [`PushPull::pull_add`] uses it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PushPull<E: Basis> {
+    rows: E::Array<E::Array<f32>>,
+}
+
+/// The push-pull matrix in f64 for the map `child_to_parent` from a child's domain to its
+/// parent's on `domain`, by the domain's cubature of order `E::CUBATURE_ORDER` per
+/// direction: exact, because a basis function composed with an affine map keeps its total
+/// degree. Both domains' functions are orthonormal in the area-normalised measure, so the
+/// denominator ∫_child Φ'² / A_child is 1.
+pub fn push_matrix_f64<E: Basis>(
+    domain: Domain,
+    child_to_parent: &Affine2,
+) -> E::Array<E::Array<f64>> {
+    let mut rows = E::Array::<E::Array<f64>>::default();
+    for_each_node(domain, E::CUBATURE_ORDER, |p, w| {
+        let child = E::eval(domain, p);
+        let parent = E::eval(domain, child_to_parent.apply(p));
+        for (row, c) in rows.as_mut().iter_mut().zip(child.as_ref()) {
+            let wc = w * c;
+            for (m, p) in row.as_mut().iter_mut().zip(parent.as_ref()) {
+                *m += wc * p;
+            }
+        }
+    });
+    rows
+}
+
+/// The four triangle children's matrices for the largest family, computed on first use;
+/// every smaller family's matrix is its leading block (prefix property), so one table
+/// serves all.
+fn triangle_table() -> &'static [[[f64; 10]; 10]; 4] {
+    static TABLE: OnceLock<[[[f64; 10]; 10]; 4]> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        TriangleChild::ALL.map(|child| push_matrix_f64::<Cubic>(Domain::Triangle, &child.map()))
+    })
+}
+
+impl<E: Basis> PushPull<E> {
+    /// The matrix for the map `child_to_parent` on `domain`, by cubature
+    /// ([`push_matrix_f64`], rounded to f32).
+    pub fn from_affine(domain: Domain, child_to_parent: &Affine2) -> PushPull<E> {
+        let exact = push_matrix_f64::<E>(domain, child_to_parent);
+        let mut rows = E::Array::<E::Array<f32>>::default();
+        for (row, exact) in rows.as_mut().iter_mut().zip(exact.as_ref()) {
+            for (m, x) in row.as_mut().iter_mut().zip(exact.as_ref()) {
+                *m = *x as f32;
+            }
+        }
+        PushPull { rows }
+    }
+
+    /// The matrix between a cluster element's rectangle and a child's, which may be tilted
+    /// and rotated against it: the child's domain is mapped into the parent's by projection
+    /// ([`RectFrame::map_from`]). Computed by cubature at child creation (report §3.3.4).
+    pub fn rect(parent: &RectFrame, child: &RectFrame) -> PushPull<E> {
+        PushPull::from_affine(Domain::Rectangle, &parent.map_from(child))
+    }
+
+    /// One of the four fixed matrices of 4-way midpoint subdivision of a sub-face element
+    /// (DESIGN §3 "Element frames"): computed once per process, then copied (≤ 400 bytes),
+    /// so a sub-face element need not store it.
+    pub fn triangle_child(child: TriangleChild) -> PushPull<E> {
+        let table = &triangle_table()[child.index()];
+        let mut rows = E::Array::<E::Array<f32>>::default();
+        for (row, exact) in rows.as_mut().iter_mut().zip(table) {
+            for (m, x) in row.as_mut().iter_mut().zip(exact) {
+                *m = *x as f32;
+            }
+        }
+        PushPull { rows }
+    }
+
+    /// A matrix from stored entries (row α' child, column α parent).
+    pub fn from_rows(rows: E::Array<E::Array<f32>>) -> PushPull<E> {
+        PushPull { rows }
+    }
+
+    /// The entries, row α' (child) by column α (parent): what an element stores.
+    pub fn rows(&self) -> &E::Array<E::Array<f32>> {
+        &self.rows
+    }
+
+    /// Push (report §3.3.4): child_α' = Σ_α P_α'α parent_α, for scalar or RGB coefficients.
+    pub fn push<T: Coefficient>(&self, parent: &E::Array<T>) -> E::Array<T> {
+        let mut child = E::Array::<T>::default();
+        for (out, row) in child.as_mut().iter_mut().zip(self.rows.as_ref()) {
+            for (p, x) in row.as_ref().iter().zip(parent.as_ref()) {
+                out.add_scaled(*p, x);
+            }
+        }
+        child
+    }
+
+    /// Push of vector irradiance with the half-space rule: channel c is pushed only when
+    /// `child_normal` · E_0[c] > 0 for the parent's constant coefficient E_0 (or always, with
+    /// [`HalfSpaceRule::Off`]); a refused channel is zero in the child.
+    pub fn push_irradiance(
+        &self,
+        parent: &E::Array<RgbVector>,
+        child_normal: Vec3,
+        rule: HalfSpaceRule,
+    ) -> PushedIrradiance<E> {
+        let e0 = parent.as_ref().first().copied().unwrap_or_default();
+        let pushed =
+            e0.0.map(|e| rule == HalfSpaceRule::Off || child_normal.dot(e) > 0.0);
+        let mut coeffs = self.push(parent);
+        for c in coeffs.as_mut() {
+            for (v, keep) in c.0.iter_mut().zip(pushed) {
+                if !keep {
+                    *v = Vec3::ZERO;
+                }
+            }
+        }
+        PushedIrradiance { coeffs, pushed }
+    }
+
+    /// Pull of one child's radiosity into its parent's accumulator on the radiosity
+    /// sub-block (report §3.4.1, DESIGN §3 "Push/pull"):
+    /// parent_α += (A_child / A_parent) Σ_α' P_α'α child_α' over α, α' < N_b: the
+    /// area-weighted L² projection of the children's pieces onto the parent's basis.
+    pub fn pull_add<R: SubBasis<E>, T: Coefficient>(
+        &self,
+        area_ratio: f32,
+        child: &R::Array<T>,
+        parent: &mut R::Array<T>,
+    ) {
+        for (row, c) in self.rows.as_ref().iter().zip(child.as_ref()) {
+            for (p, out) in row.as_ref().iter().zip(parent.as_mut().iter_mut()) {
+                out.add_scaled(area_ratio * p, c);
+            }
+        }
+    }
+}
+
+/// Pull over all children: b_parent = Σ_children (A_child / A_parent) Pᵀ b_child on the
+/// radiosity sub-block, each child given as (area ratio, matrix, coefficients).
+pub fn pull<'a, R, E, T>(
+    children: impl IntoIterator<Item = (f32, &'a PushPull<E>, &'a R::Array<T>)>,
+) -> R::Array<T>
+where
+    R: SubBasis<E>,
+    E: Basis,
+    T: Coefficient,
+{
+    let mut parent = R::Array::<T>::default();
+    for (w, p, child) in children {
+        p.pull_add::<R, T>(w, child, &mut parent);
+    }
+    parent
+}
+
+/// Push without a matrix: the child's coefficients as the L² projection of the parent's
+/// function, evaluated at the child's cubature nodes. Costs N evaluations of each basis
+/// and 2N coefficient updates per node instead of N² matrix entries: the alternative to
+/// storing P measured in `benches/basis.rs`.
+pub fn push_direct<E: Basis, T: Coefficient>(
+    domain: Domain,
+    child_to_parent: &Affine2,
+    parent: &E::Array<T>,
+) -> E::Array<T> {
+    let mut child = E::Array::<T>::default();
+    for_each_node(domain, E::CUBATURE_ORDER, |p, w| {
+        let phi_parent = E::eval(domain, child_to_parent.apply(p));
+        let mut value = T::default();
+        for (phi, c) in phi_parent.as_ref().iter().zip(parent.as_ref()) {
+            value.add_scaled(*phi as f32, c);
+        }
+        let phi_child = E::eval(domain, p);
+        for (out, phi) in child.as_mut().iter_mut().zip(phi_child.as_ref()) {
+            out.add_scaled((w * phi) as f32, &value);
+        }
+    });
+    child
+}
