@@ -124,10 +124,7 @@ fn mat_vec(m: &[Vec<f64>], c: &[f64]) -> Vec<f64> {
     m.iter().map(|row| dot(row, c)).collect()
 }
 
-fn to_array<B: Basis, T: Copy>(v: &[T]) -> B::Array<T>
-where
-    T: hofcr::basis::ArrayItem,
-{
+fn to_array<B: Basis, T: hofcr::basis::ArrayItem>(v: &[T]) -> B::Array<T> {
     let mut a = B::Array::<T>::default();
     for (a, v) in a.as_mut().iter_mut().zip(v) {
         *a = *v;
@@ -204,7 +201,7 @@ fn orthonormal_by_higher_order_cubature() {
 }
 
 fn gram_by_monte_carlo<B: Basis>(domain: Domain) {
-    const SAMPLES: usize = 100_000;
+    const SAMPLES: usize = 400_000;
     let mut rng = SplitMix(0x5eed_0000 + B::N as u64);
     let mut sum = vec![vec![0.0; B::N]; B::N];
     let mut sum_sq = vec![vec![0.0; B::N]; B::N];
@@ -750,10 +747,10 @@ proptest! {
             for axis in 0..3 {
                 let scalar: [f32; 10] = std::array::from_fn(|k| vectors[k].0[ch][axis]);
                 let pushed = p.push(&scalar);
-                for k in 0..10 {
-                    prop_assert_eq!(off.coeffs[k].0[ch][axis], pushed[k]);
-                    let want = if faces { pushed[k] } else { 0.0 };
-                    prop_assert_eq!(on.coeffs[k].0[ch][axis], want);
+                for ((on, off), pushed) in on.coeffs.iter().zip(&off.coeffs).zip(pushed) {
+                    prop_assert_eq!(off.0[ch][axis], pushed);
+                    let want = if faces { pushed } else { 0.0 };
+                    prop_assert_eq!(on.0[ch][axis], want);
                 }
             }
         }
