@@ -83,11 +83,11 @@ fn push_pull_matrices(c: &mut Criterion) {
     }
 }
 
-struct EvalBench<'a> {
+struct FamilyBench<'a> {
     c: &'a mut Criterion,
 }
 
-impl BasisVisitor for EvalBench<'_> {
+impl BasisVisitor for FamilyBench<'_> {
     type Output = ();
 
     fn visit<B: Basis>(self) {
@@ -118,57 +118,43 @@ impl BasisVisitor for EvalBench<'_> {
             });
         }
         group.finish();
-    }
-}
-
-fn evaluation(c: &mut Criterion) {
-    for kind in BasisKind::ALL {
-        kind.dispatch(EvalBench { c });
+        store_or_recompute::<B>(self.c);
     }
 }
 
 /// Storing P (4 N_e² bytes per element) against recomputing it at each push, or pushing
 /// the vector irradiance without a matrix.
-struct StoreBench<'a> {
-    c: &'a mut Criterion,
+fn store_or_recompute<E: Basis>(c: &mut Criterion) {
+    let (parent, child) = frames();
+    let map = parent.map_from(&child);
+    let stored = PushPull::<E>::rect(&parent, &child);
+    let e = vector_coefficients::<E>();
+    let n = child.normal().as_vec3();
+    let mut group = c.benchmark_group("push_irradiance");
+    group.bench_function(BenchmarkId::new("stored_matrix", E::KIND), |b| {
+        b.iter(|| black_box(&stored).push_irradiance(black_box(&e), n, HalfSpaceRule::On))
+    });
+    group.bench_function(BenchmarkId::new("recompute_matrix", E::KIND), |b| {
+        b.iter(|| {
+            PushPull::<E>::rect(black_box(&parent), black_box(&child)).push_irradiance(
+                black_box(&e),
+                n,
+                HalfSpaceRule::On,
+            )
+        })
+    });
+    group.bench_function(BenchmarkId::new("matrix_free", E::KIND), |b| {
+        b.iter(|| push_direct::<E, RgbVector>(Domain::Rectangle, black_box(&map), black_box(&e)))
+    });
+    group.finish();
 }
 
-impl BasisVisitor for StoreBench<'_> {
-    type Output = ();
-
-    fn visit<E: Basis>(self) {
-        let (parent, child) = frames();
-        let map = parent.map_from(&child);
-        let stored = PushPull::<E>::rect(&parent, &child);
-        let e = vector_coefficients::<E>();
-        let n = child.normal().as_vec3();
-        let mut group = self.c.benchmark_group("push_irradiance");
-        group.bench_function(BenchmarkId::new("stored_matrix", E::KIND), |b| {
-            b.iter(|| black_box(&stored).push_irradiance(black_box(&e), n, HalfSpaceRule::On))
-        });
-        group.bench_function(BenchmarkId::new("recompute_matrix", E::KIND), |b| {
-            b.iter(|| {
-                PushPull::<E>::rect(black_box(&parent), black_box(&child)).push_irradiance(
-                    black_box(&e),
-                    n,
-                    HalfSpaceRule::On,
-                )
-            })
-        });
-        group.bench_function(BenchmarkId::new("matrix_free", E::KIND), |b| {
-            b.iter(|| {
-                push_direct::<E, RgbVector>(Domain::Rectangle, black_box(&map), black_box(&e))
-            })
-        });
-        group.finish();
-    }
-}
-
-fn store_or_recompute(c: &mut Criterion) {
+/// Evaluation throughput, then store against recompute, per family.
+fn per_family(c: &mut Criterion) {
     for kind in BasisKind::ALL {
-        kind.dispatch(StoreBench { c });
+        kind.dispatch(FamilyBench { c });
     }
 }
 
-criterion_group!(benches, push_pull_matrices, evaluation, store_or_recompute);
+criterion_group!(benches, push_pull_matrices, per_family);
 criterion_main!(benches);

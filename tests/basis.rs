@@ -170,27 +170,40 @@ fn coefficients(raw: &[f64], n: usize) -> Vec<f64> {
     raw[..n].to_vec()
 }
 
+/// Asserts that the n × n matrix `m(a, b)` is the identity within `tolerance(a, b)`.
+fn assert_identity(
+    what: &str,
+    n: usize,
+    m: impl Fn(usize, usize) -> f64,
+    tolerance: impl Fn(usize, usize) -> f64,
+) {
+    for a in 0..n {
+        for b in 0..n {
+            let (x, expected) = (m(a, b), if a == b { 1.0 } else { 0.0 });
+            assert!(
+                (x - expected).abs() <= tolerance(a, b),
+                "{what}: [{a}][{b}] = {x} ± {}",
+                tolerance(a, b)
+            );
+        }
+    }
+}
+
 // ---------------------------------------------------------------- orthonormality
 
 fn gram_by_cubature<B: Basis>(domain: Domain) {
     let rule = test_rule(domain, B::CUBATURE_ORDER + 4);
-    for a in 0..B::N {
-        for b in 0..B::N {
-            let g: f64 = rule
-                .iter()
-                .map(|&(p, w)| {
-                    let v = values::<B>(domain, p);
-                    w * v[a] * v[b]
-                })
-                .sum();
-            let expected = if a == b { 1.0 } else { 0.0 };
-            assert!(
-                (g - expected).abs() < 1e-5,
-                "{} {domain:?} G[{a}][{b}] = {g}",
-                B::KIND
-            );
-        }
-    }
+    let phi: Vec<(Vec<f64>, f64)> = rule
+        .iter()
+        .map(|&(p, w)| (values::<B>(domain, p), w))
+        .collect();
+    let gram = |a: usize, b: usize| phi.iter().map(|(v, w)| w * v[a] * v[b]).sum();
+    assert_identity(
+        &format!("{} {domain:?} Gram", B::KIND),
+        B::N,
+        gram,
+        |_, _| 1e-5,
+    );
 }
 
 #[test]
@@ -216,19 +229,12 @@ fn gram_by_monte_carlo<B: Basis>(domain: Domain) {
         }
     }
     let n = SAMPLES as f64;
-    for a in 0..B::N {
-        for b in 0..B::N {
-            let mean = sum[a][b] / n;
-            let variance = (sum_sq[a][b] / n - mean * mean).max(0.0);
-            let sigma = (variance / (n - 1.0)).sqrt();
-            let expected = if a == b { 1.0 } else { 0.0 };
-            assert!(
-                (mean - expected).abs() <= 5.0 * sigma + 1e-12,
-                "{} {domain:?} G[{a}][{b}] = {mean} ± {sigma}",
-                B::KIND
-            );
-        }
-    }
+    let mean = |a: usize, b: usize| sum[a][b] / n;
+    // The standard error of the mean, from the sample variance.
+    let sigma =
+        |a: usize, b: usize| ((sum_sq[a][b] / n - mean(a, b).powi(2)).max(0.0) / (n - 1.0)).sqrt();
+    let what = format!("{} {domain:?} Monte Carlo Gram", B::KIND);
+    assert_identity(&what, B::N, mean, |a, b| 5.0 * sigma(a, b) + 1e-12);
 }
 
 #[test]
@@ -242,18 +248,9 @@ fn orthonormal_by_monte_carlo_within_5_sigma() {
 /// orthonormality, this pins Φ to Gram–Schmidt of 1, s, t, st, s², t², s²t, st², s³, t³).
 #[test]
 fn gram_schmidt_of_the_monomials_in_order() {
-    const EXPONENTS: [(i32, i32); 10] = [
-        (0, 0),
-        (1, 0),
-        (0, 1),
-        (1, 1),
-        (2, 0),
-        (0, 2),
-        (2, 1),
-        (1, 2),
-        (3, 0),
-        (0, 3),
-    ];
+    #[rustfmt::skip]
+    const EXPONENTS: [(i32, i32); 10] =
+        [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (0, 2), (2, 1), (1, 2), (3, 0), (0, 3)];
     for domain in [Domain::Rectangle, Domain::Triangle] {
         let rule = test_rule(domain, 8);
         for j in 0..10 {
@@ -276,12 +273,8 @@ fn gram_schmidt_of_the_monomials_in_order() {
 /// the identity map, by the library's rule of that order, is the identity.
 fn own_order_is_exact<B: Basis>(domain: Domain) {
     let m = matrix::<B>(domain, &Affine2::IDENTITY);
-    for (a, row) in m.iter().enumerate() {
-        for (b, x) in row.iter().enumerate() {
-            let expected = if a == b { 1.0 } else { 0.0 };
-            assert!((x - expected).abs() < 1e-12, "{} {domain:?}", B::KIND);
-        }
-    }
+    let what = format!("{} {domain:?} identity push", B::KIND);
+    assert_identity(&what, B::N, |a, b| m[a][b], |_, _| 1e-12);
 }
 
 #[test]
@@ -402,35 +395,25 @@ fn push_matches_projection<B: Basis>(parent: &RectFrame, child: &RectFrame, c: &
 proptest! {
     #![proptest_config(config(64))]
 
+    /// Any position, size and in-plane rotation for the total-degree families; quarter
+    /// turns only (axis-aligned) for bilinear.
     #[test]
-    fn coplanar_push_reproduces_total_degree_families(
+    fn coplanar_push_reproduces_parent_polynomials(
         rot in prop::array::uniform3(-3.2..3.2f64),
         center in prop::array::uniform3(-5.0..5.0f64),
         half in prop::array::uniform2(0.1..3.0f64),
         st in prop::array::uniform2(-1.0..1.0f64),
         angle in -3.2..3.2f64,
+        quarter_turns in 0..4u32,
         scale in prop::array::uniform2(0.05..1.0f64),
         c in prop::array::uniform10(-1.0..1.0f64),
     ) {
         let parent = frame(rot, center, half);
         let child = coplanar_child(&parent, st, angle, scale);
         assert_total_degree_reproduces(&parent, &child, &c);
-    }
-
-    #[test]
-    fn coplanar_axis_aligned_push_reproduces_bilinear(
-        rot in prop::array::uniform3(-3.2..3.2f64),
-        center in prop::array::uniform3(-5.0..5.0f64),
-        half in prop::array::uniform2(0.1..3.0f64),
-        st in prop::array::uniform2(-1.0..1.0f64),
-        quarter_turns in 0..4u32,
-        scale in prop::array::uniform2(0.05..1.0f64),
-        c in prop::array::uniform10(-1.0..1.0f64),
-    ) {
-        let parent = frame(rot, center, half);
-        let angle = f64::from(quarter_turns) * std::f64::consts::FRAC_PI_2;
-        let child = coplanar_child(&parent, st, angle, scale);
-        assert_reproduces::<Bilinear>(&parent, &child, &c);
+        let aligned_angle = f64::from(quarter_turns) * std::f64::consts::FRAC_PI_2;
+        let aligned = coplanar_child(&parent, st, aligned_angle, scale);
+        assert_reproduces::<Bilinear>(&parent, &aligned, &c);
     }
 
     /// On a rotated child bilinear push is the L² projection, not an identity.
@@ -590,16 +573,8 @@ fn pull_after_push_is_identity<E: Basis>(domain: Domain, maps: &[(f64, Affine2)]
             }
         }
     }
-    for (a, row) in sum.iter().enumerate() {
-        for (b, x) in row.iter().enumerate() {
-            let expected = if a == b { 1.0 } else { 0.0 };
-            assert!(
-                (x - expected).abs() < 1e-10,
-                "{} {domain:?} [{a}][{b}] {x}",
-                E::KIND
-            );
-        }
-    }
+    let what = format!("{} {domain:?} pull after push", E::KIND);
+    assert_identity(&what, E::N, |a, b| sum[a][b], |_, _| 1e-10);
 }
 
 /// The four axis-aligned children of a split at (sx, sy), with their area ratios.
@@ -718,12 +693,8 @@ proptest! {
         let linear = pull::<Linear, Cubic, f32>(weights.iter().zip(&matrices).zip(&restricted).map(|((w, p), b)| (*w, p, b)));
         prop_assert!(check(linear[0]));
     }
-}
 
-// ---------------------------------------------------------------- vector push
-
-proptest! {
-    #![proptest_config(config(64))]
+    // ------------------------------------------------------------ vector push
 
     #[test]
     fn vector_push_follows_the_half_space_rule(

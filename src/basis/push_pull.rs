@@ -52,19 +52,20 @@ pub trait Coefficient: ArrayItem {
     fn add_scaled(&mut self, w: f32, x: &Self);
 }
 
-impl Coefficient for f32 {
-    #[inline]
-    fn add_scaled(&mut self, w: f32, x: &Self) {
-        *self += w * x;
-    }
+/// Coefficients with `+=` and a product by their own scalar type: `as_weight` turns the
+/// f32 matrix entry into that scalar.
+macro_rules! coefficient_by_ops {
+    ($($t:ty => $as_weight:expr),* $(,)?) => {
+        $(impl Coefficient for $t {
+            #[inline]
+            fn add_scaled(&mut self, w: f32, x: &Self) {
+                *self += $as_weight(w) * *x;
+            }
+        })*
+    };
 }
 
-impl Coefficient for f64 {
-    #[inline]
-    fn add_scaled(&mut self, w: f32, x: &Self) {
-        *self += f64::from(w) * x;
-    }
-}
+coefficient_by_ops!(f32 => |w| w, f64 => f64::from, Vec3 => |w| w, DVec3 => f64::from);
 
 impl Coefficient for Rgb {
     #[inline]
@@ -72,20 +73,6 @@ impl Coefficient for Rgb {
         for (s, x) in self.0.iter_mut().zip(x.0) {
             *s += w * x;
         }
-    }
-}
-
-impl Coefficient for Vec3 {
-    #[inline]
-    fn add_scaled(&mut self, w: f32, x: &Self) {
-        *self += w * *x;
-    }
-}
-
-impl Coefficient for DVec3 {
-    #[inline]
-    fn add_scaled(&mut self, w: f32, x: &Self) {
-        *self += f64::from(w) * *x;
     }
 }
 
@@ -97,8 +84,8 @@ pub struct RgbVector(pub [Vec3; 3]);
 impl Coefficient for RgbVector {
     #[inline]
     fn add_scaled(&mut self, w: f32, x: &Self) {
-        for (s, x) in self.0.iter_mut().zip(x.0) {
-            *s += w * x;
+        for (s, x) in self.0.iter_mut().zip(&x.0) {
+            s.add_scaled(w, x);
         }
     }
 }

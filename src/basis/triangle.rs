@@ -27,6 +27,17 @@ const fn const_sqrt(x: f64) -> f64 {
     r
 }
 
+/// Σ_{k < n} a_k b_k, in a const context.
+const fn partial_dot(a: &[f64; 10], b: &[f64; 10], n: usize) -> f64 {
+    let mut s = 0.0;
+    let mut k = 0;
+    while k < n {
+        s += a[k] * b[k];
+        k += 1;
+    }
+    s
+}
+
 /// The rows of L⁻¹ where G = L Lᵀ is the Cholesky factor of the monomials' Gram matrix
 /// G_ij = ⟨m_i, m_j⟩ = 2 (a_i+a_j)! (b_i+b_j)! / (a_i+a_j+b_i+b_j+2)! (the exact moments of
 /// the reference triangle, area-normalised). Φ = L⁻¹ m is Gram–Schmidt in basis order:
@@ -49,22 +60,10 @@ const fn gram_schmidt_coefficients() -> [[f64; 10]; 10] {
     let mut l = [[0.0; 10]; 10];
     let mut j = 0;
     while j < 10 {
-        let mut d = g[j][j];
-        let mut k = 0;
-        while k < j {
-            d -= l[j][k] * l[j][k];
-            k += 1;
-        }
-        l[j][j] = const_sqrt(d);
+        l[j][j] = const_sqrt(g[j][j] - partial_dot(&l[j], &l[j], j));
         let mut i = j + 1;
         while i < 10 {
-            let mut s = g[i][j];
-            let mut k = 0;
-            while k < j {
-                s -= l[i][k] * l[j][k];
-                k += 1;
-            }
-            l[i][j] = s / l[j][j];
+            l[i][j] = (g[i][j] - partial_dot(&l[i], &l[j], j)) / l[j][j];
             i += 1;
         }
         j += 1;
