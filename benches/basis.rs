@@ -9,8 +9,8 @@ use std::hint::black_box;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::{DQuat, DVec3, EulerRot, Vec3};
 use hofcr::basis::{
-    Basis, BasisKind, BasisPair, BasisVisitor, Domain, HalfSpaceRule, PairVisitor, PushPull,
-    RectFrame, RgbVector, SubBasis, TriangleChild, push_direct,
+    Basis, BasisKind, BasisPair, BasisVisitor, ChildMap, Domain, HalfSpaceRule, PairVisitor,
+    PushPull, RectFrame, RgbVector, SubBasis, TriangleChild, push_direct,
 };
 
 /// A parent cluster rectangle and a tilted, rotated, offset child, as a cluster hierarchy
@@ -67,7 +67,7 @@ impl PairVisitor for MatrixBench<'_> {
         group.bench_function(BenchmarkId::new("triangle_four_children", &pair), |b| {
             b.iter(|| {
                 TriangleChild::ALL
-                    .map(|ch| PushPull::<E>::from_affine(Domain::Triangle, black_box(&ch.map())))
+                    .map(|ch| PushPull::<E>::compute(black_box(&ChildMap::triangle_child(ch))))
             })
         });
         group.bench_function(BenchmarkId::new("triangle_fixed_copy", &pair), |b| {
@@ -126,7 +126,7 @@ impl BasisVisitor for FamilyBench<'_> {
 /// the vector irradiance without a matrix.
 fn store_or_recompute<E: Basis>(c: &mut Criterion) {
     let (parent, child) = frames();
-    let map = parent.map_from(&child);
+    let map = ChildMap::rect(&parent, &child);
     let stored = PushPull::<E>::rect(&parent, &child);
     let e = vector_coefficients::<E>();
     let n = child.normal().as_vec3();
@@ -144,7 +144,7 @@ fn store_or_recompute<E: Basis>(c: &mut Criterion) {
         })
     });
     group.bench_function(BenchmarkId::new("matrix_free", E::KIND), |b| {
-        b.iter(|| push_direct::<E, RgbVector>(Domain::Rectangle, black_box(&map), black_box(&e)))
+        b.iter(|| push_direct::<E, RgbVector>(black_box(&map), black_box(&e)))
     });
     group.finish();
 }

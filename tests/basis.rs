@@ -9,9 +9,9 @@ use hofcr::basis::memory::{
     element_bytes_internal, element_bytes_leaf, model_bytes, report_worked_figures,
 };
 use hofcr::basis::{
-    Affine2, Basis, BasisKind, BasisPair, BasisVisitor, Bilinear, Constant, Cubic, Domain,
-    FrameError, HalfSpaceRule, Linear, PairVisitor, ParsePairError, PushPull, Quadratic, RectFrame,
-    RgbVector, SubBasis, TriangleChild, pull, push_direct, push_matrix_f64,
+    Affine2, Basis, BasisKind, BasisPair, BasisVisitor, Bilinear, ChildMap, Constant, Cubic,
+    Domain, FrameError, HalfSpaceRule, Linear, PairVisitor, ParsePairError, PushPull, Quadratic,
+    RectFrame, RgbVector, SubBasis, TriangleChild, pull, push_direct, push_matrix_f64,
 };
 use hofcr::mesh::Rgb;
 use proptest::prelude::*;
@@ -112,8 +112,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// The f64 push-pull matrix as nested vectors, row α' (child) by column α (parent).
-fn matrix<E: Basis>(domain: Domain, map: &Affine2) -> Vec<Vec<f64>> {
-    push_matrix_f64::<E>(domain, map)
+fn matrix<E: Basis>(at: &ChildMap) -> Vec<Vec<f64>> {
+    push_matrix_f64::<E>(at)
         .as_ref()
         .iter()
         .map(|r| r.as_ref().to_vec())
@@ -272,7 +272,11 @@ fn gram_schmidt_of_the_monomials_in_order() {
 /// The order each family declares integrates its products exactly: the push-pull matrix of
 /// the identity map, by the library's rule of that order, is the identity.
 fn own_order_is_exact<B: Basis>(domain: Domain) {
-    let m = matrix::<B>(domain, &Affine2::IDENTITY);
+    let m = matrix::<B>(&ChildMap {
+        child: domain,
+        parent: domain,
+        map: Affine2::IDENTITY,
+    });
     let what = format!("{} {domain:?} identity push", B::KIND);
     assert_identity(&what, B::N, |a, b| m[a][b], |_, _| 1e-12);
 }
@@ -313,7 +317,7 @@ proptest! {
 /// coefficients' size.
 fn rect_reproduction_error<B: Basis>(parent: &RectFrame, child: &RectFrame, c: &[f64]) -> f64 {
     let c = coefficients(c, B::N);
-    let m = matrix::<B>(Domain::Rectangle, &parent.map_from(child));
+    let m = matrix::<B>(&ChildMap::rect(parent, child));
     let pushed = mat_vec(&m, &c);
     let scale: f64 = c.iter().map(|x| x.abs()).sum::<f64>().max(1e-300);
     let mut worst: f64 = 0.0;
@@ -362,17 +366,13 @@ fn push_matches_projection<B: Basis>(parent: &RectFrame, child: &RectFrame, c: &
     let scale: f64 = 1.0 + expected.iter().map(|x| x.abs()).sum::<f64>();
     // f64 matrix: exact up to rounding.
     let exact = mat_vec(
-        &matrix::<B>(Domain::Rectangle, &parent.map_from(child)),
+        &matrix::<B>(&ChildMap::rect(parent, child)),
         &coefficients(c, B::N),
     );
     // The f32 matrix an element stores, and the matrix-free push.
     let c32: Vec<f32> = coefficients(c, B::N).iter().map(|&x| x as f32).collect();
     let stored = PushPull::<B>::rect(parent, child).push(&to_array::<B, f32>(&c32));
-    let direct = push_direct::<B, f32>(
-        Domain::Rectangle,
-        &parent.map_from(child),
-        &to_array::<B, f32>(&c32),
-    );
+    let direct = push_direct::<B, f32>(&ChildMap::rect(parent, child), &to_array::<B, f32>(&c32));
     for k in 0..B::N {
         assert!(
             (exact[k] - expected[k]).abs() < 1e-10 * scale,
@@ -471,7 +471,7 @@ fn triangle_children_reproduce<B: Basis>(c: &[f64], p: [f64; 2]) {
     let c = coefficients(c, B::N);
     let scale: f64 = c.iter().map(|x| x.abs()).sum::<f64>().max(1e-300);
     for child in TriangleChild::ALL {
-        let m = matrix::<B>(Domain::Triangle, &child.map());
+        let m = matrix::<B>(&ChildMap::triangle_child(child));
         // The fixed f32 matrix is the f64 one, rounded.
         let fixed = PushPull::<B>::triangle_child(child);
         for (row32, row) in fixed.rows().as_ref().iter().zip(&m) {
@@ -548,7 +548,11 @@ fn cyclic_centre_order_would_lose_the_bilinear_term() {
     };
     let mut c = [0.0; 10];
     c[3] = 1.0;
-    let m = matrix::<Bilinear>(Domain::Triangle, &cyclic);
+    let m = matrix::<Bilinear>(&ChildMap {
+        child: Domain::Triangle,
+        parent: Domain::Triangle,
+        map: cyclic,
+    });
     let pushed = mat_vec(&m, &c[..4]);
     let p = [0.2, 0.3];
     let on_child = dot(&pushed, &values::<Bilinear>(Domain::Triangle, p));
@@ -559,21 +563,101 @@ fn cyclic_centre_order_would_lose_the_bilinear_term() {
     assert!((on_child - on_parent).abs() > 1e-3);
 }
 
+// ---------------------------------------------------------------- triangles below rectangles
+
+/// The two triangles (p00, p10, p11) and (p00, p11, p01) of a rectangle, each of area ratio
+/// ½; `tilt` lifts the corners by ±tilt along the normal, so the triangles leave the plane.
+fn triangles_of(parent: &RectFrame, tilt: f64) -> [[DVec3; 3]; 2] {
+    let n = parent.normal();
+    let corner = |s: f64, t: f64| parent.to_world([s, t]) + n * (tilt * s * t);
+    let (p00, p10, p11, p01) = (
+        corner(-1.0, -1.0),
+        corner(1.0, -1.0),
+        corner(1.0, 1.0),
+        corner(-1.0, 1.0),
+    );
+    [[p00, p10, p11], [p00, p11, p01]]
+}
+
+/// Pushing a total-degree parent function onto a coplanar triangle reproduces it; with
+/// two triangles tiling the rectangle, pull after push is the identity.
+fn triangles_in_rect<B: Basis>(parent: &RectFrame, c: &[f64], p: [f64; 2]) {
+    let c = coefficients(c, B::N);
+    let scale: f64 = c.iter().map(|x| x.abs()).sum::<f64>();
+    let mut tiling = Vec::new();
+    for corners in triangles_of(parent, 0.0) {
+        let at = ChildMap::triangle_in_rect(parent, corners);
+        let pushed = mat_vec(&matrix::<B>(&at), &c);
+        let world =
+            corners[0] + (corners[1] - corners[0]) * p[0] + (corners[2] - corners[0]) * p[1];
+        let on_child = dot(&pushed, &values::<B>(Domain::Triangle, p));
+        let on_parent = dot(&c, &values::<B>(Domain::Rectangle, parent.to_local(world)));
+        assert!((on_child - on_parent).abs() < 1e-9 * scale, "{}", B::KIND);
+        tiling.push((0.5, at));
+    }
+    pull_after_push_is_identity::<B>(&tiling);
+}
+
+/// On a tilted triangle, push is the L² projection by brute force (12 × 12 collapsed rule).
+fn tilted_triangle_is_projection<B: Basis>(parent: &RectFrame, c: &[f64]) {
+    let c = coefficients(c, B::N);
+    for corners in triangles_of(parent, 0.7) {
+        let mut expected = vec![0.0; B::N];
+        for &(p, w) in &test_rule(Domain::Triangle, 12) {
+            let world =
+                corners[0] + (corners[1] - corners[0]) * p[0] + (corners[2] - corners[0]) * p[1];
+            let f = dot(&c, &values::<B>(Domain::Rectangle, parent.to_local(world)));
+            for (e, phi) in expected.iter_mut().zip(values::<B>(Domain::Triangle, p)) {
+                *e += w * f * phi;
+            }
+        }
+        let got = mat_vec(
+            &matrix::<B>(&ChildMap::triangle_in_rect(parent, corners)),
+            &c,
+        );
+        let scale: f64 = 1.0 + expected.iter().map(|x| x.abs()).sum::<f64>();
+        for (g, e) in got.iter().zip(&expected) {
+            assert!((g - e).abs() < 1e-10 * scale, "{}: {g} vs {e}", B::KIND);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(config(64))]
+
+    #[test]
+    fn triangles_below_a_rectangle(
+        rot in prop::array::uniform3(-3.2..3.2f64),
+        half in prop::array::uniform2(0.1..3.0f64),
+        c in prop::array::uniform10(-1.0..1.0f64),
+        a in 0.0..1.0f64,
+        b in 0.0..1.0f64,
+    ) {
+        let parent = frame(rot, [0.5, -0.5, 2.0], half);
+        let p = if a + b > 1.0 { [1.0 - a, 1.0 - b] } else { [a, b] };
+        triangles_in_rect::<Constant>(&parent, &c, p);
+        triangles_in_rect::<Linear>(&parent, &c, p);
+        triangles_in_rect::<Quadratic>(&parent, &c, p);
+        triangles_in_rect::<Cubic>(&parent, &c, p);
+        each_family!(tilted_triangle_is_projection(&parent, &c));
+    }
+}
+
 // ---------------------------------------------------------------- pull
 
 /// Σ_children w_c P_cᵀ P_c = I when the children tile the parent and the parent's
 /// functions are reproduced on each.
-fn pull_after_push_is_identity<E: Basis>(domain: Domain, maps: &[(f64, Affine2)]) {
+fn pull_after_push_is_identity<E: Basis>(maps: &[(f64, ChildMap)]) {
     let mut sum = vec![vec![0.0; E::N]; E::N];
     for (w, map) in maps {
-        let m = matrix::<E>(domain, map);
+        let m = matrix::<E>(map);
         for (a, row) in sum.iter_mut().enumerate() {
             for (b, x) in row.iter_mut().enumerate() {
                 *x += w * (0..E::N).map(|k| m[k][a] * m[k][b]).sum::<f64>();
             }
         }
     }
-    let what = format!("{} {domain:?} pull after push", E::KIND);
+    let what = format!("{} {:?} pull after push", E::KIND, maps[0].1.child);
     assert_identity(&what, E::N, |a, b| sum[a][b], |_, _| 1e-10);
 }
 
@@ -600,8 +684,7 @@ fn quadrants(parent: &RectFrame, sx: f64, sy: f64) -> Vec<(f64, RectFrame)> {
 /// Through the public f32 API, for a pair: push an R function with E matrices, restrict
 /// each child to R and pull: the parent's R coefficients come back.
 struct PullRoundTrip<'a> {
-    domain: Domain,
-    children: &'a [(f64, Affine2)],
+    children: &'a [(f64, ChildMap)],
     coeffs: &'a [f64],
 }
 
@@ -618,7 +701,7 @@ impl PairVisitor for PullRoundTrip<'_> {
         let matrices: Vec<_> = self
             .children
             .iter()
-            .map(|(w, map)| (*w as f32, PushPull::<E>::from_affine(self.domain, map)))
+            .map(|(w, map)| (*w as f32, PushPull::<E>::compute(map)))
             .collect();
         let pushed: Vec<R::Array<Rgb>> = matrices
             .iter()
@@ -646,17 +729,18 @@ proptest! {
         c in prop::array::uniform10(-1.0..1.0f64),
     ) {
         let parent = frame(rot, [1.0, 2.0, 3.0], half);
-        let rect: Vec<(f64, Affine2)> = quadrants(&parent, sx, sy)
+        let rect: Vec<(f64, ChildMap)> = quadrants(&parent, sx, sy)
             .iter()
-            .map(|(w, child)| (*w, parent.map_from(child)))
+            .map(|(w, child)| (*w, ChildMap::rect(&parent, child)))
             .collect();
-        let tri: Vec<(f64, Affine2)> = TriangleChild::ALL.iter().map(|c| (0.25, c.map())).collect();
-        each_family!(pull_after_push_is_identity(Domain::Rectangle, &rect));
-        each_family!(pull_after_push_is_identity(Domain::Triangle, &tri));
+        let tri: Vec<(f64, ChildMap)> =
+            TriangleChild::ALL.iter().map(|c| (0.25, ChildMap::triangle_child(*c))).collect();
+        each_family!(pull_after_push_is_identity(&rect));
+        each_family!(pull_after_push_is_identity(&tri));
         for pair in BasisPair::ALL {
-            for (domain, children) in [(Domain::Rectangle, &rect), (Domain::Triangle, &tri)] {
-                let err = pair.dispatch(PullRoundTrip { domain, children, coeffs: &c });
-                prop_assert!(err < 2e-5, "{pair} {domain:?}: {err}");
+            for children in [&rect, &tri] {
+                let err = pair.dispatch(PullRoundTrip { children, coeffs: &c });
+                prop_assert!(err < 2e-5, "{pair} {:?}: {err}", children[0].1.child);
             }
         }
     }

@@ -45,6 +45,59 @@ impl Affine2 {
     }
 }
 
+/// Where a child element lies in its parent: the two domains and the affine map from the
+/// child's domain coordinates to the parent's. The parent's basis composed with the map
+/// is a polynomial of the same total degree on the child's domain, so one cubature rule of
+/// order `E::CUBATURE_ORDER` on the child integrates every P entry exactly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChildMap {
+    /// The child's domain (where the cubature runs).
+    pub child: Domain,
+    /// The parent's domain.
+    pub parent: Domain,
+    /// Child coordinates to parent coordinates.
+    pub map: Affine2,
+}
+
+impl ChildMap {
+    /// A cluster child's rectangle in its parent's, by projection ([`RectFrame::map_from`]);
+    /// the child may be tilted and rotated against the parent.
+    pub fn rect(parent: &RectFrame, child: &RectFrame) -> ChildMap {
+        ChildMap {
+            child: Domain::Rectangle,
+            parent: Domain::Rectangle,
+            map: parent.map_from(child),
+        }
+    }
+
+    /// A triangle (corners p0, p1, p2 in 3D, its reference-triangle map
+    /// (u, v) ↦ p0 + u (p1 − p0) + v (p2 − p0)) below a cluster rectangle, by projection: the
+    /// step from a one-triangle cluster element to its sub-face elements.
+    pub fn triangle_in_rect(parent: &RectFrame, corners: [DVec3; 3]) -> ChildMap {
+        let [p0, p1, p2] = corners.map(|p| parent.to_local(p));
+        ChildMap {
+            child: Domain::Triangle,
+            parent: Domain::Rectangle,
+            map: Affine2 {
+                linear: [
+                    [p1[0] - p0[0], p2[0] - p0[0]],
+                    [p1[1] - p0[1], p2[1] - p0[1]],
+                ],
+                offset: p0,
+            },
+        }
+    }
+
+    /// One of the four children of 4-way midpoint subdivision of a sub-face element.
+    pub fn triangle_child(child: TriangleChild) -> ChildMap {
+        ChildMap {
+            child: Domain::Triangle,
+            parent: Domain::Triangle,
+            map: child.map(),
+        }
+    }
+}
+
 /// Something push and pull can combine linearly: a scalar, an RGB triple, a vector or an
 /// RGB vector.
 pub trait Coefficient: ArrayItem {
@@ -122,19 +175,15 @@ pub struct PushPull<E: Basis> {
     rows: E::Array<E::Array<f32>>,
 }
 
-/// The push-pull matrix in f64 for the map `child_to_parent` from a child's domain to its
-/// parent's on `domain`, by the domain's cubature of order `E::CUBATURE_ORDER` per
-/// direction: exact, because a basis function composed with an affine map keeps its total
-/// degree. Both domains' functions are orthonormal in the area-normalised measure, so the
-/// denominator ∫_child Φ'² / A_child is 1.
-pub fn push_matrix_f64<E: Basis>(
-    domain: Domain,
-    child_to_parent: &Affine2,
-) -> E::Array<E::Array<f64>> {
+/// The push-pull matrix in f64 for a child placed by `at`, by the child domain's cubature
+/// of order `E::CUBATURE_ORDER` per direction: exact, because a basis function composed
+/// with an affine map keeps its total degree. Both domains' functions are orthonormal in
+/// the area-normalised measure, so the denominator ∫_child Φ'² / A_child is 1.
+pub fn push_matrix_f64<E: Basis>(at: &ChildMap) -> E::Array<E::Array<f64>> {
     let mut rows = E::Array::<E::Array<f64>>::default();
-    for_each_node(domain, E::CUBATURE_ORDER, |p, w| {
-        let child = E::eval(domain, p);
-        let parent = E::eval(domain, child_to_parent.apply(p));
+    for_each_node(at.child, E::CUBATURE_ORDER, |p, w| {
+        let child = E::eval(at.child, p);
+        let parent = E::eval(at.parent, at.map.apply(p));
         for (row, c) in rows.as_mut().iter_mut().zip(child.as_ref()) {
             let wc = w * c;
             for (m, p) in row.as_mut().iter_mut().zip(parent.as_ref()) {
@@ -151,15 +200,15 @@ pub fn push_matrix_f64<E: Basis>(
 fn triangle_table() -> &'static [[[f64; 10]; 10]; 4] {
     static TABLE: OnceLock<[[[f64; 10]; 10]; 4]> = OnceLock::new();
     TABLE.get_or_init(|| {
-        TriangleChild::ALL.map(|child| push_matrix_f64::<Cubic>(Domain::Triangle, &child.map()))
+        TriangleChild::ALL.map(|child| push_matrix_f64::<Cubic>(&ChildMap::triangle_child(child)))
     })
 }
 
 impl<E: Basis> PushPull<E> {
-    /// The matrix for the map `child_to_parent` on `domain`, by cubature
-    /// ([`push_matrix_f64`], rounded to f32).
-    pub fn from_affine(domain: Domain, child_to_parent: &Affine2) -> PushPull<E> {
-        let exact = push_matrix_f64::<E>(domain, child_to_parent);
+    /// The matrix for a child placed by `at`, by cubature ([`push_matrix_f64`], rounded to
+    /// f32).
+    pub fn compute(at: &ChildMap) -> PushPull<E> {
+        let exact = push_matrix_f64::<E>(at);
         let mut rows = E::Array::<E::Array<f32>>::default();
         for (row, exact) in rows.as_mut().iter_mut().zip(exact.as_ref()) {
             for (m, x) in row.as_mut().iter_mut().zip(exact.as_ref()) {
@@ -173,7 +222,7 @@ impl<E: Basis> PushPull<E> {
     /// and rotated against it: the child's domain is mapped into the parent's by projection
     /// ([`RectFrame::map_from`]). Computed by cubature at child creation (report §3.3.4).
     pub fn rect(parent: &RectFrame, child: &RectFrame) -> PushPull<E> {
-        PushPull::from_affine(Domain::Rectangle, &parent.map_from(child))
+        PushPull::compute(&ChildMap::rect(parent, child))
     }
 
     /// One of the four fixed matrices of 4-way midpoint subdivision of a sub-face element
@@ -273,19 +322,15 @@ where
 /// function, evaluated at the child's cubature nodes. Costs N evaluations of each basis
 /// and 2N coefficient updates per node instead of N² matrix entries: the alternative to
 /// storing P measured in `benches/basis.rs`.
-pub fn push_direct<E: Basis, T: Coefficient>(
-    domain: Domain,
-    child_to_parent: &Affine2,
-    parent: &E::Array<T>,
-) -> E::Array<T> {
+pub fn push_direct<E: Basis, T: Coefficient>(at: &ChildMap, parent: &E::Array<T>) -> E::Array<T> {
     let mut child = E::Array::<T>::default();
-    for_each_node(domain, E::CUBATURE_ORDER, |p, w| {
-        let phi_parent = E::eval(domain, child_to_parent.apply(p));
+    for_each_node(at.child, E::CUBATURE_ORDER, |p, w| {
+        let phi_parent = E::eval(at.parent, at.map.apply(p));
         let mut value = T::default();
         for (phi, c) in phi_parent.as_ref().iter().zip(parent.as_ref()) {
             value.add_scaled(*phi as f32, c);
         }
-        let phi_child = E::eval(domain, p);
+        let phi_child = E::eval(at.child, p);
         for (out, phi) in child.as_mut().iter_mut().zip(phi_child.as_ref()) {
             out.add_scaled((w * phi) as f32, &value);
         }
