@@ -627,11 +627,11 @@ proptest! {
 
     #[test]
     fn triangles_below_a_rectangle(
-        rot in prop::array::uniform3(-3.2..3.2f64),
-        half in prop::array::uniform2(0.1..3.0f64),
         c in prop::array::uniform10(-1.0..1.0f64),
         a in 0.0..1.0f64,
         b in 0.0..1.0f64,
+        rot in prop::array::uniform3(-3.2..3.2f64),
+        half in prop::array::uniform2(0.1..3.0f64),
     ) {
         let parent = frame(rot, [0.5, -0.5, 2.0], half);
         let p = if a + b > 1.0 { [1.0 - a, 1.0 - b] } else { [a, b] };
