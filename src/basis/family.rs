@@ -3,7 +3,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use super::{rect, triangle};
+use super::{Coefficient, rect, triangle};
 
 /// The two element domains a basis is defined on (DESIGN §3 "Element frames").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -187,7 +187,19 @@ pub trait Basis: Copy + Default + Send + Sync + fmt::Debug + 'static {
         }
     }
 
-    /// The value Σ_α c_α Φ_α(p) of the function with coefficients `c` at `p` of `domain`.
+    /// The value Σ_α c_α Φ_α(p) of stored coefficients (RGB radiosity, vector
+    /// irradiance, …) at `p` of `domain`: what display evaluates at each vertex or pixel.
+    fn evaluate<T: Coefficient>(domain: Domain, c: &Self::Array<T>, p: [f64; 2]) -> T {
+        let phi = Self::eval(domain, p);
+        let mut sum = T::default();
+        for (c, phi) in c.as_ref().iter().zip(phi.as_ref()) {
+            sum.add_scaled(*phi as f32, c);
+        }
+        sum
+    }
+
+    /// The value Σ_α c_α Φ_α(p) of the function with f64 coefficients `c` at `p` of
+    /// `domain`, accumulated in f64.
     fn value(domain: Domain, c: &Self::Array<f64>, p: [f64; 2]) -> f64 {
         let phi = Self::eval(domain, p);
         c.as_ref()
