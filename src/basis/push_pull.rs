@@ -37,8 +37,9 @@ impl Affine2 {
         ]
     }
 
-    /// |det linear|: the child's domain area over its image's, the area ratio of a
-    /// coplanar child.
+    /// |det linear|: the area of the child's image in the parent's coordinates over the
+    /// area of the child's own domain; for a coplanar child on the same kind of domain this
+    /// is A_child / A_parent, the pull weight.
     pub fn area_ratio(&self) -> f64 {
         let [[a, b], [c, d]] = self.linear;
         (a * d - b * c).abs()
@@ -208,14 +209,7 @@ impl<E: Basis> PushPull<E> {
     /// The matrix for a child placed by `at`, by cubature ([`push_matrix_f64`], rounded to
     /// f32).
     pub fn compute(at: &ChildMap) -> PushPull<E> {
-        let exact = push_matrix_f64::<E>(at);
-        let mut rows = E::Array::<E::Array<f32>>::default();
-        for (row, exact) in rows.as_mut().iter_mut().zip(exact.as_ref()) {
-            for (m, x) in row.as_mut().iter_mut().zip(exact.as_ref()) {
-                *m = *x as f32;
-            }
-        }
-        PushPull { rows }
+        PushPull::rounded(push_matrix_f64::<E>(at).as_ref())
     }
 
     /// The matrix between a cluster element's rectangle and a child's, which may be tilted
@@ -229,10 +223,15 @@ impl<E: Basis> PushPull<E> {
     /// (DESIGN §3 "Element frames"): computed once per process, then copied (≤ 400 bytes),
     /// so a sub-face element need not store it.
     pub fn triangle_child(child: TriangleChild) -> PushPull<E> {
-        let table = &triangle_table()[child.index()];
+        // The leading N_e × N_e block of the cubic table (prefix property).
+        PushPull::rounded(&triangle_table()[child.index()])
+    }
+
+    /// The f32 matrix from the leading N × N block of f64 rows.
+    fn rounded<R: AsRef<[f64]>>(exact: &[R]) -> PushPull<E> {
         let mut rows = E::Array::<E::Array<f32>>::default();
-        for (row, exact) in rows.as_mut().iter_mut().zip(table) {
-            for (m, x) in row.as_mut().iter_mut().zip(exact) {
+        for (row, exact) in rows.as_mut().iter_mut().zip(exact) {
+            for (m, x) in row.as_mut().iter_mut().zip(exact.as_ref()) {
                 *m = *x as f32;
             }
         }
