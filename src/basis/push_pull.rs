@@ -260,8 +260,9 @@ impl<E: Basis> PushPull<E> {
     }
 
     /// Push of vector irradiance with the half-space rule: channel c is pushed only when
-    /// `child_normal` · E_0[c] > 0 for the parent's constant coefficient E_0 (or always, with
-    /// [`HalfSpaceRule::Off`]); a refused channel is zero in the child.
+    /// `child_normal` · E_0,c > 0, E_0,c being channel c of the parent's constant
+    /// coefficient (or always, with [`HalfSpaceRule::Off`]); a refused channel is zero in
+    /// the child.
     pub fn push_irradiance(
         &self,
         parent: &E::Array<RgbVector>,
