@@ -488,12 +488,12 @@ fn triangle_children_reproduce<B: Basis>(c: &[f64], p: [f64; 2]) {
             c0[1] + p[0] * (c1[1] - c0[1]) + p[1] * (c2[1] - c0[1]),
         ];
         let on_parent = dot(&c, &values::<B>(Domain::Triangle, q));
-        // The same through the f32 path an element uses: stored coefficients, `evaluate`.
+        // The same through the f32 path an element uses (observed error ≈ 2e-7 × scale).
         let c32: Vec<f32> = c.iter().map(|&x| x as f32).collect();
         let pushed32 = fixed.push(&to_array::<B, f32>(&c32));
         let on_child32 = B::evaluate(Domain::Triangle, &pushed32, p);
         assert!(
-            (f64::from(on_child32) - on_parent).abs() < 1e-4 * scale,
+            (f64::from(on_child32) - on_parent).abs() < 1e-5 * scale,
             "{} {child:?} f32: {on_child32} vs {on_parent}",
             B::KIND
         );
