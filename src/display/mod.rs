@@ -1,13 +1,16 @@
-//! Display (report §3.5; DESIGN §3 "Vertex radiosity"): the per-vertex output table and the
-//! CSV files of DESIGN §4. The vector irradiance map, software rendering and the other
-//! exports (PNG/EXR/HDR images, PLY/glTF meshes) come with the transport and irradiance-map
-//! issues.
+//! Display (report §3.5; DESIGN §3 "Vertex radiosity"): the vector irradiance map, the
+//! per-vertex output table and the CSV files of DESIGN §4. Software rendering and the other
+//! exports (PNG/EXR/HDR images, PLY/glTF meshes) come with the irradiance-map issue.
 
 mod csv;
+mod irradiance_map;
 mod vertex_table;
 
 pub use csv::{
     ExtraColumns, PROBE_CSV_HEADER, Probe, STANDARD_ERROR_COLUMNS, VERTEX_CSV_HEADER,
     default_probes_out, parse_probes, read_probes, write_probe_csv, write_vertex_csv,
+};
+pub use irradiance_map::{
+    ElementShape, IrradianceMap, LeafData, MapElement, barycentric, triangle_children,
 };
 pub use vertex_table::{FaceRef, VertexRow, VertexTable};

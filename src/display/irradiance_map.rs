@@ -1,0 +1,416 @@
+//! The vector irradiance map (report §3.5): the leaf elements of a solution, each a
+//! rectangle frame (cluster elements) or a triangle (sub-face elements) with its irradiance
+//! coefficients E_α (an RGB triple of 3D vectors per basis function), and for every face of
+//! every instance the element that covers it. It is the common output every solver fills and
+//! every display path reads: E(x), b(x) and vertex radiosity at any surface point.
+
+use super::vertex_table::VertexTable;
+use crate::basis::{Basis, BasisPair, Cubic, Domain, RectFrame, RgbVector, TriangleChild};
+use crate::error::{Error, Result};
+use crate::mesh::{Rgb, Scene};
+use crate::transport::{RectangleRule, TriangleRule};
+use glam::{DVec3, Vec3};
+
+/// Marks "no children" and "no coefficients".
+const NONE: u32 = u32::MAX;
+
+/// The domain of an element in world space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ElementShape {
+    /// A cluster element's rectangle (s, t) ∈ [−1, 1]², points mapped by projection.
+    Rectangle(RectFrame),
+    /// A sub-face element: corners p0, p1, p2 and the affine map
+    /// (u, v) ↦ p0 + u (p1 − p0) + v (p2 − p0).
+    Triangle([DVec3; 3]),
+}
+
+impl ElementShape {
+    /// The basis domain.
+    pub fn domain(&self) -> Domain {
+        match self {
+            ElementShape::Rectangle(_) => Domain::Rectangle,
+            ElementShape::Triangle(_) => Domain::Triangle,
+        }
+    }
+
+    /// Domain coordinates of `x` (by projection onto the element's plane).
+    pub fn local(&self, x: DVec3) -> [f64; 2] {
+        match self {
+            ElementShape::Rectangle(f) => f.to_local(x),
+            ElementShape::Triangle(c) => barycentric(c, x),
+        }
+    }
+
+    /// The world point at domain coordinates `p`.
+    pub fn world(&self, p: [f64; 2]) -> DVec3 {
+        match self {
+            ElementShape::Rectangle(f) => f.to_world(p),
+            ElementShape::Triangle([p0, p1, p2]) => *p0 + (*p1 - *p0) * p[0] + (*p2 - *p0) * p[1],
+        }
+    }
+}
+
+/// (u, v) of the projection of `x` onto the triangle's plane, in the affine map
+/// p0 + u (p1 − p0) + v (p2 − p0) (least squares: exact for points in the plane).
+pub fn barycentric(c: &[DVec3; 3], x: DVec3) -> [f64; 2] {
+    let e1 = c[1] - c[0];
+    let e2 = c[2] - c[0];
+    let d = x - c[0];
+    let (a, b, cc) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let det = a * cc - b * b;
+    if det.abs() <= f64::MIN_POSITIVE {
+        return [0.0, 0.0];
+    }
+    let (r1, r2) = (d.dot(e1), d.dot(e2));
+    [(cc * r1 - b * r2) / det, (a * r2 - b * r1) / det]
+}
+
+/// The four children of 4-way midpoint subdivision in the corner order of DESIGN §3
+/// "Element frames" ([`TriangleChild::ALL`]): each child's affine map has a diagonal linear
+/// part in the parent's (u, v).
+pub fn triangle_children(c: &[DVec3; 3]) -> [[DVec3; 3]; 4] {
+    let at = |[u, v]: [f64; 2]| c[0] + (c[1] - c[0]) * u + (c[2] - c[0]) * v;
+    TriangleChild::ALL.map(|child| child.corners().map(at))
+}
+
+/// Which child of the midpoint subdivision contains parent coordinates (u, v), and the
+/// coordinates in that child.
+fn child_containing([u, v]: [f64; 2]) -> (usize, [f64; 2]) {
+    if u >= 0.5 {
+        (TriangleChild::Corner1.index(), [2.0 * u - 1.0, 2.0 * v])
+    } else if v >= 0.5 {
+        (TriangleChild::Corner2.index(), [2.0 * u, 2.0 * v - 1.0])
+    } else if u + v < 0.5 {
+        (TriangleChild::Corner0.index(), [2.0 * u, 2.0 * v])
+    } else {
+        (
+            TriangleChild::Centre.index(),
+            [1.0 - 2.0 * u, 1.0 - 2.0 * v],
+        )
+    }
+}
+
+/// One element of the map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapElement {
+    /// Its domain in world space.
+    pub shape: ElementShape,
+    /// Its surface area (m²): the faces it covers, not its rectangle's area.
+    pub area: f64,
+    /// Σ A_k n_k over the surface it covers (world space): length A_n ≤ area.
+    pub area_normal: DVec3,
+    /// Area-averaged reflectance of the surface it covers.
+    pub reflectance: Rgb,
+    /// Depth in the solution hierarchy (0 = top level).
+    pub depth: u32,
+    /// First of four consecutive children (sub-face subdivision), or none for a leaf.
+    children: u32,
+    /// First of the leaf's coefficients, or none for an internal element.
+    coeffs: u32,
+}
+
+impl MapElement {
+    /// True for a leaf (an element that holds coefficients).
+    pub fn is_leaf(&self) -> bool {
+        self.children == NONE
+    }
+}
+
+/// The vector irradiance map: leaf elements with E coefficients in the irradiance basis of
+/// `pair`, internal sub-face elements to find leaves below a face, and per instance and face
+/// the element covering it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IrradianceMap {
+    pair: BasisPair,
+    n_e: usize,
+    elements: Vec<MapElement>,
+    coefficients: Vec<RgbVector>,
+    face_elements: Vec<Vec<u32>>,
+}
+
+impl IrradianceMap {
+    /// An empty map for `pair`, with room for the faces of every instance of `scene`.
+    pub fn new(pair: BasisPair, scene: &Scene) -> IrradianceMap {
+        IrradianceMap {
+            pair,
+            n_e: pair.irradiance().coefficient_count(),
+            elements: Vec::new(),
+            coefficients: Vec::new(),
+            face_elements: scene
+                .instances
+                .iter()
+                .map(|i| vec![NONE; scene.model_of(i).mesh.triangle_count()])
+                .collect(),
+        }
+    }
+
+    /// The basis pair of the solution.
+    pub fn pair(&self) -> BasisPair {
+        self.pair
+    }
+
+    /// Adds a leaf with its E coefficients (exactly N_e of them); returns its index.
+    pub fn add_leaf(&mut self, element: LeafData, coeffs: &[RgbVector]) -> Result<u32> {
+        if coeffs.len() != self.n_e {
+            return Err(Error::Option(format!(
+                "irradiance map: {} coefficients for a {} element",
+                coeffs.len(),
+                self.pair.irradiance()
+            )));
+        }
+        let idx = self.elements.len() as u32;
+        let first = self.coefficients.len() as u32;
+        self.coefficients.extend_from_slice(coeffs);
+        self.elements.push(element.into_element(NONE, first));
+        Ok(idx)
+    }
+
+    /// Adds an internal triangle element whose four children (in [`TriangleChild::ALL`]
+    /// order) are the consecutive elements from `first_child`; returns its index.
+    pub fn add_split(&mut self, element: LeafData, first_child: u32) -> Result<u32> {
+        let ok = matches!(element.shape, ElementShape::Triangle(_))
+            && (first_child as usize) + 4 <= self.elements.len();
+        if !ok {
+            return Err(Error::Option(
+                "irradiance map: a split element must be a triangle with four existing children"
+                    .into(),
+            ));
+        }
+        let idx = self.elements.len() as u32;
+        self.elements.push(element.into_element(first_child, NONE));
+        Ok(idx)
+    }
+
+    /// Records that `element` covers face `face` of instance `instance`.
+    pub fn set_face_element(&mut self, instance: u32, face: u32, element: u32) -> Result<()> {
+        let slot = self
+            .face_elements
+            .get_mut(instance as usize)
+            .and_then(|f| f.get_mut(face as usize))
+            .ok_or_else(|| {
+                Error::Option(format!(
+                    "irradiance map: no face {face} of instance {instance}"
+                ))
+            })?;
+        if element as usize >= self.elements.len() {
+            return Err(Error::Option(format!(
+                "irradiance map: no element {element}"
+            )));
+        }
+        *slot = element;
+        Ok(())
+    }
+
+    /// Fails unless every face has an element.
+    pub fn check_complete(&self) -> Result<()> {
+        for (i, faces) in self.face_elements.iter().enumerate() {
+            if let Some(f) = faces.iter().position(|&e| e == NONE) {
+                return Err(Error::Option(format!(
+                    "irradiance map: face {f} of instance {i} has no element"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// All elements, leaves and internal sub-face elements.
+    pub fn elements(&self) -> &[MapElement] {
+        &self.elements
+    }
+
+    /// Number of leaf elements.
+    pub fn leaf_count(&self) -> usize {
+        self.elements.iter().filter(|e| e.is_leaf()).count()
+    }
+
+    /// The E coefficients of a leaf (empty for an internal element).
+    pub fn coefficients(&self, element: u32) -> &[RgbVector] {
+        match self.elements.get(element as usize) {
+            Some(e) if e.is_leaf() => {
+                let s = e.coeffs as usize;
+                &self.coefficients[s..s + self.n_e]
+            }
+            _ => &[],
+        }
+    }
+
+    /// The element covering a face (its top: a cluster leaf, or the root of the face's
+    /// sub-face tree).
+    pub fn face_element(&self, instance: u32, face: u32) -> Option<u32> {
+        let e = *self
+            .face_elements
+            .get(instance as usize)?
+            .get(face as usize)?;
+        (e != NONE).then_some(e)
+    }
+
+    /// The leaf covering the point `x` of face `face` of `instance`, and the point's domain
+    /// coordinates in it.
+    pub fn leaf_at(&self, instance: u32, face: u32, x: DVec3) -> Option<(u32, [f64; 2])> {
+        let mut e = self.face_element(instance, face)?;
+        let mut p = self.elements[e as usize].shape.local(x);
+        // Each level halves the triangle: 64 levels are beyond any f64 resolution.
+        for _ in 0..64 {
+            let el = &self.elements[e as usize];
+            if el.is_leaf() {
+                return Some((e, p));
+            }
+            let (k, q) = child_containing(p);
+            e = el.children + k as u32;
+            p = q;
+        }
+        Some((e, p))
+    }
+
+    /// The vector irradiance E(x) at the point `x` of face `face` of `instance` (per
+    /// channel a 3D vector, W/m²): Σ_α E_α Φ_α(p) in the leaf covering x.
+    pub fn irradiance_vector(&self, instance: u32, face: u32, x: DVec3) -> RgbVector {
+        match self.leaf_at(instance, face, x) {
+            Some((leaf, p)) => self.evaluate(leaf, p),
+            None => RgbVector::default(),
+        }
+    }
+
+    /// E at domain coordinates `p` of a leaf. The families are prefixes of the cubic one
+    /// (DESIGN §3 "Bases"), so the first N_e cubic functions are the irradiance basis.
+    pub fn evaluate(&self, leaf: u32, p: [f64; 2]) -> RgbVector {
+        let el = &self.elements[leaf as usize];
+        let phi = Cubic::eval(el.shape.domain(), p);
+        let mut e = [Vec3::ZERO; 3];
+        for (c, phi) in self.coefficients(leaf).iter().zip(phi.as_ref()) {
+            for (ec, cc) in e.iter_mut().zip(&c.0) {
+                *ec += *cc * (*phi as f32);
+            }
+        }
+        RgbVector(e)
+    }
+
+    /// Irradiance max(0, n·E(x)) per channel for a unit normal `n` (W/m²).
+    pub fn irradiance(&self, instance: u32, face: u32, x: DVec3, n: Vec3) -> Rgb {
+        let e = self.irradiance_vector(instance, face, x);
+        Rgb(e.0.map(|v| n.dot(v).max(0.0)))
+    }
+
+    /// The vertex irradiance of DESIGN §3 "Vertex radiosity" for every row of `table`:
+    /// irr(v) = Σ_f A_f max(0, n_f·E_f(v)) / Σ_f A_f over the adjacent faces, each E_f
+    /// evaluated at v from f's own leaf, so creases keep their per-face normals. Zero for
+    /// unused vertices.
+    pub fn vertex_irradiance(&self, table: &VertexTable) -> Vec<Rgb> {
+        table
+            .rows()
+            .iter()
+            .map(|row| {
+                let faces = table.faces_of(row);
+                let mut sum = [0.0f64; 3];
+                let mut w = 0.0f64;
+                for f in faces {
+                    let irr =
+                        self.irradiance(f.instance, f.face, row.position.as_dvec3(), f.normal);
+                    for (s, c) in sum.iter_mut().zip(irr.0) {
+                        *s += f64::from(f.area) * f64::from(c);
+                    }
+                    w += f64::from(f.area);
+                }
+                if w > 0.0 {
+                    Rgb(sum.map(|s| (s / w) as f32))
+                } else {
+                    Rgb::ZERO
+                }
+            })
+            .collect()
+    }
+
+    /// Absorbed power Σ over leaves of ∫ (1 − ρ) max(0, n·E) dA per channel (W), by the
+    /// leaf's cubature with the unnormalised cluster normal Σ A n / A (DESIGN §6 energy
+    /// balance).
+    pub fn absorbed_power(&self) -> [f64; 3] {
+        let mut p = [0.0f64; 3];
+        let rect = RectangleRule::new(Cubic::CUBATURE_ORDER);
+        let tri = TriangleRule::for_degree(2 * Cubic::DEGREE as usize);
+        for (i, el) in self.elements.iter().enumerate() {
+            if !el.is_leaf() {
+                continue;
+            }
+            let nodes = match el.shape {
+                ElementShape::Rectangle(_) => rect.nodes(),
+                ElementShape::Triangle(_) => tri.nodes(),
+            };
+            for n in nodes {
+                let e = self.evaluate(i as u32, [n.a, n.b]);
+                for (c, pc) in p.iter_mut().enumerate() {
+                    let irr = el.area_normal.dot(e.0[c].as_dvec3()).max(0.0);
+                    *pc += n.w * (1.0 - f64::from(el.reflectance.0[c])) * irr;
+                }
+            }
+        }
+        p
+    }
+}
+
+/// What a solver knows of an element when it adds it to the map.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LeafData {
+    /// Its domain in world space.
+    pub shape: ElementShape,
+    /// Surface area covered (m²).
+    pub area: f64,
+    /// Σ A_k n_k (world).
+    pub area_normal: DVec3,
+    /// Area-averaged reflectance.
+    pub reflectance: Rgb,
+    /// Depth in the solution hierarchy.
+    pub depth: u32,
+}
+
+impl LeafData {
+    fn into_element(self, children: u32, coeffs: u32) -> MapElement {
+        MapElement {
+            shape: self.shape,
+            area: self.area,
+            area_normal: self.area_normal,
+            reflectance: self.reflectance,
+            depth: self.depth,
+            children,
+            coeffs,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::basis::{Bilinear, Linear, Quadratic};
+
+    #[test]
+    fn every_family_is_the_prefix_of_the_cubic_one() {
+        for p in [[0.3, -0.7], [0.9, 0.05], [0.1, 0.2]] {
+            for d in [Domain::Rectangle, Domain::Triangle] {
+                let c = Cubic::eval(d, p);
+                let c = c.as_ref();
+                assert_eq!(Linear::eval(d, p).as_ref(), &c[..3]);
+                assert_eq!(Bilinear::eval(d, p).as_ref(), &c[..4]);
+                assert_eq!(Quadratic::eval(d, p).as_ref(), &c[..6]);
+            }
+        }
+    }
+
+    #[test]
+    fn child_lookup_inverts_the_child_maps() {
+        let parent = [
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(0.5, 1.5, 0.0),
+        ];
+        let children = triangle_children(&parent);
+        for (u, v) in [(0.1, 0.1), (0.7, 0.1), (0.1, 0.8), (0.3, 0.3), (0.45, 0.45)] {
+            let x = parent[0] + (parent[1] - parent[0]) * u + (parent[2] - parent[0]) * v;
+            let (k, q) = child_containing([u, v]);
+            let c = &children[k];
+            let y = c[0] + (c[1] - c[0]) * q[0] + (c[2] - c[0]) * q[1];
+            assert!((x - y).length() < 1e-12, "({u}, {v}) child {k}");
+            assert!(q[0] >= -1e-12 && q[1] >= -1e-12 && q[0] + q[1] <= 1.0 + 1e-12);
+            let b = barycentric(c, x);
+            assert!((b[0] - q[0]).abs() < 1e-12 && (b[1] - q[1]).abs() < 1e-12);
+        }
+    }
+}
