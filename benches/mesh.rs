@@ -2,9 +2,9 @@
 //!
 //! `cargo bench --bench mesh` (scans under `../shared/data` are skipped when absent).
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use hofcr::error::Source;
-use hofcr::mesh::{load_scene, read_obj, read_ply, sculpture_surface, write_obj, Mesh};
+use hofcr::mesh::{Mesh, load_scene, read_obj, read_ply, sculpture_surface, write_obj};
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -46,7 +46,9 @@ fn scans(c: &mut Criterion) {
     write_obj(&obj, &mesh).unwrap();
     let mut g = c.benchmark_group("obj_read");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
-    g.bench_function("sculpture_100k", |b| b.iter(|| read_obj(black_box(&obj)).unwrap()));
+    g.bench_function("sculpture_100k", |b| {
+        b.iter(|| read_obj(black_box(&obj)).unwrap())
+    });
     g.finish();
 }
 

@@ -1,4 +1,10 @@
-//! Independent references (DESIGN §6): closed-form form factors and a brute-force Monte
-//! Carlo irradiance estimator with exact visibility.
-//!
-//! Not built yet: the issues on transport and on the Monte Carlo yardstick fill this module.
+//! Independent references (DESIGN §6): closed-form form factors ([`form_factors`]) and a
+//! brute-force Monte Carlo irradiance estimator with exact visibility ([`monte_carlo`]),
+//! with the surface error measure that compares any solution against it ([`error`]).
+
+pub mod form_factors;
+
+pub use form_factors::{
+    disk_to_coaxial_disk, lambert_polygon, parallel_rectangles, perpendicular_rectangles,
+    point_to_coaxial_disk, point_to_parallel_rectangle, point_to_rectangle_corner,
+};

@@ -1,5 +1,55 @@
-//! Visibility (report §3.3.1; DESIGN §3 "Visibility"): the `Visibility` trait with a
-//! multiresolution implementation through the face cluster hierarchy and an exact
-//! ray–triangle implementation over a BVH.
+//! Visibility (report §3.3.1; DESIGN §3 "Visibility"): the [`Visibility`] trait, answered
+//! exactly by [`ExactVisibility`] (ray–triangle tests over a binned-SAH BVH of every placed
+//! triangle) and, through the same trait, by the multiresolution estimate through the face
+//! cluster hierarchy (the issue on multiresolution visibility adds it).
 //!
-//! Not built yet: the issues on transport and on multiresolution visibility fill this module.
+//! A query is the transmittance τ(x, y) ∈ [0, 1] of the *open* segment x → y (1 = nothing in
+//! between, 0 = blocked), with the triangles of an [`Exclusion`] ignored: the receiver's and
+//! the emitter's own clusters, so that a transfer between two clusters is never blocked by
+//! the clusters themselves. Every query adds to a [`RayCounters`] (rays, node tests, triangle
+//! tests) that the solvers merge into their statistics.
+//!
+//! Robustness: all tests are in f32 world space with *relative* tolerances (a segment is
+//! open by [`SEGMENT_EPSILON`] of its length at both ends; boxes are tested with NaN-safe
+//! slabs), so the same scene scaled from 1 mm to 10 km gives the same answers.
+
+mod bvh;
+mod counters;
+mod exact;
+mod exclusion;
+
+pub use counters::RayCounters;
+pub use exact::{ExactVisibility, Hit, NearestPoint, SEGMENT_EPSILON, WorldTriangle};
+pub use exclusion::{Exclusion, ExclusionItem};
+
+use glam::Vec3;
+
+/// A visibility oracle: the transmittance of open segments between surface points.
+///
+/// Implementations must be deterministic (the same answer for the same query, whatever the
+/// thread) and `Sync`, since solvers query them from many threads at once.
+pub trait Visibility: Sync {
+    /// The transmittance τ ∈ [0, 1] of the open segment x → y: the product of the
+    /// transmittances of everything it crosses, ignoring the triangles `exclude` names.
+    /// 1 means unoccluded. Adds the work done to `counters` (one ray, plus node and
+    /// triangle tests).
+    fn transmittance(
+        &self,
+        x: Vec3,
+        y: Vec3,
+        exclude: &Exclusion,
+        counters: &mut RayCounters,
+    ) -> f32;
+
+    /// True when the open segment x → y is fully blocked (τ = 0). The default calls
+    /// [`Visibility::transmittance`].
+    fn is_blocked(
+        &self,
+        x: Vec3,
+        y: Vec3,
+        exclude: &Exclusion,
+        counters: &mut RayCounters,
+    ) -> bool {
+        self.transmittance(x, y, exclude, counters) <= 0.0
+    }
+}
