@@ -68,14 +68,6 @@ fn unbuilt_machinery_exits_2_with_not_implemented() {
             stats.to_str().unwrap(),
         ],
         vec![
-            "reference",
-            "builtin:plates",
-            "--samples",
-            "4",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        vec![
             "render",
             "m.irrmap",
             "--scene",

@@ -4,6 +4,8 @@
 mod cluster_cmd;
 #[path = "hofcr/info.rs"]
 mod info;
+#[path = "hofcr/reference_cmd.rs"]
+mod reference_cmd;
 
 use clap::{Args, Parser, Subcommand};
 use hofcr::solver::{
@@ -322,12 +324,7 @@ fn run(cli: Cli) -> hofcr::Result<Outcome> {
         Command::Reference(args) => {
             check_out_extensions(std::slice::from_ref(&args.out), &["csv"])?;
             set_threads(args.threads)?;
-            let _scene = load_scene_reporting(&args.scene)?;
-            Ok(Outcome::NotImplemented(
-                "the Monte Carlo reference estimator (issue on multiresolution visibility and the \
-                 Monte Carlo yardstick)"
-                    .into(),
-            ))
+            reference_cmd::run(&args)
         }
         Command::Render(args) => {
             check_out_extensions(std::slice::from_ref(&args.out), &["png", "exr", "hdr"])?;

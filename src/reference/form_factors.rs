@@ -12,7 +12,7 @@ use std::f64::consts::PI;
 /// The expression is odd in a and in b, which [`point_to_parallel_rectangle`] uses to
 /// combine four corners for any foot point. Returns 0 for h ≤ 0 or non-finite input.
 pub fn point_to_rectangle_corner(a: f64, b: f64, h: f64) -> f64 {
-    if !(h > 0.0) || !a.is_finite() || !b.is_finite() || !h.is_finite() {
+    if !(h > 0.0 && a.is_finite() && b.is_finite() && h.is_finite()) {
         return 0.0;
     }
     let (x, y) = (a / h, b / h);
@@ -45,7 +45,7 @@ pub fn point_to_parallel_rectangle(px: f64, py: f64, x: [f64; 2], y: [f64; 2], h
 /// Unit squares 1 apart: 0.199825; 2 × 1 rectangles 1 apart: 0.285875. Returns 0 for
 /// non-positive or non-finite sizes.
 pub fn parallel_rectangles(a: f64, b: f64, c: f64) -> f64 {
-    if !(a > 0.0 && b > 0.0 && c > 0.0) || !(a * b * c).is_finite() {
+    if !(a > 0.0 && b > 0.0 && c > 0.0 && (a * b * c).is_finite()) {
         return 0.0;
     }
     let (x, y) = (a / c, b / c);
@@ -71,7 +71,7 @@ pub fn parallel_rectangles(a: f64, b: f64, c: f64) -> f64 {
 /// 0.232853 (the reverse, by reciprocity, 0.116426). Returns 0 for non-positive or
 /// non-finite sizes.
 pub fn perpendicular_rectangles(w: f64, h: f64, l: f64) -> f64 {
-    if !(w > 0.0 && h > 0.0 && l > 0.0) || !(w * h * l).is_finite() {
+    if !(w > 0.0 && h > 0.0 && l > 0.0 && (w * h * l).is_finite()) {
         return 0.0;
     }
     let (ww, hh) = (w / l, h / l);
@@ -89,7 +89,7 @@ pub fn perpendicular_rectangles(w: f64, h: f64, l: f64) -> f64 {
 /// Differential area to a coaxial parallel disk of radius r at height h, facing it:
 /// F = r² / (h² + r²) (0.5 for r = h). Returns 0 for h < 0 or non-finite input.
 pub fn point_to_coaxial_disk(r: f64, h: f64) -> f64 {
-    if !(h >= 0.0) || !r.is_finite() || !h.is_finite() || r == 0.0 {
+    if !(h >= 0.0 && r.is_finite() && h.is_finite()) || r == 0.0 {
         return 0.0;
     }
     r * r / (h * h + r * r)
@@ -102,7 +102,7 @@ pub fn point_to_coaxial_disk(r: f64, h: f64) -> f64 {
 ///
 /// r₁ = 0.1, r₂ = 0.2, h = 0.5: 0.133931. Returns 0 for non-positive or non-finite input.
 pub fn disk_to_coaxial_disk(r1: f64, r2: f64, h: f64) -> f64 {
-    if !(r1 > 0.0 && r2 > 0.0 && h > 0.0) || !(r1 * r2 * h).is_finite() {
+    if !(r1 > 0.0 && r2 > 0.0 && h > 0.0 && (r1 * r2 * h).is_finite()) {
         return 0.0;
     }
     let (a, b) = (r1 / h, r2 / h);
@@ -135,7 +135,7 @@ pub fn lambert_polygon(x: DVec3, n: DVec3, polygon: &[DVec3]) -> f64 {
         let b = clipped[(i + 1) % k] - x;
         let c = a.cross(b);
         let len = c.length();
-        if !(len > 0.0) || !len.is_finite() {
+        if !(len > 0.0 && len.is_finite()) {
             continue;
         }
         let gamma = len.atan2(a.dot(b));

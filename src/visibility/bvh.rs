@@ -186,7 +186,7 @@ fn find_split(prims: &[PrimRef], bounds: &Bounds, cbounds: &Bounds) -> Option<(u
     let axis = longest_axis(cbounds);
     let lo = cbounds.min[axis];
     let extent = cbounds.max[axis] - lo;
-    if !(extent > 0.0) {
+    if extent.is_nan() || extent <= 0.0 {
         return None;
     }
     let scale = BINS as f32 / extent;

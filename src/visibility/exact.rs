@@ -83,23 +83,24 @@ pub struct ExactVisibility {
     depth: usize,
 }
 
-/// A LIFO stack of node indices held inline, spilling to the heap only for deep trees.
+/// A LIFO stack of (node index, entry distance) held inline, spilling to the heap only for deep trees.
 struct Stack {
-    inline: [u32; 64],
+    inline: [(u32, f32); 64],
     len: usize,
-    spill: Vec<u32>,
+    spill: Vec<(u32, f32)>,
 }
 
 impl Stack {
     fn new() -> Stack {
         Stack {
-            inline: [0; 64],
+            inline: [(0, 0.0); 64],
             len: 0,
             spill: Vec::new(),
         }
     }
     #[inline]
-    fn push(&mut self, x: u32) {
+    fn push(&mut self, node: u32, t: f32) {
+        let x = (node, t);
         if self.len < self.inline.len() {
             self.inline[self.len] = x;
             self.len += 1;
@@ -108,7 +109,7 @@ impl Stack {
         }
     }
     #[inline]
-    fn pop(&mut self) -> Option<u32> {
+    fn pop(&mut self) -> Option<(u32, f32)> {
         if let Some(x) = self.spill.pop() {
             Some(x)
         } else if self.len > 0 {
@@ -133,7 +134,7 @@ fn intersect(tri: &[Vec3; 3], o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Optio
     let inv = 1.0 / det;
     let s = o - v0;
     let u = s.dot(p) * inv;
-    if !(u >= -BARY_SLACK && u <= 1.0 + BARY_SLACK) {
+    if !(-BARY_SLACK..=1.0 + BARY_SLACK).contains(&u) {
         return None;
     }
     let q = s.cross(e1);
@@ -369,7 +370,7 @@ impl ExactVisibility {
     ) -> Option<Hit> {
         counters.rays += 1;
         let len = dir.length();
-        if self.nodes.is_empty() || !(len > 0.0) || !len.is_finite() || !origin.is_finite() {
+        if self.nodes.is_empty() || !(len > 0.0 && len.is_finite()) || !origin.is_finite() {
             return None;
         }
         let t_min = self.origin_guard(origin) / len;
@@ -378,11 +379,13 @@ impl ExactVisibility {
         let mut t_far = t_max;
         let mut stack = Stack::new();
         counters.node_tests += 1;
-        if ray_box(&self.nodes[0], origin, inv, t_min, t_far).is_none() {
-            return None;
-        }
-        stack.push(0);
-        while let Some(ni) = stack.pop() {
+        let t_root = ray_box(&self.nodes[0], origin, inv, t_min, t_far)?;
+        stack.push(0, t_root);
+        while let Some((ni, t_enter)) = stack.pop() {
+            // A box entered beyond the closest hit so far cannot hold a closer one.
+            if t_enter > t_far {
+                continue;
+            }
             let node = &self.nodes[ni as usize];
             if node.count > 0 {
                 let start = node.index as usize;
@@ -400,23 +403,23 @@ impl ExactVisibility {
                 }
                 continue;
             }
-            let (l, r) = (ni as usize + 1, node.index as usize);
+            let (l, r) = (ni + 1, node.index);
             counters.node_tests += 2;
-            let tl = ray_box(&self.nodes[l], origin, inv, t_min, t_far);
-            let tr = ray_box(&self.nodes[r], origin, inv, t_min, t_far);
+            let tl = ray_box(&self.nodes[l as usize], origin, inv, t_min, t_far);
+            let tr = ray_box(&self.nodes[r as usize], origin, inv, t_min, t_far);
             match (tl, tr) {
                 (Some(a), Some(b)) => {
                     // Visit the nearer child first: push it last.
                     if a <= b {
-                        stack.push(r as u32);
-                        stack.push(l as u32);
+                        stack.push(r, b);
+                        stack.push(l, a);
                     } else {
-                        stack.push(l as u32);
-                        stack.push(r as u32);
+                        stack.push(l, a);
+                        stack.push(r, b);
                     }
                 }
-                (Some(_), None) => stack.push(l as u32),
-                (None, Some(_)) => stack.push(r as u32),
+                (Some(a), None) => stack.push(l, a),
+                (None, Some(b)) => stack.push(r, b),
                 (None, None) => {}
             }
         }
@@ -449,7 +452,7 @@ impl ExactVisibility {
         counters.rays += 1;
         let d = y - x;
         let len = d.length();
-        if self.nodes.is_empty() || !(len > 0.0) || !len.is_finite() {
+        if self.nodes.is_empty() || !(len > 0.0 && len.is_finite()) {
             return false;
         }
         let t_min = SEGMENT_EPSILON.max(self.origin_guard(x) / len);
@@ -459,8 +462,8 @@ impl ExactVisibility {
         }
         let inv = d.recip();
         let mut stack = Stack::new();
-        stack.push(0);
-        while let Some(ni) = stack.pop() {
+        stack.push(0, 0.0);
+        while let Some((ni, _)) = stack.pop() {
             let node = &self.nodes[ni as usize];
             counters.node_tests += 1;
             if ray_box(node, x, inv, t_min, t_max).is_none() {
@@ -479,8 +482,8 @@ impl ExactVisibility {
                     }
                 }
             } else {
-                stack.push(node.index);
-                stack.push(ni + 1);
+                stack.push(node.index, 0.0);
+                stack.push(ni + 1, 0.0);
             }
         }
         false
@@ -536,8 +539,8 @@ impl ExactVisibility {
     ) {
         counters.rays += 1;
         let mut stack = Stack::new();
-        stack.push(0);
-        while let Some(ni) = stack.pop() {
+        stack.push(0, 0.0);
+        while let Some((ni, _)) = stack.pop() {
             let node = &self.nodes[ni as usize];
             counters.node_tests += 1;
             let r = radius.get();
@@ -557,11 +560,11 @@ impl ExactVisibility {
                 let dl = point_box_distance2(&self.nodes[l as usize], p);
                 let dr = point_box_distance2(&self.nodes[r as usize], p);
                 if dl <= dr {
-                    stack.push(r);
-                    stack.push(l);
+                    stack.push(r, dr);
+                    stack.push(l, dl);
                 } else {
-                    stack.push(l);
-                    stack.push(r);
+                    stack.push(l, dl);
+                    stack.push(r, dr);
                 }
             }
         }

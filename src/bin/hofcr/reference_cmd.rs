@@ -1,0 +1,95 @@
+//! `hofcr reference`: the Monte Carlo yardstick (DESIGN §4, §6).
+
+use crate::{Outcome, ReferenceArgs, load_scene_reporting};
+use hofcr::reference::csv::{default_probes_out, read_probes, write_probe_csv, write_vertex_csv};
+use hofcr::reference::{McOptions, MonteCarlo, VertexTable};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::time::Instant;
+
+/// A progress bar on stderr, hidden when stderr is not a terminal.
+fn progress(len: u64, what: &str) -> ProgressBar {
+    let target = if std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let bar = ProgressBar::with_draw_target(Some(len), target);
+    if let Ok(style) = ProgressStyle::with_template(&format!(
+        "{what} [{{elapsed_precise}}] {{bar:40}} {{pos}}/{{len}} (eta {{eta}})"
+    )) {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// Runs `hofcr reference` (the scene is loaded and the thread pool set by the caller's
+/// checks; `--out` is known to be a .csv).
+pub fn run(args: &ReferenceArgs) -> hofcr::Result<Outcome> {
+    let start = Instant::now();
+    // Read the probes first, so a bad probe file fails before the long run.
+    let probes = match &args.probes {
+        Some(p) => Some(read_probes(p)?),
+        None => None,
+    };
+    let scene = load_scene_reporting(&args.scene)?;
+    let opts = McOptions {
+        samples: args.samples,
+        ..McOptions::default()
+    };
+    let mc = MonteCarlo::new(&scene)?;
+    let table = VertexTable::new(&scene);
+    let prep = start.elapsed().as_secs_f64();
+    eprintln!(
+        "reference: {} triangles, {} vertex rows, BVH {} nodes, prepared in {prep:.3} s",
+        scene.triangle_count(),
+        table.rows.len(),
+        mc.visibility().node_count()
+    );
+
+    let t = Instant::now();
+    let bar = progress(table.rows.len() as u64, "vertices");
+    let (est, mut rays) = mc.vertices(&table, &opts, &|k| bar.inc(k))?;
+    bar.finish_and_clear();
+    let vertex_seconds = t.elapsed().as_secs_f64();
+    let vertex_samples =
+        table.rows.iter().filter(|r| !r.faces.is_empty()).count() as u64 * opts.samples;
+    write_vertex_csv(&args.out, &table, &est)?;
+    println!(
+        "vertices: {} rows x {} samples in {vertex_seconds:.3} s ({:.0} samples/s)",
+        table.rows.len(),
+        opts.samples,
+        vertex_samples as f64 / vertex_seconds.max(1e-9)
+    );
+
+    if let (Some(probes), Some(path)) = (probes, &args.probes) {
+        let out = args
+            .probes_out
+            .clone()
+            .unwrap_or_else(|| default_probes_out(path));
+        let t = Instant::now();
+        let bar = progress(probes.len() as u64, "probes");
+        let (pest, prays) = mc.probes(&probes, &opts, &|k| bar.inc(k))?;
+        bar.finish_and_clear();
+        let s = t.elapsed().as_secs_f64();
+        write_probe_csv(&out, &probes, &pest)?;
+        rays.merge(&prays);
+        println!(
+            "probes: {} x {} samples in {s:.3} s ({:.0} samples/s) -> {}",
+            probes.len(),
+            opts.samples,
+            (probes.len() as u64 * opts.samples) as f64 / s.max(1e-9),
+            out.display()
+        );
+    }
+    let total = start.elapsed().as_secs_f64();
+    println!(
+        "rays: {} ({:.0} rays/s), node tests {}, triangle tests {}; total {total:.3} s -> {}",
+        rays.rays,
+        rays.rays as f64 / (total - prep).max(1e-9),
+        rays.node_tests,
+        rays.triangle_tests,
+        args.out.display()
+    );
+    Ok(Outcome::Done)
+}

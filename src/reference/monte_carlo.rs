@@ -1,0 +1,556 @@
+//! The Monte Carlo yardstick (DESIGN §6): irradiance at vertices and probe points of any
+//! scene, by path tracing with exact visibility ([`ExactVisibility`]).
+//!
+//! At a surface point x with face normal n_f the irradiance about a receiver normal n_r is
+//! E = ∫ L(ω) max(0, n_r·ω) dω over the directions in front of the surface (n_f·ω > 0; the
+//! surface itself blocks the rest). Each sample combines, by the power heuristic of multiple
+//! importance sampling,
+//! * light sampling: an emitter triangle chosen with probability ∝ its power A·Σe, a point
+//!   uniform on it; pdf in solid angle p_l = P_tri d² / (A cos θ_y);
+//! * cosine sampling about n_r: p_c = cos θ_r / π;
+//!
+//! with radiance L = e/π from the *front* (counter-clockwise) face of an emitter only; a
+//! ray that meets a back face sees black (a one-sided receiver reflects nothing there, as
+//! in b = e + ρ max(0, n·E)). The path continues diffusely from each front-face hit with
+//! throughput × ρ (material reflectance, or the per-vertex reflectance interpolated by the
+//! hit's barycentrics), with Russian roulette from the third vertex on (survival
+//! q = min(0.95, max ρ), throughput / q).
+//!
+//! Every point has its own seed (SplitMix64 of the run seed and the point's index), so the
+//! result is the same for any thread count; points are estimated in parallel by rayon. The
+//! standard error of each point and channel is √(s²/N) from the N per-sample estimates.
+//!
+//! Vertex irradiance follows DESIGN §3 "Vertex radiosity": irr(v) = Σ_f A_f E_f(v) / Σ_f A_f
+//! over the faces f adjacent to v, E_f(v) the irradiance about f's own normal. Each sample
+//! picks a face with probability A_f / Σ A_f and estimates E_f at v moved a relative
+//! 10⁻³ of the way towards f's centroid (inside f, so the ray leaves f's interior).
+
+use super::vertices::{VertexRow, VertexTable};
+use crate::error::{Error, Result};
+use crate::mesh::Scene;
+use crate::visibility::{ExactVisibility, Exclusion, ExclusionItem, RayCounters};
+use glam::Vec3;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// Options of the Monte Carlo estimator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct McOptions {
+    /// Samples (paths) per point, ≥ 1.
+    pub samples: u64,
+    /// The run seed; each point derives its own from it.
+    pub seed: u64,
+    /// A hard cap on path length (vertices after the first), far beyond where Russian
+    /// roulette stops paths; only reached for reflectances very close to 1.
+    pub max_bounces: u32,
+}
+
+impl Default for McOptions {
+    fn default() -> Self {
+        McOptions {
+            samples: 256,
+            seed: 0x0005_EED0_F4EF,
+            max_bounces: 256,
+        }
+    }
+}
+
+/// The estimate at one point: mean irradiance and its standard error per channel (W/m²).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PointEstimate {
+    /// Mean irradiance per RGB channel.
+    pub irradiance: [f64; 3],
+    /// Standard error of the mean per channel, √(s²/N).
+    pub std_error: [f64; 3],
+}
+
+/// A probe: a point near the surface and the normal the irradiance is measured about.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Probe {
+    /// The point (moved to the nearest surface point before estimating).
+    pub position: Vec3,
+    /// The receiver normal (normalised before use; the surface's when zero).
+    pub normal: Vec3,
+}
+
+/// A SplitMix64 generator (Steele, Lea, Flood 2014): 64-bit state, passes BigCrush; small
+/// and fast enough for one stream per point.
+#[derive(Clone, Debug)]
+pub struct SplitMix64(u64);
+
+impl SplitMix64 {
+    /// A generator for point `index` of stream `stream` under `seed`.
+    pub fn for_point(seed: u64, stream: u64, index: u64) -> SplitMix64 {
+        let mut s = SplitMix64(seed ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03));
+        let a = s.next_u64();
+        SplitMix64(a ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1) with 53 bits.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// An orthonormal basis (t, b) with t × b = n for a unit n (Duff et al. 2017, branchless).
+fn tangent_frame(n: Vec3) -> (Vec3, Vec3) {
+    let sign = 1.0f32.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (
+        Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        Vec3::new(b, sign + n.y * n.y * a, -n.y),
+    )
+}
+
+/// A cosine-distributed direction about unit n (Malley's method).
+fn cosine_direction(n: Vec3, rng: &mut SplitMix64) -> Vec3 {
+    let u1 = rng.next_f64();
+    let u2 = rng.next_f64();
+    let r = u1.sqrt();
+    let phi = 2.0 * PI * u2;
+    let (x, y) = (r * phi.cos(), r * phi.sin());
+    let z = (1.0 - u1).max(0.0).sqrt();
+    let (t, b) = tangent_frame(n);
+    (t * x as f32 + b * y as f32 + n * z as f32).normalize_or(n)
+}
+
+/// A uniform point on a triangle's corners: barycentrics (1 − √u, v√u, (1 − v)√u).
+fn uniform_on_triangle(c: &[Vec3; 3], rng: &mut SplitMix64) -> Vec3 {
+    let su = rng.next_f64().sqrt();
+    let v = rng.next_f64();
+    let w1 = (v * su) as f32;
+    let w2 = ((1.0 - v) * su) as f32;
+    c[0] + w1 * (c[1] - c[0]) + w2 * (c[2] - c[0])
+}
+
+/// A surface point from which a sample starts.
+#[derive(Clone, Copy, Debug)]
+struct Start {
+    x: Vec3,
+    face_normal: Vec3,
+    receiver_normal: Vec3,
+    instance: u32,
+    face: u32,
+}
+
+/// The estimator: exact visibility over the scene plus the emitter table.
+pub struct MonteCarlo<'a> {
+    scene: &'a Scene,
+    vis: ExactVisibility,
+    /// Unit world normal per global triangle.
+    normals: Vec<Vec3>,
+    /// World area per global triangle.
+    areas: Vec<f64>,
+    /// Global indices of the emitting triangles, and the cumulative power fractions.
+    lights: Vec<u32>,
+    light_cdf: Vec<f64>,
+    /// Selection probability per global triangle (0 for non-emitters).
+    light_prob: Vec<f64>,
+}
+
+/// Relative push of a start point from a vertex (or a probe's surface point) towards the
+/// face's centroid.
+const INTO_FACE: f32 = 1e-3;
+
+impl<'a> MonteCarlo<'a> {
+    /// Prepares the estimator: the BVH of all triangles (default keys: the mesh triangle
+    /// index) and the emitter table.
+    pub fn new(scene: &'a Scene) -> Result<MonteCarlo<'a>> {
+        let vis = ExactVisibility::build(scene, None)?;
+        let n = vis.triangle_count();
+        let mut normals = Vec::with_capacity(n);
+        let mut areas = Vec::with_capacity(n);
+        let mut lights = Vec::new();
+        let mut powers = Vec::new();
+        let mut light_prob = vec![0.0; n];
+        for inst in &scene.instances {
+            let mesh = &scene.model_of(inst).mesh;
+            for f in 0..mesh.triangle_count() {
+                let av = scene.world_area_vector(inst, f);
+                let area = av.length();
+                normals.push(av.normalize_or_zero().as_vec3());
+                let e = scene.material(inst, f).emittance.0;
+                let power = area * e.iter().map(|&c| f64::from(c)).sum::<f64>();
+                if power > 0.0 {
+                    lights.push((areas.len()) as u32);
+                    powers.push(power);
+                }
+                areas.push(area);
+            }
+        }
+        let total: f64 = powers.iter().sum();
+        let mut light_cdf = Vec::with_capacity(powers.len());
+        let mut acc = 0.0;
+        for (&g, &p) in lights.iter().zip(&powers) {
+            acc += p;
+            light_cdf.push(acc / total);
+            light_prob[g as usize] = p / total;
+        }
+        if !total.is_finite() {
+            return Err(Error::Option(format!(
+                "{}: the total emitted power is not finite",
+                scene.name
+            )));
+        }
+        Ok(MonteCarlo {
+            scene,
+            vis,
+            normals,
+            areas,
+            lights,
+            light_cdf,
+            light_prob,
+        })
+    }
+
+    /// The exact visibility structure it traces against.
+    pub fn visibility(&self) -> &ExactVisibility {
+        &self.vis
+    }
+
+    fn global(&self, instance: u32, face: u32) -> Option<usize> {
+        self.vis.global_index(instance, face)
+    }
+
+    /// The reflectance at barycentrics `w` of a triangle: the override's or the material's,
+    /// or the per-vertex reflectance interpolated.
+    fn reflectance(&self, instance: u32, face: u32, w: [f32; 3]) -> [f64; 3] {
+        let inst = &self.scene.instances[instance as usize];
+        let f = face as usize;
+        let mesh = &self.scene.model_of(inst).mesh;
+        if inst.material_override.is_none()
+            && let Some(vr) = mesh.vertex_reflectance()
+        {
+            let tri = mesh.triangles()[f];
+            let mut r = [0.0; 3];
+            for (k, &v) in tri.iter().enumerate() {
+                for (c, rc) in r.iter_mut().enumerate() {
+                    *rc += f64::from(w[k]) * f64::from(vr[v as usize].0[c]);
+                }
+            }
+            return r;
+        }
+        self.scene.material(inst, f).reflectance.0.map(f64::from)
+    }
+
+    fn emittance(&self, instance: u32, face: u32) -> [f64; 3] {
+        let inst = &self.scene.instances[instance as usize];
+        self.scene
+            .material(inst, face as usize)
+            .emittance
+            .0
+            .map(f64::from)
+    }
+
+    /// A start point at `p` on triangle (instance, face), moved a relative [`INTO_FACE`]
+    /// towards the centroid (at least 10 floating-point guards, at most half-way).
+    fn start_on_face(&self, p: Vec3, instance: u32, face: u32, receiver: Vec3) -> Option<Start> {
+        let g = self.global(instance, face)?;
+        let t = self.vis.triangle(g)?;
+        let c = (t.corners[0] + t.corners[1] + t.corners[2]) / 3.0;
+        let d = c - p;
+        let len = d.length();
+        let guard = self.vis.origin_guard(p);
+        let k = if len > 0.0 {
+            INTO_FACE.max(10.0 * guard / len).min(0.5)
+        } else {
+            0.0
+        };
+        let n = self.normals[g];
+        let r = receiver.normalize_or(n);
+        Some(Start {
+            x: p + k * d,
+            face_normal: n,
+            receiver_normal: r,
+            instance,
+            face,
+        })
+    }
+
+    /// One sample of the irradiance at `s` (RGB): the light-sampled and cosine-sampled
+    /// contributions of the first vertex, then the diffuse path.
+    fn sample(
+        &self,
+        s: &Start,
+        opts: &McOptions,
+        rng: &mut SplitMix64,
+        rc: &mut RayCounters,
+    ) -> [f64; 3] {
+        let mut total = [0.0f64; 3];
+        let mut throughput = [1.0f64; 3];
+        let mut at = *s;
+        let mut bounce = 0u32;
+        loop {
+            let own = ExclusionItem {
+                instance: at.instance,
+                keys: at.face..at.face.saturating_add(1),
+            };
+            let nr = at.receiver_normal;
+            let nf = at.face_normal;
+            // Light sampling.
+            if let Some((g, y)) = self.sample_light(rng) {
+                let w = y - at.x;
+                let d2 = f64::from(w.length_squared());
+                let dir = w.normalize_or_zero();
+                let cos_r = f64::from(nr.dot(dir));
+                let cos_f = f64::from(nf.dot(dir));
+                let cos_y = -f64::from(self.normals[g].dot(dir));
+                if cos_r > 0.0 && cos_f > 0.0 && cos_y > 0.0 && d2 > 0.0 {
+                    let t = self.vis.triangle(g);
+                    if let Some(t) = t {
+                        let excl = Exclusion::NONE.with(own.clone()).with(ExclusionItem {
+                            instance: t.instance,
+                            keys: t.face..t.face.saturating_add(1),
+                        });
+                        if !self.vis.occluded(at.x, y, &excl, rc) {
+                            let pdf_l = self.light_prob[g] * d2 / (self.areas[g] * cos_y);
+                            let pdf_c = cos_r / PI;
+                            let wgt = pdf_l * pdf_l / (pdf_l * pdf_l + pdf_c * pdf_c);
+                            let e = self.emittance(t.instance, t.face);
+                            let k = wgt * cos_r / (PI * pdf_l);
+                            for c in 0..3 {
+                                total[c] += throughput[c] * k * e[c];
+                            }
+                        }
+                    }
+                }
+            }
+            // Cosine sampling about the receiver normal.
+            let dir = cosine_direction(nr, rng);
+            let cos_r = f64::from(nr.dot(dir));
+            if !(nf.dot(dir) > 0.0 && cos_r > 0.0) {
+                break;
+            }
+            let excl = Exclusion::NONE.with(own);
+            let Some(hit) = self.vis.closest_hit(at.x, dir, f32::INFINITY, &excl, rc) else {
+                break;
+            };
+            if !hit.front {
+                break;
+            }
+            let Some(g) = self.global(hit.instance, hit.face) else {
+                break;
+            };
+            let e = self.emittance(hit.instance, hit.face);
+            if e.iter().any(|&c| c > 0.0) {
+                let cos_y = -f64::from(self.normals[g].dot(dir));
+                let d2 = f64::from(hit.t) * f64::from(hit.t);
+                let pdf_c = cos_r / PI;
+                let wgt = if cos_y > 0.0 {
+                    let pdf_l = self.light_prob[g] * d2 / (self.areas[g] * cos_y);
+                    pdf_c * pdf_c / (pdf_c * pdf_c + pdf_l * pdf_l)
+                } else {
+                    1.0
+                };
+                for c in 0..3 {
+                    total[c] += throughput[c] * wgt * e[c];
+                }
+            }
+            let rho = self.reflectance(hit.instance, hit.face, hit.barycentrics);
+            for c in 0..3 {
+                throughput[c] *= rho[c];
+            }
+            bounce += 1;
+            let max_rho = rho[0].max(rho[1]).max(rho[2]);
+            if max_rho <= 0.0 || bounce > opts.max_bounces {
+                break;
+            }
+            if bounce >= 2 {
+                let q = max_rho.min(0.95);
+                if rng.next_f64() >= q {
+                    break;
+                }
+                for t in &mut throughput {
+                    *t /= q;
+                }
+            }
+            let corners = match self.vis.triangle(g) {
+                Some(t) => t.corners,
+                None => break,
+            };
+            let [w0, w1, w2] = hit.barycentrics;
+            let p = w0 * corners[0] + w1 * corners[1] + w2 * corners[2];
+            let n = self.normals[g];
+            at = Start {
+                x: p,
+                face_normal: n,
+                receiver_normal: n,
+                instance: hit.instance,
+                face: hit.face,
+            };
+        }
+        total
+    }
+
+    /// An emitter triangle (global index) by power and a uniform point on it.
+    fn sample_light(&self, rng: &mut SplitMix64) -> Option<(usize, Vec3)> {
+        if self.lights.is_empty() {
+            return None;
+        }
+        let u = rng.next_f64();
+        let i = self
+            .light_cdf
+            .partition_point(|&c| c <= u)
+            .min(self.lights.len() - 1);
+        let g = self.lights[i] as usize;
+        let t = self.vis.triangle(g)?;
+        Some((g, uniform_on_triangle(&t.corners, rng)))
+    }
+
+    /// The estimate over `opts.samples` samples, each from a start chosen by `pick`.
+    fn estimate(
+        &self,
+        opts: &McOptions,
+        mut rng: SplitMix64,
+        rc: &mut RayCounters,
+        mut pick: impl FnMut(&mut SplitMix64) -> Option<Start>,
+    ) -> PointEstimate {
+        let n = opts.samples.max(1);
+        let mut sum = [0.0f64; 3];
+        let mut sum2 = [0.0f64; 3];
+        for _ in 0..n {
+            let x = match pick(&mut rng) {
+                Some(s) => self.sample(&s, opts, &mut rng, rc),
+                None => [0.0; 3],
+            };
+            for c in 0..3 {
+                sum[c] += x[c];
+                sum2[c] += x[c] * x[c];
+            }
+        }
+        let nf = n as f64;
+        let mut est = PointEstimate::default();
+        for c in 0..3 {
+            let mean = sum[c] / nf;
+            est.irradiance[c] = mean;
+            est.std_error[c] = if n > 1 {
+                ((sum2[c] - nf * mean * mean).max(0.0) / (nf - 1.0) / nf).sqrt()
+            } else {
+                0.0
+            };
+        }
+        est
+    }
+
+    /// The vertex irradiance irr(v) (DESIGN §3 "Vertex radiosity") of one table row, with the
+    /// row's index `index` selecting its seed. Rows without faces give zeros.
+    pub fn vertex_estimate(
+        &self,
+        row: &VertexRow,
+        index: u64,
+        opts: &McOptions,
+        rc: &mut RayCounters,
+    ) -> PointEstimate {
+        let total_area: f64 = row.faces.iter().map(|f| f.area).sum();
+        if row.faces.is_empty() || !(total_area > 0.0 && total_area.is_finite()) {
+            return PointEstimate::default();
+        }
+        let rng = SplitMix64::for_point(opts.seed, 0, index);
+        let p = row.position;
+        self.estimate(opts, rng, rc, |rng| {
+            let u = rng.next_f64() * total_area;
+            let mut acc = 0.0;
+            let mut pick = row.faces[row.faces.len() - 1];
+            for f in &row.faces {
+                acc += f.area;
+                if u < acc {
+                    pick = *f;
+                    break;
+                }
+            }
+            let n = self
+                .global(pick.instance, pick.face)
+                .map(|g| self.normals[g])?;
+            self.start_on_face(p, pick.instance, pick.face, n)
+        })
+    }
+
+    /// The irradiance about the probe's normal at the surface point nearest to it (ties: the
+    /// lowest (instance, triangle)); `index` selects its seed. Directions behind the surface
+    /// count as dark, so for a probe normal other than the surface's this is the
+    /// irradiance of a small sensor lying on the surface. Zeros for an empty scene.
+    pub fn probe_estimate(
+        &self,
+        probe: &Probe,
+        index: u64,
+        opts: &McOptions,
+        rc: &mut RayCounters,
+    ) -> PointEstimate {
+        let Some(np) = self.vis.nearest_point(probe.position, rc) else {
+            return PointEstimate::default();
+        };
+        let Some(start) = self.start_on_face(np.point, np.instance, np.face, probe.normal) else {
+            return PointEstimate::default();
+        };
+        let rng = SplitMix64::for_point(opts.seed, 1, index);
+        self.estimate(opts, rng, rc, |_| Some(start))
+    }
+
+    /// Every row of `table`, in parallel (deterministic for any thread count); `progress` is
+    /// called with 1 after each row. Returns the estimates in row order and the ray counts.
+    pub fn vertices(
+        &self,
+        table: &VertexTable,
+        opts: &McOptions,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<PointEstimate>, RayCounters)> {
+        check(opts)?;
+        let out: Vec<(PointEstimate, RayCounters)> = table
+            .rows
+            .par_iter()
+            .enumerate()
+            .map(|(i, row)| {
+                let mut rc = RayCounters::default();
+                let e = self.vertex_estimate(row, i as u64, opts, &mut rc);
+                progress(1);
+                (e, rc)
+            })
+            .collect();
+        let rays = out.iter().map(|(_, r)| *r).sum();
+        Ok((out.into_iter().map(|(e, _)| e).collect(), rays))
+    }
+
+    /// Every probe, in parallel (deterministic); as [`MonteCarlo::vertices`].
+    pub fn probes(
+        &self,
+        probes: &[Probe],
+        opts: &McOptions,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<PointEstimate>, RayCounters)> {
+        check(opts)?;
+        let out: Vec<(PointEstimate, RayCounters)> = probes
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let mut rc = RayCounters::default();
+                let e = self.probe_estimate(p, i as u64, opts, &mut rc);
+                progress(1);
+                (e, rc)
+            })
+            .collect();
+        let rays = out.iter().map(|(_, r)| *r).sum();
+        Ok((out.into_iter().map(|(e, _)| e).collect(), rays))
+    }
+}
+
+fn check(opts: &McOptions) -> Result<()> {
+    if opts.samples == 0 {
+        return Err(Error::Option("--samples must be at least 1".into()));
+    }
+    Ok(())
+}
+
+/// The vertex radiosity rad = e_v + ρ_v irr of a row (DESIGN §3 "Vertex radiosity").
+pub fn vertex_radiosity(row: &VertexRow, irr: &[f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|c| row.emittance[c] + row.reflectance[c] * irr[c])
+}
