@@ -357,6 +357,14 @@ impl ExactVisibility {
         4.0 * f32::EPSILON * origin.abs().max_element() + self.guard
     }
 
+    /// A ray origin for leaving a surface point `p` with unit front normal `n`: p moved along
+    /// ±n (the side `n` points to) by 8 ε_f32 ‖p‖_∞ plus the scene guard, beyond the
+    /// rounding of p, so that rays from it into the front hemisphere never meet p's own
+    /// triangle however grazing (relative: the same at 1 mm and 10 km).
+    pub fn offset_origin(&self, p: Vec3, n: Vec3) -> Vec3 {
+        p + n * (8.0 * f32::EPSILON * p.abs().max_element() + self.guard)
+    }
+
     /// The first triangle met by the ray origin + t · `dir`, t in (t_min, t_max), where
     /// t_min = [`ExactVisibility::origin_guard`] / ‖dir‖; triangles named by `exclude` are
     /// skipped. `dir` need not be unit; a zero or non-finite ray hits nothing.

@@ -1,0 +1,369 @@
+//! The references against each other: closed forms against Lambert's formula and
+//! integration; the Monte Carlo estimator against the analytic cases (plates) and the
+//! furnace by χ² over all points; its error falls as 1/√N; its output does not depend on the
+//! thread count; the `hofcr reference` command.
+
+mod common;
+
+use glam::{DVec3, Vec3};
+use hofcr::mesh::load_scene;
+use hofcr::reference::{
+    McOptions, MonteCarlo, PointEstimate, Probe, VertexTable, lambert_polygon, parallel_rectangles,
+    perpendicular_rectangles, point_to_parallel_rectangle, relative_surface_error, surface_probes,
+};
+
+fn no_progress(_: u64) {}
+
+/// Σ ((x − μ)/σ)² over all points (red channel: the scenes tested are grey, so the three
+/// channels are the same numbers and would not be independent terms), and the number of
+/// terms. Points with σ = 0 must match exactly.
+fn chi2(est: &[PointEstimate], expect: &[[f64; 3]]) -> (f64, usize) {
+    let mut s = 0.0;
+    let mut k = 0;
+    for (e, x) in est.iter().zip(expect) {
+        assert!(e.irradiance[0] == e.irradiance[1] && e.irradiance[1] == e.irradiance[2]);
+        let se = e.std_error[0];
+        if se > 0.0 {
+            s += ((e.irradiance[0] - x[0]) / se).powi(2);
+            k += 1;
+        } else {
+            assert!((e.irradiance[0] - x[0]).abs() < 1e-9, "{e:?} vs {x:?}");
+        }
+    }
+    (s, k)
+}
+
+/// The χ² bound: k ± 5 √(2k) (5σ of a χ²_k).
+fn assert_chi2(what: &str, (s, k): (f64, usize)) {
+    let bound = k as f64 + 5.0 * (2.0 * k as f64).sqrt();
+    assert!(
+        k > 0 && s < bound,
+        "{what}: χ² = {s:.1} for {k} terms (bound {bound:.1})"
+    );
+    // And not implausibly small (a broken σ that is far too large).
+    assert!(
+        s > k as f64 - 5.0 * (2.0 * k as f64).sqrt(),
+        "{what}: χ² = {s:.1} for {k} terms: σ too large?"
+    );
+}
+
+/// The emitter square of builtin:plates: z = 1, [0, 1]².
+fn emitter() -> Vec<DVec3> {
+    vec![
+        DVec3::new(0.0, 0.0, 1.0),
+        DVec3::new(1.0, 0.0, 1.0),
+        DVec3::new(1.0, 1.0, 1.0),
+        DVec3::new(0.0, 1.0, 1.0),
+    ]
+}
+
+/// Expected irradiance at each vertex row of plates: Lambert's formula on the receiver
+/// (z = 0, facing up, e = 1), zero on the emitter (nothing lights it).
+fn plates_expected(table: &VertexTable) -> Vec<[f64; 3]> {
+    table
+        .rows
+        .iter()
+        .map(|r| {
+            if r.position.z < 0.5 {
+                [lambert_polygon(r.position.as_dvec3(), DVec3::Z, &emitter()); 3]
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn closed_forms_agree_with_integrated_lambert() {
+    // F(A1 → A2) = (1/A1) ∫ F(dA → A2) dA by the midpoint rule on 160 × 160 cells.
+    let n = 160;
+    let h = 1.0 / n as f64;
+    let mut par = 0.0;
+    let mut perp = 0.0;
+    // Perpendicular: A2 in the plane x = 0 (z ∈ [0, 2] tall, y ∈ [0, 1]); A1 on z = 0,
+    // x ∈ [0, 1], facing up.
+    let wall = [
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(0.0, 1.0, 2.0),
+        DVec3::new(0.0, 0.0, 2.0),
+    ];
+    for i in 0..n {
+        for j in 0..n {
+            let (x, y) = ((i as f64 + 0.5) * h, (j as f64 + 0.5) * h);
+            par += point_to_parallel_rectangle(x, y, [0.0, 1.0], [0.0, 1.0], 1.0) * h * h;
+            perp += lambert_polygon(DVec3::new(x, y, 0.0), DVec3::Z, &wall) * h * h;
+        }
+    }
+    assert!(
+        (par - parallel_rectangles(1.0, 1.0, 1.0)).abs() < 2e-5,
+        "{par}"
+    );
+    assert!(
+        (perp - perpendicular_rectangles(1.0, 2.0, 1.0)).abs() < 1e-3,
+        "{perp}"
+    );
+    // Lambert at the corner formula's own points.
+    for (px, py) in [(0.5, 0.5), (0.0, 0.0), (1.0, 0.25)] {
+        let l = lambert_polygon(DVec3::new(px, py, 0.0), DVec3::Z, &emitter());
+        let c = point_to_parallel_rectangle(px, py, [0.0, 1.0], [0.0, 1.0], 1.0);
+        assert!((l - c).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn plates_vertices_match_lambert_by_chi2() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let mc = MonteCarlo::new(&scene).unwrap();
+    let table = VertexTable::new(&scene);
+    let opts = McOptions {
+        samples: 512,
+        ..McOptions::default()
+    };
+    let (est, rays) = mc.vertices(&table, &opts, &no_progress).unwrap();
+    assert_eq!(est.len(), 17 * 17 + 5 * 5);
+    assert!(rays.rays > 0);
+    assert_chi2("plates vertices", chi2(&est, &plates_expected(&table)));
+}
+
+#[test]
+fn probes_under_the_emitter_match_the_corner_formula() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let mc = MonteCarlo::new(&scene).unwrap();
+    let spots: [(f64, f64); 6] = [
+        (0.5, 0.5),
+        (0.0, 0.0),
+        (0.25, 0.75),
+        (1.0, 0.5),
+        (0.9, 0.1),
+        (0.5, 0.02),
+    ];
+    // Probes a little off the surface: they are moved to the nearest surface point.
+    let probes: Vec<Probe> = spots
+        .iter()
+        .map(|&(x, y)| Probe {
+            position: Vec3::new(x as f32, y as f32, -0.01),
+            normal: Vec3::Z,
+        })
+        .collect();
+    let opts = McOptions {
+        samples: 8192,
+        ..McOptions::default()
+    };
+    let (est, _) = mc.probes(&probes, &opts, &no_progress).unwrap();
+    let expect: Vec<[f64; 3]> = spots
+        .iter()
+        .map(|&(x, y)| [point_to_parallel_rectangle(x, y, [0.0, 1.0], [0.0, 1.0], 1.0); 3])
+        .collect();
+    // Centre 0.239456, corner 0.138532 (DESIGN §6).
+    assert!((expect[0][0] - 0.239456).abs() < 1e-6 && (expect[1][0] - 0.138532).abs() < 1e-6);
+    for (e, x) in est.iter().zip(&expect) {
+        let z = (e.irradiance[0] - x[0]) / e.std_error[0];
+        assert!(z.abs() < 5.0, "{e:?} vs {x:?}: {z:.1} σ");
+        // The standard error is a few tenths of a percent at 8192 samples.
+        assert!(e.std_error[0] < 0.01 * x[0], "{e:?}");
+    }
+    assert_chi2("plates probes", chi2(&est, &expect));
+}
+
+#[test]
+fn furnace_irradiance_is_two_everywhere() {
+    let scene = load_scene("builtin:furnace").unwrap();
+    let mc = MonteCarlo::new(&scene).unwrap();
+    let table = VertexTable::new(&scene);
+    let opts = McOptions {
+        samples: 1024,
+        ..McOptions::default()
+    };
+    let (est, _) = mc.vertices(&table, &opts, &no_progress).unwrap();
+    assert_chi2("furnace", chi2(&est, &vec![[2.0; 3]; est.len()]));
+    for (row, e) in table.rows.iter().zip(&est) {
+        // b = e + ρ E = 1 + 0.5 · 2 = 2 within 5σ (σ of b = ρ σ_E).
+        let b = hofcr::reference::vertex_radiosity(row, &e.irradiance);
+        assert!(
+            (b[0] - 2.0).abs() < 5.0 * 0.5 * e.std_error[0] + 1e-12,
+            "{b:?}"
+        );
+    }
+}
+
+#[test]
+fn error_falls_as_one_over_root_n() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let mc = MonteCarlo::new(&scene).unwrap();
+    let table = VertexTable::new(&scene);
+    let expect = plates_expected(&table);
+    let rms = |samples: u64| {
+        let opts = McOptions {
+            samples,
+            ..McOptions::default()
+        };
+        let (est, _) = mc.vertices(&table, &opts, &no_progress).unwrap();
+        let (mut s, mut k, mut se) = (0.0, 0usize, 0.0);
+        for (e, x) in est.iter().zip(&expect) {
+            if x[0] > 0.0 {
+                s += (e.irradiance[0] - x[0]).powi(2);
+                se += e.std_error[0];
+                k += 1;
+            }
+        }
+        ((s / k as f64).sqrt(), se / k as f64)
+    };
+    let (e64, s64) = rms(64);
+    let (e1024, s1024) = rms(1024);
+    // 16× the samples: 4× less error (the RMS over 289 points is itself ±~8%).
+    let ratio = e64 / e1024;
+    assert!(
+        (3.0..5.3).contains(&ratio),
+        "error ratio {ratio} ({e64} vs {e1024})"
+    );
+    let se_ratio = s64 / s1024;
+    assert!(
+        (3.5..4.5).contains(&se_ratio),
+        "standard error ratio {se_ratio}"
+    );
+    // The standard error predicts the actual error.
+    assert!((e1024 / s1024 - 1.0).abs() < 0.3, "{e1024} vs σ {s1024}");
+}
+
+#[test]
+fn same_output_for_one_and_two_threads() {
+    let scene = load_scene("builtin:cornell").unwrap();
+    let mc = MonteCarlo::new(&scene).unwrap();
+    let table = VertexTable::new(&scene);
+    let probes = surface_probes(&scene, 50, 3);
+    let opts = McOptions {
+        samples: 8,
+        ..McOptions::default()
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let v = mc.vertices(&table, &opts, &no_progress).unwrap();
+                let p = mc.probes(&probes, &opts, &no_progress).unwrap();
+                (v, p)
+            })
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a == b, "results differ between 1 and 2 threads");
+    // A different seed gives different numbers (the seed is used).
+    let other = McOptions { seed: 99, ..opts };
+    assert_ne!(mc.vertices(&table, &other, &no_progress).unwrap().0, a.0.0);
+}
+
+#[test]
+fn surface_error_of_the_estimator_on_plates() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let mc = MonteCarlo::new(&scene).unwrap();
+    // Probes on the receiver only (the emitter receives nothing, so its luminance is 0).
+    let probes: Vec<Probe> = surface_probes(&scene, 400, 11)
+        .into_iter()
+        .filter(|p| p.position.z < 0.5)
+        .collect();
+    let analytic: Vec<[f64; 3]> = probes
+        .iter()
+        .map(|p| [lambert_polygon(p.position.as_dvec3(), DVec3::Z, &emitter()); 3])
+        .collect();
+    let at = |samples| {
+        let opts = McOptions {
+            samples,
+            ..McOptions::default()
+        };
+        let (est, _) = mc.probes(&probes, &opts, &no_progress).unwrap();
+        let v: Vec<[f64; 3]> = est.iter().map(|e| e.irradiance).collect();
+        relative_surface_error(&analytic, &v).unwrap()
+    };
+    let (coarse, fine) = (at(16), at(256));
+    assert!(fine < 0.02 && coarse > 2.0 * fine, "{coarse} {fine}");
+}
+
+#[test]
+fn hofcr_reference_writes_vertices_and_probes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ref.csv");
+    let probes = common::write(
+        dir.path(),
+        "p.csv",
+        "x,y,z,nx,ny,nz\n0.5,0.5,0,0,0,1\n0.2,0.3,0.001,0,0,1\n",
+    );
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_hofcr"))
+        .args([
+            "reference",
+            "builtin:plates",
+            "--samples",
+            "64",
+            "--threads",
+            "2",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .arg("--probes")
+        .arg(&probes)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("samples/s"), "{stdout}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "vertex,x,y,z,nx,ny,nz,irr_r,irr_g,irr_b,rad_r,rad_g,rad_b,irr_se_r,irr_se_g,irr_se_b"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 314);
+    assert!(
+        rows.iter()
+            .enumerate()
+            .all(|(i, r)| r.len() == 16 && r[0] == i as f64)
+    );
+    // Row 0 is the receiver's corner (0, 0, 0), normal +z, irradiance ≈ 0.1385.
+    assert_eq!(&rows[0][1..7], &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+    assert!((rows[0][7] - 0.138532).abs() < 5.0 * rows[0][13]);
+    // Emitter rows: rad = e = 1, irr = 0.
+    assert!(
+        rows[289..]
+            .iter()
+            .all(|r| r[10] == 1.0 && r[7] == 0.0 && r[6] == -1.0)
+    );
+    let pout = std::fs::read_to_string(dir.path().join("p.out.csv")).unwrap();
+    let plines: Vec<&str> = pout.lines().collect();
+    assert_eq!(
+        plines[0],
+        "probe,x,y,z,nx,ny,nz,irr_r,irr_g,irr_b,irr_se_r,irr_se_g,irr_se_b"
+    );
+    assert_eq!(plines.len(), 3);
+    let p0: Vec<f64> = plines[1].split(',').map(|v| v.parse().unwrap()).collect();
+    assert!((p0[7] - 0.239456).abs() < 5.0 * p0[10], "{p0:?}");
+}
+
+#[test]
+fn hofcr_reference_bad_probes_fail_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ref.csv");
+    let probes = common::write(
+        dir.path(),
+        "p.csv",
+        "x,y,z,nx,ny,nz\n0,0,0,0,0,1\n1,2,x,0,0,1\n",
+    );
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_hofcr"))
+        .args(["reference", "builtin:plates", "--samples", "4"])
+        .arg("--out")
+        .arg(&out)
+        .arg("--probes")
+        .arg(&probes)
+        .arg("--probes-out")
+        .arg(dir.path().join("q.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("p.csv:3:") && e.contains("column z"), "{e}");
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    assert!(!out.exists() && !dir.path().join("q.csv").exists());
+}
