@@ -6,9 +6,10 @@
 mod common;
 
 use glam::{DVec3, Vec3};
+use hofcr::display::{Probe, VertexTable};
 use hofcr::mesh::load_scene;
 use hofcr::reference::{
-    McOptions, MonteCarlo, PointEstimate, Probe, VertexTable, lambert_polygon, parallel_rectangles,
+    McOptions, MonteCarlo, PointEstimate, lambert_polygon, parallel_rectangles,
     perpendicular_rectangles, point_to_parallel_rectangle, relative_surface_error, surface_probes,
 };
 
@@ -61,7 +62,7 @@ fn emitter() -> Vec<DVec3> {
 /// (z = 0, facing up, e = 1), zero on the emitter (nothing lights it).
 fn plates_expected(table: &VertexTable) -> Vec<[f64; 3]> {
     table
-        .rows
+        .rows()
         .iter()
         .map(|r| {
             if r.position.z < 0.5 {
@@ -177,12 +178,12 @@ fn furnace_irradiance_is_two_everywhere() {
     };
     let (est, _) = mc.vertices(&table, &opts, &no_progress).unwrap();
     assert_chi2("furnace", chi2(&est, &vec![[2.0; 3]; est.len()]));
-    for (row, e) in table.rows.iter().zip(&est) {
+    for (row, e) in table.rows().iter().zip(&est) {
         // b = e + ρ E = 1 + 0.5 · 2 = 2 within 5σ (σ of b = ρ σ_E).
-        let b = hofcr::reference::vertex_radiosity(row, &e.irradiance);
+        let b = row.radiosity(e.irradiance_rgb()).0[0];
         assert!(
-            (b[0] - 2.0).abs() < 5.0 * 0.5 * e.std_error[0] + 1e-12,
-            "{b:?}"
+            (f64::from(b) - 2.0).abs() < 5.0 * 0.5 * e.std_error[0] + 1e-5,
+            "{b}"
         );
     }
 }
@@ -317,11 +318,12 @@ fn hofcr_reference_writes_vertices_and_probes() {
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
     assert_eq!(rows.len(), 314);
-    assert!(
-        rows.iter()
-            .enumerate()
-            .all(|(i, r)| r.len() == 16 && r[0] == i as f64)
-    );
+    // The vertex column counts each block's (source file's) vertices: receiver 0..289,
+    // then emitter 0..25.
+    for (i, r) in rows.iter().enumerate() {
+        let expect = if i < 289 { i } else { i - 289 };
+        assert!(r.len() == 16 && r[0] == expect as f64, "row {i}: {r:?}");
+    }
     // Row 0 is the receiver's corner (0, 0, 0), normal +z, irradiance ≈ 0.1385.
     assert_eq!(&rows[0][1..7], &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
     assert!((rows[0][7] - 0.138532).abs() < 5.0 * rows[0][13]);
@@ -363,7 +365,10 @@ fn hofcr_reference_bad_probes_fail_cleanly() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("p.csv:3:") && e.contains("column z"), "{e}");
+    assert!(
+        e.contains("p.csv:3:") && e.contains("'x' is not a number"),
+        "{e}"
+    );
     assert_eq!(e.trim().lines().count(), 1, "{e}");
     assert!(!out.exists() && !dir.path().join("q.csv").exists());
 }

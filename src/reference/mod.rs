@@ -1,6 +1,8 @@
 //! Independent references (DESIGN §6): closed-form form factors ([`form_factors`]) and a
 //! brute-force Monte Carlo irradiance estimator with exact visibility ([`monte_carlo`]),
-//! with the surface error measure that compares any solution against it ([`error`]).
+//! with the surface error measure that compares any solution against it
+//! ([`surface_error`]). The per-vertex rows and the CSV files are
+//! [`display`](crate::display)'s, shared with every solver.
 
 pub mod form_factors;
 
@@ -9,11 +11,8 @@ pub use form_factors::{
     point_to_coaxial_disk, point_to_parallel_rectangle, point_to_rectangle_corner,
 };
 pub mod monte_carlo;
-pub mod vertices;
 
-pub use monte_carlo::{McOptions, MonteCarlo, PointEstimate, Probe, SplitMix64, vertex_radiosity};
-pub use vertices::{AdjacentFace, VertexRow, VertexTable};
-pub mod csv;
+pub use monte_carlo::{McOptions, MonteCarlo, PointEstimate, SplitMix64};
 pub mod surface_error;
 
 pub use surface_error::{luminance, relative_surface_error, surface_probes};

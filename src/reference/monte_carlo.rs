@@ -25,9 +25,9 @@
 //! picks a face with probability A_f / Σ A_f and estimates E_f at v moved a relative
 //! 10⁻³ of the way towards f's centroid (inside f, so the ray leaves f's interior).
 
-use super::vertices::{VertexRow, VertexTable};
+use crate::display::{FaceRef, Probe, VertexTable};
 use crate::error::{Error, Result};
-use crate::mesh::Scene;
+use crate::mesh::{Rgb, Scene};
 use crate::visibility::{ExactVisibility, Exclusion, ExclusionItem, RayCounters};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -64,13 +64,16 @@ pub struct PointEstimate {
     pub std_error: [f64; 3],
 }
 
-/// A probe: a point near the surface and the normal the irradiance is measured about.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Probe {
-    /// The point (moved to the nearest surface point before estimating).
-    pub position: Vec3,
-    /// The receiver normal (normalised before use; the surface's when zero).
-    pub normal: Vec3,
+impl PointEstimate {
+    /// The mean irradiance as stored output (f32).
+    pub fn irradiance_rgb(&self) -> Rgb {
+        Rgb(self.irradiance.map(|v| v as f32))
+    }
+
+    /// The standard error as stored output (f32).
+    pub fn std_error_rgb(&self) -> Rgb {
+        Rgb(self.std_error.map(|v| v as f32))
+    }
 }
 
 /// A SplitMix64 generator (Steele, Lea, Flood 2014): 64-bit state, passes BigCrush; small
@@ -442,36 +445,37 @@ impl<'a> MonteCarlo<'a> {
         est
     }
 
-    /// The vertex irradiance irr(v) (DESIGN §3 "Vertex radiosity") of one table row, with the
-    /// row's index `index` selecting its seed. Rows without faces give zeros.
+    /// The vertex irradiance irr(v) (DESIGN §3 "Vertex radiosity") at `position` with the
+    /// adjacent `faces` (a [`VertexTable`] row's), `index` selecting its seed: each sample
+    /// picks a face with probability A_f / Σ A_f. No faces give zeros.
     pub fn vertex_estimate(
         &self,
-        row: &VertexRow,
+        position: Vec3,
+        faces: &[FaceRef],
         index: u64,
         opts: &McOptions,
         rc: &mut RayCounters,
     ) -> PointEstimate {
-        let total_area: f64 = row.faces.iter().map(|f| f.area).sum();
-        if row.faces.is_empty() || !(total_area > 0.0 && total_area.is_finite()) {
+        let total_area: f64 = faces.iter().map(|f| f64::from(f.area)).sum();
+        let Some(&last) = faces.last() else {
+            return PointEstimate::default();
+        };
+        if !(total_area > 0.0 && total_area.is_finite()) {
             return PointEstimate::default();
         }
         let rng = SplitMix64::for_point(opts.seed, 0, index);
-        let p = row.position;
         self.estimate(opts, rng, rc, |rng| {
             let u = rng.next_f64() * total_area;
             let mut acc = 0.0;
-            let mut pick = row.faces[row.faces.len() - 1];
-            for f in &row.faces {
-                acc += f.area;
+            let mut pick = last;
+            for f in faces {
+                acc += f64::from(f.area);
                 if u < acc {
                     pick = *f;
                     break;
                 }
             }
-            let n = self
-                .global(pick.instance, pick.face)
-                .map(|g| self.normals[g])?;
-            self.start_on_face(p, pick.instance, pick.face, n)
+            self.start_on_face(position, pick.instance, pick.face, pick.normal)
         })
     }
 
@@ -506,12 +510,13 @@ impl<'a> MonteCarlo<'a> {
     ) -> Result<(Vec<PointEstimate>, RayCounters)> {
         check(opts)?;
         let out: Vec<(PointEstimate, RayCounters)> = table
-            .rows
+            .rows()
             .par_iter()
             .enumerate()
             .map(|(i, row)| {
                 let mut rc = RayCounters::default();
-                let e = self.vertex_estimate(row, i as u64, opts, &mut rc);
+                let faces = table.faces_of(row);
+                let e = self.vertex_estimate(row.position, faces, i as u64, opts, &mut rc);
                 progress(1);
                 (e, rc)
             })
@@ -548,9 +553,4 @@ fn check(opts: &McOptions) -> Result<()> {
         return Err(Error::Option("--samples must be at least 1".into()));
     }
     Ok(())
-}
-
-/// The vertex radiosity rad = e_v + ρ_v irr of a row (DESIGN §3 "Vertex radiosity").
-pub fn vertex_radiosity(row: &VertexRow, irr: &[f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|c| row.emittance[c] + row.reflectance[c] * irr[c])
 }

@@ -2,7 +2,8 @@
 //! probe points spread uniformly by area (fixed seed), relative to the mean reference
 //! luminance.
 
-use super::monte_carlo::{Probe, SplitMix64};
+use super::monte_carlo::SplitMix64;
+use crate::display::Probe;
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
 

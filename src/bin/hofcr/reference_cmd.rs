@@ -1,8 +1,12 @@
 //! `hofcr reference`: the Monte Carlo yardstick (DESIGN §4, §6).
 
 use crate::{Outcome, ReferenceArgs, load_scene_reporting};
-use hofcr::reference::csv::{default_probes_out, read_probes, write_probe_csv, write_vertex_csv};
-use hofcr::reference::{McOptions, MonteCarlo, VertexTable};
+use hofcr::display::{
+    ExtraColumns, STANDARD_ERROR_COLUMNS, VertexTable, default_probes_out, read_probes,
+    write_probe_csv, write_vertex_csv,
+};
+use hofcr::mesh::Rgb;
+use hofcr::reference::{McOptions, MonteCarlo, PointEstimate};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::time::Instant;
@@ -21,6 +25,13 @@ fn progress(len: u64, what: &str) -> ProgressBar {
         bar.set_style(style);
     }
     bar
+}
+
+/// The irradiance and standard-error columns of a list of estimates.
+fn split(est: &[PointEstimate]) -> (Vec<Rgb>, Vec<Rgb>) {
+    est.iter()
+        .map(|e| (e.irradiance_rgb(), e.std_error_rgb()))
+        .unzip()
 }
 
 /// Runs `hofcr reference` (the scene is loaded and the thread pool set by the caller's
@@ -43,21 +54,30 @@ pub fn run(args: &ReferenceArgs) -> hofcr::Result<Outcome> {
     eprintln!(
         "reference: {} triangles, {} vertex rows, BVH {} nodes, prepared in {prep:.3} s",
         scene.triangle_count(),
-        table.rows.len(),
+        table.len(),
         mc.visibility().node_count()
     );
 
     let t = Instant::now();
-    let bar = progress(table.rows.len() as u64, "vertices");
+    let bar = progress(table.len() as u64, "vertices");
     let (est, mut rays) = mc.vertices(&table, &opts, &|k| bar.inc(k))?;
     bar.finish_and_clear();
     let vertex_seconds = t.elapsed().as_secs_f64();
     let vertex_samples =
-        table.rows.iter().filter(|r| !r.faces.is_empty()).count() as u64 * opts.samples;
-    write_vertex_csv(&args.out, &table, &est)?;
+        table.rows().iter().filter(|r| !r.is_unused()).count() as u64 * opts.samples;
+    let (irr, se) = split(&est);
+    write_vertex_csv(
+        &args.out,
+        &table,
+        &irr,
+        Some(ExtraColumns {
+            names: STANDARD_ERROR_COLUMNS,
+            values: &se,
+        }),
+    )?;
     println!(
         "vertices: {} rows x {} samples in {vertex_seconds:.3} s ({:.0} samples/s)",
-        table.rows.len(),
+        table.len(),
         opts.samples,
         vertex_samples as f64 / vertex_seconds.max(1e-9)
     );
@@ -72,7 +92,16 @@ pub fn run(args: &ReferenceArgs) -> hofcr::Result<Outcome> {
         let (pest, prays) = mc.probes(&probes, &opts, &|k| bar.inc(k))?;
         bar.finish_and_clear();
         let s = t.elapsed().as_secs_f64();
-        write_probe_csv(&out, &probes, &pest)?;
+        let (irr, se) = split(&pest);
+        write_probe_csv(
+            &out,
+            &probes,
+            &irr,
+            Some(ExtraColumns {
+                names: STANDARD_ERROR_COLUMNS,
+                values: &se,
+            }),
+        )?;
         rays.merge(&prays);
         println!(
             "probes: {} x {} samples in {s:.3} s ({:.0} samples/s) -> {}",
