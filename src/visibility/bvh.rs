@@ -2,13 +2,13 @@
 //! array (left child right after its parent), at most [`MAX_LEAF`] primitives per leaf.
 //!
 //! Construction: at each node the primitives' centroids are binned into [`BINS`] slots along
-//! the longest centroid axis and the split minimising the SAH cost
+//! each axis and the split minimising the SAH cost
 //! C = N_L A_L + N_R A_R (relative to the parent) is taken; a node becomes a leaf when no
 //! split beats N · A_parent or it holds at most [`MAX_LEAF`] primitives. Large nodes build
 //! their two subtrees with `rayon::join`; each subtree fills its own node array and the two
 //! are concatenated in a fixed order, so the tree is the same for any thread count.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 /// Centroid bins per split.
 const BINS: usize = 16;
@@ -180,10 +180,28 @@ fn longest_axis(b: &Bounds) -> usize {
     }
 }
 
-/// The best binned SAH split (axis, position), or `None` when a leaf is cheaper or the
-/// centroids do not spread.
+/// The best binned SAH split (axis, position) over the three axes, or `None` when a leaf
+/// is cheaper or the centroids do not spread.
 fn find_split(prims: &[PrimRef], bounds: &Bounds, cbounds: &Bounds) -> Option<(usize, f32)> {
-    let axis = longest_axis(cbounds);
+    let mut best: Option<(f32, usize, f32)> = None;
+    for axis in 0..3 {
+        if let Some((cost, pos)) = best_split_on_axis(prims, cbounds, axis)
+            && best.is_none_or(|(c, ..)| cost < c)
+        {
+            best = Some((cost, axis, pos));
+        }
+    }
+    let (cost, axis, pos) = best?;
+    // Leaf cost N · A (intersection and traversal costs 1, relative to the parent area).
+    let leaf_cost = prims.len() as f32 * bounds.half_area();
+    if prims.len() <= 2 * MAX_LEAF && cost + bounds.half_area() >= leaf_cost {
+        return None;
+    }
+    Some((axis, pos))
+}
+
+/// The cheapest of the [`BINS`] − 1 bin boundaries on one axis: (SAH cost, position).
+fn best_split_on_axis(prims: &[PrimRef], cbounds: &Bounds, axis: usize) -> Option<(f32, f32)> {
     let lo = cbounds.min[axis];
     let extent = cbounds.max[axis] - lo;
     if extent.is_nan() || extent <= 0.0 {
@@ -222,15 +240,9 @@ fn find_split(prims: &[PrimRef], bounds: &Bounds, cbounds: &Bounds) -> Option<(u
             best = (cost, i + 1);
         }
     }
-    if !best.0.is_finite() {
-        return None;
-    }
-    // Leaf cost N · A (intersection cost 1, traversal cost 1 relative to the parent area).
-    let leaf_cost = prims.len() as f32 * bounds.half_area();
-    if prims.len() <= 2 * MAX_LEAF && best.0 + bounds.half_area() >= leaf_cost {
-        return None;
-    }
-    Some((axis, lo + best.1 as f32 / scale))
+    best.0
+        .is_finite()
+        .then(|| (best.0, lo + best.1 as f32 / scale))
 }
 
 /// Partitions in place (stable enough for determinism: the result depends only on the
@@ -247,12 +259,12 @@ fn partition(prims: &mut [PrimRef], pred: impl Fn(&PrimRef) -> bool) -> usize {
 }
 
 /// The entry distance of a ray (origin `o`, inverse direction `inv`) into a node's box
-/// within [t_min, t_max], or `None` when it misses. NaN-safe: `f32::min`/`max` return the
-/// non-NaN operand when 0 · ∞ arises for a ray in a slab's plane.
+/// within [t_min, t_max], or `None` when it misses. SIMD (`Vec3A`) slabs; NaN-safe: the
+/// min/max reductions drop the NaN that 0 · ∞ gives for a ray in a slab's plane.
 #[inline]
-pub(crate) fn ray_box(node: &Node, o: Vec3, inv: Vec3, t_min: f32, t_max: f32) -> Option<f32> {
-    let t0 = (node.min() - o) * inv;
-    let t1 = (node.max() - o) * inv;
+pub(crate) fn ray_box(node: &Node, o: Vec3A, inv: Vec3A, t_min: f32, t_max: f32) -> Option<f32> {
+    let t0 = (Vec3A::from_array(node.min) - o) * inv;
+    let t1 = (Vec3A::from_array(node.max) - o) * inv;
     let lo = t0.min(t1);
     let hi = t0.max(t1);
     let enter = t_min.max(lo.x).max(lo.y).max(lo.z);

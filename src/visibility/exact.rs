@@ -5,7 +5,7 @@ use super::bvh::{self, Node, PrimRef, point_box_distance2, ray_box};
 use super::{Exclusion, RayCounters, Visibility};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec3, Vec3A};
 use std::cell::Cell;
 
 /// A segment x → y is open by this fraction of its length at both ends, on top of the
@@ -382,12 +382,13 @@ impl ExactVisibility {
             return None;
         }
         let t_min = self.origin_guard(origin) / len;
-        let inv = dir.recip();
+        let inv = Vec3A::from(dir.recip());
+        let o = Vec3A::from(origin);
         let mut best: Option<(f32, usize, f32, f32)> = None;
         let mut t_far = t_max;
         let mut stack = Stack::new();
         counters.node_tests += 1;
-        let t_root = ray_box(&self.nodes[0], origin, inv, t_min, t_far)?;
+        let t_root = ray_box(&self.nodes[0], o, inv, t_min, t_far)?;
         stack.push(0, t_root);
         while let Some((ni, t_enter)) = stack.pop() {
             // A box entered beyond the closest hit so far cannot hold a closer one.
@@ -413,8 +414,8 @@ impl ExactVisibility {
             }
             let (l, r) = (ni + 1, node.index);
             counters.node_tests += 2;
-            let tl = ray_box(&self.nodes[l as usize], origin, inv, t_min, t_far);
-            let tr = ray_box(&self.nodes[r as usize], origin, inv, t_min, t_far);
+            let tl = ray_box(&self.nodes[l as usize], o, inv, t_min, t_far);
+            let tr = ray_box(&self.nodes[r as usize], o, inv, t_min, t_far);
             match (tl, tr) {
                 (Some(a), Some(b)) => {
                     // Visit the nearer child first: push it last.
@@ -468,13 +469,14 @@ impl ExactVisibility {
         if t_min >= t_max {
             return false;
         }
-        let inv = d.recip();
+        let inv = Vec3A::from(d.recip());
+        let xo = Vec3A::from(x);
         let mut stack = Stack::new();
         stack.push(0, 0.0);
         while let Some((ni, _)) = stack.pop() {
             let node = &self.nodes[ni as usize];
             counters.node_tests += 1;
-            if ray_box(node, x, inv, t_min, t_max).is_none() {
+            if ray_box(node, xo, inv, t_min, t_max).is_none() {
                 continue;
             }
             if node.count > 0 {
