@@ -112,18 +112,24 @@ fn closed_forms_agree_with_integrated_lambert() {
     }
 }
 
-#[test]
-fn plates_vertices_match_lambert_by_chi2() {
-    let scene = load_scene("builtin:plates").unwrap();
+/// The vertex table of a scene and the estimates at its rows with `samples` samples each.
+fn vertex_run(spec: &str, samples: u64) -> (VertexTable, Vec<PointEstimate>, u64) {
+    let scene = load_scene(spec).unwrap();
     let mc = MonteCarlo::new(&scene).unwrap();
     let table = VertexTable::new(&scene);
     let opts = McOptions {
-        samples: 512,
+        samples,
         ..McOptions::default()
     };
     let (est, rays) = mc.vertices(&table, &opts, &no_progress).unwrap();
+    (table, est, rays.rays)
+}
+
+#[test]
+fn plates_vertices_match_lambert_by_chi2() {
+    let (table, est, rays) = vertex_run("builtin:plates", 512);
     assert_eq!(est.len(), 17 * 17 + 5 * 5);
-    assert!(rays.rays > 0);
+    assert!(rays > 0);
     assert_chi2("plates vertices", chi2(&est, &plates_expected(&table)));
 }
 
@@ -169,14 +175,7 @@ fn probes_under_the_emitter_match_the_corner_formula() {
 
 #[test]
 fn furnace_irradiance_is_two_everywhere() {
-    let scene = load_scene("builtin:furnace").unwrap();
-    let mc = MonteCarlo::new(&scene).unwrap();
-    let table = VertexTable::new(&scene);
-    let opts = McOptions {
-        samples: 1024,
-        ..McOptions::default()
-    };
-    let (est, _) = mc.vertices(&table, &opts, &no_progress).unwrap();
+    let (table, est, _) = vertex_run("builtin:furnace", 1024);
     assert_chi2("furnace", chi2(&est, &vec![[2.0; 3]; est.len()]));
     for (row, e) in table.rows().iter().zip(&est) {
         // b = e + ρ E = 1 + 0.5 · 2 = 2 within 5σ (σ of b = ρ σ_E).

@@ -113,6 +113,29 @@ fn random_point(rng: &mut SplitMix64, lo: Vec3, hi: Vec3) -> Vec3 {
     lo + u * (hi - lo)
 }
 
+/// What each property test starts from: the two-instance sculpture, its BVH, the brute-force
+/// triangle list, a generator and counters.
+struct Fixture {
+    scene: Scene,
+    vis: ExactVisibility,
+    tris: Vec<(u32, u32, [DVec3; 3])>,
+    rng: SplitMix64,
+    rc: RayCounters,
+}
+
+fn fixture(seed: u64, stream: u64) -> Fixture {
+    let scene = sculpture_scene(600);
+    let vis = ExactVisibility::build(&scene, None).unwrap();
+    let tris = world_triangles(&scene);
+    Fixture {
+        scene,
+        vis,
+        tris,
+        rng: SplitMix64::for_point(seed, stream, 0),
+        rc: RayCounters::default(),
+    }
+}
+
 proptest! {
     // A fixed seed: the same cases every run (the suite is deterministic); 48 cases × 30–40
     // queries each.
@@ -126,13 +149,9 @@ proptest! {
     /// Any-hit occlusion agrees with brute force wherever brute force is unambiguous.
     #[test]
     fn occlusion_matches_brute_force(seed in any::<u64>()) {
-        let scene = sculpture_scene(600);
-        let vis = ExactVisibility::build(&scene, None).unwrap();
-        let tris = world_triangles(&scene);
+        let Fixture { scene, vis, tris, mut rng, mut rc } = fixture(seed, 9);
         let b = scene.bounds();
         let (lo, hi) = (b.min - 0.2, b.max + 0.2);
-        let mut rng = SplitMix64::for_point(seed, 9, 0);
-        let mut rc = RayCounters::default();
         for _ in 0..40 {
             let x = random_point(&mut rng, lo, hi);
             let y = random_point(&mut rng, lo, hi);
@@ -152,12 +171,8 @@ proptest! {
     /// The closest hit is brute force's nearest crossing.
     #[test]
     fn closest_hit_matches_brute_force(seed in any::<u64>()) {
-        let scene = sculpture_scene(600);
-        let vis = ExactVisibility::build(&scene, None).unwrap();
-        let tris = world_triangles(&scene);
+        let Fixture { scene, vis, tris, mut rng, mut rc } = fixture(seed, 10);
         let b = scene.bounds();
-        let mut rng = SplitMix64::for_point(seed, 10, 0);
-        let mut rc = RayCounters::default();
         for _ in 0..40 {
             let x = random_point(&mut rng, b.min - 0.3, b.max + 0.3);
             let y = random_point(&mut rng, b.min, b.max);
@@ -200,12 +215,8 @@ proptest! {
     /// The nearest surface point is brute force's, with ties to the lowest (instance, face).
     #[test]
     fn nearest_point_matches_brute_force(seed in any::<u64>()) {
-        let scene = sculpture_scene(600);
-        let vis = ExactVisibility::build(&scene, None).unwrap();
-        let tris = world_triangles(&scene);
+        let Fixture { scene, vis, tris, mut rng, mut rc } = fixture(seed, 11);
         let b = scene.bounds();
-        let mut rng = SplitMix64::for_point(seed, 11, 0);
-        let mut rc = RayCounters::default();
         for _ in 0..30 {
             let p = random_point(&mut rng, b.min - 0.5, b.max + 0.5);
             let pd = p.as_dvec3();

@@ -508,21 +508,12 @@ impl<'a> MonteCarlo<'a> {
         opts: &McOptions,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<PointEstimate>, RayCounters)> {
-        check(opts)?;
-        let out: Vec<(PointEstimate, RayCounters)> = table
-            .rows()
-            .par_iter()
-            .enumerate()
-            .map(|(i, row)| {
-                let mut rc = RayCounters::default();
-                let faces = table.faces_of(row);
-                let e = self.vertex_estimate(row.position, faces, i as u64, opts, &mut rc);
-                progress(1);
-                (e, rc)
-            })
-            .collect();
-        let rays = out.iter().map(|(_, r)| *r).sum();
-        Ok((out.into_iter().map(|(e, _)| e).collect(), rays))
+        let rows = table.rows();
+        par_points(opts, rows.len(), progress, |i, rc| {
+            let row = &rows[i];
+            let faces = table.faces_of(row);
+            self.vertex_estimate(row.position, faces, i as u64, opts, rc)
+        })
     }
 
     /// Every probe, in parallel (deterministic); as [`MonteCarlo::vertices`].
@@ -532,20 +523,32 @@ impl<'a> MonteCarlo<'a> {
         opts: &McOptions,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<PointEstimate>, RayCounters)> {
-        check(opts)?;
-        let out: Vec<(PointEstimate, RayCounters)> = probes
-            .par_iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let mut rc = RayCounters::default();
-                let e = self.probe_estimate(p, i as u64, opts, &mut rc);
-                progress(1);
-                (e, rc)
-            })
-            .collect();
-        let rays = out.iter().map(|(_, r)| *r).sum();
-        Ok((out.into_iter().map(|(e, _)| e).collect(), rays))
+        par_points(opts, probes.len(), progress, |i, rc| {
+            self.probe_estimate(&probes[i], i as u64, opts, rc)
+        })
     }
+}
+
+/// Estimates points 0..n in parallel, in order; each point has its own counters (integer
+/// sums: the totals do not depend on the thread count).
+fn par_points(
+    opts: &McOptions,
+    n: usize,
+    progress: &(dyn Fn(u64) + Sync),
+    point: impl Fn(usize, &mut RayCounters) -> PointEstimate + Sync,
+) -> Result<(Vec<PointEstimate>, RayCounters)> {
+    check(opts)?;
+    let out: Vec<(PointEstimate, RayCounters)> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let mut rc = RayCounters::default();
+            let e = point(i, &mut rc);
+            progress(1);
+            (e, rc)
+        })
+        .collect();
+    let rays = out.iter().map(|(_, r)| *r).sum();
+    Ok((out.into_iter().map(|(e, _)| e).collect(), rays))
 }
 
 fn check(opts: &McOptions) -> Result<()> {
