@@ -922,6 +922,18 @@ fn kinds_parse_print_and_dispatch() {
     assert!("".parse::<BasisKind>().is_err());
 }
 
+#[test]
+fn half_space_rule_parses_and_prints() {
+    for rule in [HalfSpaceRule::On, HalfSpaceRule::Off] {
+        assert_eq!(rule.to_string().parse::<HalfSpaceRule>(), Ok(rule));
+    }
+    assert_eq!(HalfSpaceRule::default(), HalfSpaceRule::On);
+    let err = "yes"
+        .parse::<HalfSpaceRule>()
+        .expect_err("only on and off are rules");
+    assert!(err.to_string().contains("`yes`"));
+}
+
 // ---------------------------------------------------------------- frames
 
 #[test]

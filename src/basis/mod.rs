@@ -26,8 +26,8 @@ pub use family::{
 };
 pub use pair::{BasisPair, InvalidPair, PairVisitor, ParsePairError, SubBasis};
 pub use push_pull::{
-    Affine2, ChildMap, Coefficient, HalfSpaceRule, PushPull, PushedIrradiance, RgbVector, pull,
-    push_direct, push_matrix_f64,
+    Affine2, ChildMap, Coefficient, HalfSpaceRule, PushPull, PushedIrradiance, RgbVector,
+    UnknownHalfSpaceRule, pull, push_direct, push_matrix_f64,
 };
 pub use rect::{FrameError, RectFrame};
 pub use triangle::TriangleChild;

@@ -156,6 +156,32 @@ pub enum HalfSpaceRule {
     Off,
 }
 
+/// A `--half-space-push` value that is neither `on` nor `off`.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown half-space push rule `{0}`: expected on or off")]
+pub struct UnknownHalfSpaceRule(pub String);
+
+impl std::str::FromStr for HalfSpaceRule {
+    type Err = UnknownHalfSpaceRule;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "on" => Ok(HalfSpaceRule::On),
+            "off" => Ok(HalfSpaceRule::Off),
+            _ => Err(UnknownHalfSpaceRule(s.to_string())),
+        }
+    }
+}
+
+impl std::fmt::Display for HalfSpaceRule {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            HalfSpaceRule::On => "on",
+            HalfSpaceRule::Off => "off",
+        })
+    }
+}
+
 /// The result of pushing vector irradiance: the child's coefficients and which channels
 /// passed the half-space rule (a refused channel's coefficients are zero).
 #[derive(Clone, Copy, Debug)]
