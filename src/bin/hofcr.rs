@@ -8,9 +8,9 @@ mod info;
 mod reference_cmd;
 
 use clap::{Args, Parser, Subcommand};
+use hofcr::basis::HalfSpaceRule;
 use hofcr::solver::{
-    ClusterNormal, EmitterEstimate, HalfSpacePush, SelfTransfer, SolveOptions, SolverKind,
-    VisibilityKind,
+    ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -52,8 +52,12 @@ enum Command {
     },
 }
 
-fn parse_switch<T: std::str::FromStr<Err = String>>(s: &str) -> Result<T, String> {
-    s.parse()
+fn parse_switch<T>(s: &str) -> Result<T, String>
+where
+    T: std::str::FromStr,
+    T::Err: std::fmt::Display,
+{
+    s.parse().map_err(|e: T::Err| e.to_string())
 }
 
 /// The options of `bake` (DESIGN §4).
@@ -122,8 +126,8 @@ pub struct BakeArgs {
     #[arg(long, default_value = "midpoint", value_parser = parse_switch::<SelfTransfer>)]
     pub self_transfer: SelfTransfer,
     /// Half-space rule on push: on or off.
-    #[arg(long, default_value = "on", value_parser = parse_switch::<HalfSpacePush>)]
-    pub half_space_push: HalfSpacePush,
+    #[arg(long, default_value = "on", value_parser = parse_switch::<HalfSpaceRule>)]
+    pub half_space_push: HalfSpaceRule,
     /// Set the four switches above to the report's choices.
     #[arg(long)]
     pub paper_literal: bool,

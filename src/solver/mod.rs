@@ -8,6 +8,5 @@
 mod options;
 
 pub use options::{
-    ClusterNormal, EmitterEstimate, HalfSpacePush, SelfTransfer, SolveOptions, SolverKind,
-    VisibilityKind,
+    ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };

@@ -1,6 +1,7 @@
 //! The solve options of the command-line contract (DESIGN §4), including the switches of
 //! the error decomposition (DESIGN §6) that select the report's literal choices.
 
+use crate::basis::HalfSpaceRule;
 use std::fmt;
 use std::str::FromStr;
 
@@ -98,16 +99,6 @@ switch_enum! {
     }
 }
 
-switch_enum! {
-    /// Whether push applies the half-space rule (n_child · E_0 > 0, DESIGN §3 "Push/pull").
-    HalfSpacePush {
-        /// Push only into children facing the parent's irradiance vector.
-        On = "on",
-        /// Push to every child.
-        Off = "off",
-    }
-}
-
 /// Everything a solve takes besides the scene and the basis pair (DESIGN §4 defaults).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolveOptions {
@@ -137,8 +128,8 @@ pub struct SolveOptions {
     pub cluster_normal: ClusterNormal,
     /// Self-transfer factor convention.
     pub self_transfer: SelfTransfer,
-    /// Half-space push rule.
-    pub half_space_push: HalfSpacePush,
+    /// Half-space push rule (DESIGN §3 "Push/pull").
+    pub half_space_push: HalfSpaceRule,
 }
 
 impl Default for SolveOptions {
@@ -157,7 +148,7 @@ impl Default for SolveOptions {
             emitter_estimate: EmitterEstimate::Energy,
             cluster_normal: ClusterNormal::Sum,
             self_transfer: SelfTransfer::Midpoint,
-            half_space_push: HalfSpacePush::On,
+            half_space_push: HalfSpaceRule::On,
         }
     }
 }
@@ -169,7 +160,7 @@ impl SolveOptions {
         self.emitter_estimate = EmitterEstimate::Mean;
         self.cluster_normal = ClusterNormal::Unit;
         self.self_transfer = SelfTransfer::Upper;
-        self.half_space_push = HalfSpacePush::On;
+        self.half_space_push = HalfSpaceRule::On;
         self
     }
 
