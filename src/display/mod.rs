@@ -10,7 +10,5 @@ pub use csv::{
     ExtraColumns, PROBE_CSV_HEADER, Probe, STANDARD_ERROR_COLUMNS, VERTEX_CSV_HEADER,
     default_probes_out, parse_probes, read_probes, write_probe_csv, write_vertex_csv,
 };
-pub use irradiance_map::{
-    ElementShape, IrradianceMap, LeafData, MapElement, barycentric, triangle_children,
-};
+pub use irradiance_map::{IrradianceMap, LeafData, MapElement};
 pub use vertex_table::{FaceRef, VertexRow, VertexTable};

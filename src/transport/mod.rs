@@ -2,8 +2,15 @@
 //! rules, and (with the transport issue) the transport vector m(x, y), Galerkin coupling
 //! coefficients and form-factor bounds.
 
+mod coupling;
 mod cubature;
+mod element;
 mod kernel;
 
+pub use coupling::{
+    EMITTER_NEAR_SPLITS, InnerIntegral, MAX_RECEIVER_SPLITS, NEAR_FACTOR, Patch, Projection,
+    coupling,
+};
 pub use cubature::{MAX_ORDER, Node, RectangleRule, TriangleRule, gauss_legendre};
+pub use element::{ElementShape, barycentric, triangle_children};
 pub use kernel::{cluster_kernel, polygon_irradiance_vector, transport_vector};

@@ -1,0 +1,330 @@
+//! Galerkin coupling (report (3.9)–(3.10); DESIGN §3 "Galerkin coupling", "Clusters as
+//! emitters and receivers"):
+//!
+//! K_{iα;jβ} = (1/A_i) ∫_{A_i} Φ_iα(x) ∫_{A_j} m(x, y) Φ_jβ(y) dA_y dA_x,
+//!
+//! a 3-vector per (α, β), by product cubature on both elements' domains (weights summing to
+//! 1 per element), visibility per node pair, and the emitter's projected area towards each
+//! receiver node: ≈ Σ_p Σ_q w_p w_q Φ_iα(x_p) Φ_jβ(y_q) vis(x_p, y_q) Â_j(−r̂) r̂ / (π |r|²).
+//! Because the bases are orthonormal for the area-normalised inner product, the division by
+//! ∫ Φ_iα² dA of (3.9) is the division by A_i that the weights already carry (exact on planar
+//! elements; for clusters an approximation, DESIGN §3 "Bases").
+//!
+//! **Near and touching pairs.** The 1/r² kernel defeats fixed cubature when the elements are
+//! closer than a few times their size (shared edges, contact). There (i) the receiver's
+//! domain is split adaptively into sub-cells near the emitter (up to
+//! [`MAX_RECEIVER_SPLITS`] levels), so the outer integral follows the log-singular integrand;
+//! (ii) for a planar emitter the constant term of the inner integral is Lambert's exact
+//! polygon formula in vector form (clipped to the receiver's front half-space for a planar
+//! receiver) times the mean visibility over the emitter's nodes; (iii) the higher terms use the
+//! emitter split into [`EMITTER_NEAR_SPLITS`]-level sub-cells. The kernel is zero at r = 0,
+//! so nothing is ever NaN or infinite.
+
+use super::cubature::{Node, RectangleRule, TriangleRule};
+use super::element::ElementShape;
+use super::kernel::{cluster_kernel, polygon_irradiance_vector};
+use crate::basis::{Affine2, Basis, Domain, SubBasis, TriangleChild};
+use crate::visibility::{Exclusion, RayCounters, Visibility};
+use glam::DVec3;
+
+/// Receiver sub-cell levels for near pairs.
+pub const MAX_RECEIVER_SPLITS: u32 = 3;
+/// Emitter sub-cell levels for the higher terms of near pairs.
+pub const EMITTER_NEAR_SPLITS: u32 = 2;
+/// A pair is near when the distance between a point and an element is below this many
+/// element diameters.
+pub const NEAR_FACTOR: f64 = 2.0;
+
+/// How an element's surface projects towards a direction: the factor max(0, ±r·n) dA
+/// integrated over the element (DESIGN §3).
+pub enum Projection<'a> {
+    /// A planar element with unit front normal n and area A: A max(0, n·ω).
+    Planar {
+        /// The unit front normal.
+        normal: DVec3,
+    },
+    /// A face cluster: the energy-preserving estimate Â(ω) for a unit direction ω.
+    Cluster(&'a (dyn Fn(DVec3) -> f64 + Sync)),
+}
+
+/// An element as the coupling sees it.
+pub struct Patch<'a> {
+    /// Its domain in world space (cubature nodes are placed on it).
+    pub shape: ElementShape,
+    /// Its surface area A.
+    pub area: f64,
+    /// Its projected area.
+    pub projection: Projection<'a>,
+}
+
+impl Patch<'_> {
+    /// Projected area towards unit direction `w`.
+    pub fn projected_area(&self, w: DVec3) -> f64 {
+        match &self.projection {
+            Projection::Planar { normal } => self.area * normal.dot(w).max(0.0),
+            Projection::Cluster(f) => f(w).max(0.0),
+        }
+    }
+
+    /// The unit normal of a planar element.
+    pub fn planar_normal(&self) -> Option<DVec3> {
+        match self.projection {
+            Projection::Planar { normal } => Some(normal),
+            Projection::Cluster(_) => None,
+        }
+    }
+
+    /// Centre and radius of a ball holding the element's domain.
+    pub fn bounding_ball(&self) -> (DVec3, f64) {
+        cell_ball(&self.shape, &Affine2::IDENTITY)
+    }
+}
+
+/// The cubature rule of a domain for a family of `order` points per axis (triangles: the
+/// matching degree 2·order − 1).
+fn rule(domain: Domain, order: usize) -> Vec<Node> {
+    match domain {
+        Domain::Rectangle => RectangleRule::new(order).nodes().to_vec(),
+        Domain::Triangle => TriangleRule::matching_order(order).nodes().to_vec(),
+    }
+}
+
+/// p ↦ outer(inner(p)).
+fn compose(outer: &Affine2, inner: &Affine2) -> Affine2 {
+    let [[a, b], [c, d]] = outer.linear;
+    let [[e, f], [g, h]] = inner.linear;
+    Affine2 {
+        linear: [
+            [a * e + b * g, a * f + b * h],
+            [c * e + d * g, c * f + d * h],
+        ],
+        offset: outer.apply(inner.offset),
+    }
+}
+
+/// The four sub-cells of a cell of `domain` (quadrants, or the midpoint children).
+fn split(domain: Domain, cell: &Affine2) -> [Affine2; 4] {
+    match domain {
+        Domain::Rectangle => [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)].map(|(x, y)| {
+            compose(
+                cell,
+                &Affine2 {
+                    linear: [[0.5, 0.0], [0.0, 0.5]],
+                    offset: [x, y],
+                },
+            )
+        }),
+        Domain::Triangle => TriangleChild::ALL.map(|c| compose(cell, &c.map())),
+    }
+}
+
+/// The corners of a cell's domain in its own coordinates.
+fn cell_corners(domain: Domain) -> &'static [[f64; 2]] {
+    match domain {
+        Domain::Rectangle => &[[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]],
+        Domain::Triangle => &[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+    }
+}
+
+/// Centre and radius of a ball holding a cell of `shape`.
+fn cell_ball(shape: &ElementShape, cell: &Affine2) -> (DVec3, f64) {
+    let pts: Vec<DVec3> = cell_corners(shape.domain())
+        .iter()
+        .map(|&p| shape.world(cell.apply(p)))
+        .collect();
+    let c = pts.iter().fold(DVec3::ZERO, |a, &p| a + p) / pts.len() as f64;
+    let r = pts.iter().map(|&p| (p - c).length()).fold(0.0, f64::max);
+    (c, r)
+}
+
+/// The receiver cells: the whole domain, split recursively where it is near the emitter.
+fn receiver_cells(receiver: &Patch, emitter_ball: (DVec3, f64)) -> Vec<Affine2> {
+    let mut out = Vec::new();
+    let mut stack = vec![(Affine2::IDENTITY, 0u32)];
+    while let Some((cell, depth)) = stack.pop() {
+        let (c, r) = cell_ball(&receiver.shape, &cell);
+        let gap = (c - emitter_ball.0).length() - emitter_ball.1 - r;
+        let size = 2.0 * r.max(emitter_ball.1);
+        if depth < MAX_RECEIVER_SPLITS && gap < NEAR_FACTOR * size {
+            stack.extend(split(receiver.shape.domain(), &cell).map(|c| (c, depth + 1)));
+        } else {
+            out.push(cell);
+        }
+    }
+    out
+}
+
+/// Clips a polygon to the open half-space (p − x)·n > 0 (Sutherland–Hodgman).
+fn clip_to_front(polygon: &[DVec3], x: DVec3, n: DVec3) -> Vec<DVec3> {
+    let mut out = Vec::with_capacity(polygon.len() + 1);
+    let k = polygon.len();
+    for i in 0..k {
+        let (a, b) = (polygon[i], polygon[(i + 1) % k]);
+        let (da, db) = ((a - x).dot(n), (b - x).dot(n));
+        if da > 0.0 {
+            out.push(a);
+        }
+        if (da > 0.0) != (db > 0.0) {
+            let t = da / (da - db);
+            if t.is_finite() {
+                out.push(a + (b - a) * t);
+            }
+        }
+    }
+    out
+}
+
+/// One emitter node: weight (the weights sum to 1 over the element), world point, basis
+/// values.
+struct EmitterNode<R: Basis> {
+    w: f64,
+    y: DVec3,
+    phi: R::Array<f64>,
+}
+
+/// The emitter's nodes, over the whole domain or split into sub-cells.
+struct EmitterNodes<R: Basis> {
+    nodes: Vec<EmitterNode<R>>,
+}
+
+impl<R: Basis> EmitterNodes<R> {
+    fn new(emitter: &Patch, order: usize, splits: u32) -> Self {
+        let domain = emitter.shape.domain();
+        let base = rule(domain, order);
+        let mut cells = vec![Affine2::IDENTITY];
+        for _ in 0..splits {
+            cells = cells.iter().flat_map(|c| split(domain, c)).collect();
+        }
+        let mut nodes = Vec::with_capacity(cells.len() * base.len());
+        for cell in &cells {
+            let ratio = cell.area_ratio();
+            for n in &base {
+                let p = cell.apply([n.a, n.b]);
+                nodes.push(EmitterNode {
+                    w: n.w * ratio,
+                    y: emitter.shape.world(p),
+                    phi: R::eval(domain, p),
+                });
+            }
+        }
+        EmitterNodes { nodes }
+    }
+}
+
+/// The context of one coupling computation: the emitter's nodes (plain and near), the
+/// visibility oracle and exclusion, the counters.
+pub struct InnerIntegral<'a, R: Basis> {
+    emitter: &'a Patch<'a>,
+    far: EmitterNodes<R>,
+    near: EmitterNodes<R>,
+    ball: (DVec3, f64),
+    /// The outline of a planar emitter, wound counter-clockwise around its front normal.
+    polygon: Option<Vec<DVec3>>,
+    visibility: &'a dyn Visibility,
+    exclude: &'a Exclusion,
+}
+
+impl<'a, R: Basis> InnerIntegral<'a, R> {
+    /// Prepares the inner integral over `emitter` with `order` Gauss points per axis.
+    pub fn new(
+        emitter: &'a Patch<'a>,
+        order: usize,
+        visibility: &'a dyn Visibility,
+        exclude: &'a Exclusion,
+    ) -> Self {
+        InnerIntegral {
+            emitter,
+            far: EmitterNodes::new(emitter, order, 0),
+            near: EmitterNodes::new(emitter, order, EMITTER_NEAR_SPLITS),
+            ball: emitter.bounding_ball(),
+            polygon: emitter.planar_normal().map(|_| {
+                cell_corners(emitter.shape.domain())
+                    .iter()
+                    .map(|&p| emitter.shape.world(p))
+                    .collect()
+            }),
+            visibility,
+            exclude,
+        }
+    }
+
+    /// ∫_{A_j} m(x, y) Φ_jβ(y) dA_y for every β: the irradiance vector at `x` due to each
+    /// radiosity basis function of the emitter (W/m² per unit coefficient). With a planar
+    /// receiver normal `n_x`, only emitter points in front of x count.
+    pub fn at(&self, x: DVec3, n_x: Option<DVec3>, counters: &mut RayCounters) -> R::Array<DVec3> {
+        let mut inner = R::Array::<DVec3>::default();
+        let gap = (x - self.ball.0).length() - self.ball.1;
+        let near = gap < NEAR_FACTOR * 2.0 * self.ball.1;
+        let nodes = if near { &self.near } else { &self.far };
+        let (mut vis_sum, mut w_sum) = (0.0f64, 0.0f64);
+        let xf = x.as_vec3();
+        for EmitterNode { w, y, phi } in &nodes.nodes {
+            let r = *y - x;
+            if n_x.is_some_and(|n| r.dot(n) <= 0.0) {
+                continue;
+            }
+            let len = r.length();
+            if len == 0.0 {
+                continue;
+            }
+            let p = self.emitter.projected_area(-r / len);
+            let vis =
+                f64::from(
+                    self.visibility
+                        .transmittance(xf, y.as_vec3(), self.exclude, counters),
+                );
+            vis_sum += w * vis;
+            w_sum += w;
+            if p <= 0.0 || vis <= 0.0 {
+                continue;
+            }
+            let k = cluster_kernel(x, *y, w * p) * vis;
+            for (acc, f) in inner.as_mut().iter_mut().zip(phi.as_ref()) {
+                *acc += k * *f;
+            }
+        }
+        if let (true, Some(corners)) = (near, &self.polygon) {
+            let poly = match n_x {
+                Some(n) => clip_to_front(corners, x, n),
+                None => corners.clone(),
+            };
+            let vis_mean = if w_sum > 0.0 { vis_sum / w_sum } else { 0.0 };
+            // Φ_0 = 1: the constant term is the exact polygon integral.
+            inner.as_mut()[0] = polygon_irradiance_vector(x, &poly) * vis_mean;
+        }
+        inner
+    }
+}
+
+/// The coupling coefficients K_{iα;jβ} (3.9) of `receiver` i and `emitter` j for the pair
+/// (R, E), written row-major into `out` (index α·N_b + β; `out.len()` must be E::N·R::N).
+/// `order` is the Gauss points per axis on both elements (at least E::CUBATURE_ORDER is
+/// sensible). Returns nothing; counts rays in `counters`.
+pub fn coupling<R: SubBasis<E>, E: Basis>(
+    receiver: &Patch,
+    inner: &InnerIntegral<'_, R>,
+    order: usize,
+    counters: &mut RayCounters,
+    out: &mut [DVec3],
+) {
+    debug_assert_eq!(out.len(), E::N * R::N);
+    out.iter_mut().for_each(|k| *k = DVec3::ZERO);
+    let domain = receiver.shape.domain();
+    let base = rule(domain, order);
+    let n_x = receiver.planar_normal();
+    for cell in receiver_cells(receiver, inner.ball) {
+        let ratio = cell.area_ratio();
+        for n in &base {
+            let p = cell.apply([n.a, n.b]);
+            let w = n.w * ratio;
+            let x = receiver.shape.world(p);
+            let phi = E::eval(domain, p);
+            let v = inner.at(x, n_x, counters);
+            for (a, fa) in phi.as_ref().iter().enumerate() {
+                for (b, vb) in v.as_ref().iter().enumerate() {
+                    out[a * R::N + b] += *vb * (w * fa);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,65 @@
+//! Element shapes in world space: the rectangle frame of a cluster element and the triangle
+//! of a sub-face element (DESIGN §3 "Element frames"), with the maps between their basis
+//! domains and world points.
+
+use crate::basis::{Domain, RectFrame, TriangleChild};
+use glam::DVec3;
+
+/// The domain of an element in world space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ElementShape {
+    /// A cluster element's rectangle (s, t) ∈ [−1, 1]², points mapped by projection.
+    Rectangle(RectFrame),
+    /// A sub-face element: corners p0, p1, p2 and the affine map
+    /// (u, v) ↦ p0 + u (p1 − p0) + v (p2 − p0).
+    Triangle([DVec3; 3]),
+}
+
+impl ElementShape {
+    /// The basis domain.
+    pub fn domain(&self) -> Domain {
+        match self {
+            ElementShape::Rectangle(_) => Domain::Rectangle,
+            ElementShape::Triangle(_) => Domain::Triangle,
+        }
+    }
+
+    /// Domain coordinates of `x` (by projection onto the element's plane).
+    pub fn local(&self, x: DVec3) -> [f64; 2] {
+        match self {
+            ElementShape::Rectangle(f) => f.to_local(x),
+            ElementShape::Triangle(c) => barycentric(c, x),
+        }
+    }
+
+    /// The world point at domain coordinates `p`.
+    pub fn world(&self, p: [f64; 2]) -> DVec3 {
+        match self {
+            ElementShape::Rectangle(f) => f.to_world(p),
+            ElementShape::Triangle([p0, p1, p2]) => *p0 + (*p1 - *p0) * p[0] + (*p2 - *p0) * p[1],
+        }
+    }
+}
+
+/// (u, v) of the projection of `x` onto the triangle's plane, in the affine map
+/// p0 + u (p1 − p0) + v (p2 − p0) (least squares: exact for points in the plane).
+pub fn barycentric(c: &[DVec3; 3], x: DVec3) -> [f64; 2] {
+    let e1 = c[1] - c[0];
+    let e2 = c[2] - c[0];
+    let d = x - c[0];
+    let (a, b, cc) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let det = a * cc - b * b;
+    if det.abs() <= f64::MIN_POSITIVE {
+        return [0.0, 0.0];
+    }
+    let (r1, r2) = (d.dot(e1), d.dot(e2));
+    [(cc * r1 - b * r2) / det, (a * r2 - b * r1) / det]
+}
+
+/// The four children of 4-way midpoint subdivision in the corner order of DESIGN §3
+/// "Element frames" ([`TriangleChild::ALL`]): each child's affine map has a diagonal linear
+/// part in the parent's (u, v).
+pub fn triangle_children(c: &[DVec3; 3]) -> [[DVec3; 3]; 4] {
+    let at = |[u, v]: [f64; 2]| c[0] + (c[1] - c[0]) * u + (c[2] - c[0]) * v;
+    TriangleChild::ALL.map(|child| child.corners().map(at))
+}
