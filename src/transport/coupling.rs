@@ -28,12 +28,12 @@ use crate::visibility::{Exclusion, RayCounters, Visibility};
 use glam::DVec3;
 
 /// Receiver sub-cell levels for near pairs.
-pub const MAX_RECEIVER_SPLITS: u32 = 3;
+pub const MAX_RECEIVER_SPLITS: u32 = 2;
 /// Emitter sub-cell levels for the higher terms of near pairs.
-pub const EMITTER_NEAR_SPLITS: u32 = 2;
+pub const EMITTER_NEAR_SPLITS: u32 = 1;
 /// A pair is near when the distance between a point and an element is below this many
 /// element diameters.
-pub const NEAR_FACTOR: f64 = 2.0;
+pub const NEAR_FACTOR: f64 = 1.0;
 
 /// How an element's surface projects towards a direction: the factor max(0, ±r·n) dA
 /// integrated over the element (DESIGN §3).
@@ -144,8 +144,8 @@ fn receiver_cells(receiver: &Patch, emitter_ball: (DVec3, f64)) -> Vec<Affine2> 
     while let Some((cell, depth)) = stack.pop() {
         let (c, r) = cell_ball(&receiver.shape, &cell);
         let gap = (c - emitter_ball.0).length() - emitter_ball.1 - r;
-        let size = 2.0 * r.max(emitter_ball.1);
-        if depth < MAX_RECEIVER_SPLITS && gap < NEAR_FACTOR * size {
+        // Split a cell only while it is large against its distance to the emitter.
+        if depth < MAX_RECEIVER_SPLITS && gap < NEAR_FACTOR * 2.0 * r {
             stack.extend(split(receiver.shape.domain(), &cell).map(|c| (c, depth + 1)));
         } else {
             out.push(cell);
@@ -255,7 +255,10 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
         let mut inner = R::Array::<DVec3>::default();
         let gap = (x - self.ball.0).length() - self.ball.1;
         let near = gap < NEAR_FACTOR * 2.0 * self.ball.1;
-        let nodes = if near { &self.near } else { &self.far };
+        // A constant radiosity basis near a planar emitter needs only the visibility from
+        // the nodes: its one term is Lambert's exact integral.
+        let split_nodes = near && (R::N > 1 || self.polygon.is_none());
+        let nodes = if split_nodes { &self.near } else { &self.far };
         let (mut vis_sum, mut w_sum) = (0.0f64, 0.0f64);
         let xf = x.as_vec3();
         for EmitterNode { w, y, phi } in &nodes.nodes {

@@ -1,0 +1,89 @@
+//! The dense Galerkin solver against closed forms: the furnace for all 15 pairs and the
+//! plates against Lambert's formula.
+
+use hofcr::basis::BasisPair;
+use hofcr::display::VertexTable;
+use hofcr::mesh::load_scene;
+use hofcr::reference::point_to_parallel_rectangle;
+use hofcr::solver::{SolveOptions, solve_dense};
+use hofcr::visibility::ExactVisibility;
+
+#[test]
+fn furnace_gives_b_equal_two_for_every_pair() {
+    let scene = load_scene("builtin:furnace").unwrap();
+    let vis = ExactVisibility::build(&scene, None).unwrap();
+    let table = VertexTable::new(&scene);
+    let opts = SolveOptions {
+        max_elements: Some(192),
+        ..SolveOptions::default()
+    };
+    for pair in BasisPair::ALL {
+        let (map, stats) = solve_dense(&scene, pair, &opts, &vis).unwrap();
+        assert!(stats.converged, "{pair}: {stats:?}");
+        assert_eq!(stats.leaf_elements, 192);
+        let irr = map.vertex_irradiance(&table);
+        let mut worst = 0.0f64;
+        for (row, e) in table.rows().iter().zip(&irr) {
+            let b = row.radiosity(*e);
+            for c in b.0 {
+                worst = worst.max((f64::from(c) - 2.0).abs());
+            }
+        }
+        assert!(worst < 1e-3, "{pair}: worst |b − 2| = {worst}");
+        // Energy balance: emitted 6 W = absorbed in a closed scene.
+        let absorbed = map.absorbed_power();
+        assert!(
+            (absorbed[0] - 6.0).abs() < 6e-3,
+            "{pair}: absorbed {absorbed:?}"
+        );
+    }
+}
+
+#[test]
+fn plates_match_lamberts_formula_at_every_receiver_vertex() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let vis = ExactVisibility::build(&scene, None).unwrap();
+    let table = VertexTable::new(&scene);
+    let (map, stats) =
+        solve_dense(&scene, BasisPair::default(), &SolveOptions::default(), &vis).unwrap();
+    assert!(stats.converged);
+    let irr = map.vertex_irradiance(&table);
+    let mut checked = 0;
+    for (row, e) in table.rows().iter().zip(&irr) {
+        if row.block != 0 {
+            continue;
+        }
+        let p = row.position;
+        let exact = point_to_parallel_rectangle(
+            f64::from(p.x),
+            f64::from(p.y),
+            [0.0, 1.0],
+            [0.0, 1.0],
+            1.0,
+        );
+        let got = f64::from(e.0[0]);
+        assert!(
+            (got - exact).abs() < 5e-3 * exact,
+            "at {p}: {got} vs {exact}"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 17 * 17);
+}
+
+#[test]
+fn the_budget_is_refused_clearly() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let vis = ExactVisibility::build(&scene, None).unwrap();
+    let opts = SolveOptions {
+        max_elements: Some(100),
+        ..SolveOptions::default()
+    };
+    let e = solve_dense(&scene, BasisPair::default(), &opts, &vis)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("544 triangles") && e.contains("--max-elements 100"),
+        "{e}"
+    );
+}
