@@ -93,7 +93,8 @@ impl Bounds {
 /// Builds the BVH: returns the nodes (root first) and the primitive ids in leaf order.
 /// `prims` must be non-empty.
 pub(crate) fn build(mut prims: Vec<PrimRef>) -> (Vec<Node>, Vec<u32>) {
-    let nodes = build_range(&mut prims, 0);
+    let mut nodes = Vec::with_capacity(2 * prims.len() / MAX_LEAF + 1);
+    build_into(&mut prims, 0, &mut nodes);
     let order = prims.iter().map(|p| p.id).collect();
     (nodes, order)
 }
@@ -107,9 +108,12 @@ fn leaf(bounds: &Bounds, offset: usize, count: usize) -> Node {
     }
 }
 
-/// Builds the subtree over `prims`, which sit at `offset` in the final order. Node indices
-/// in the result are local (root = 0).
-fn build_range(prims: &mut [PrimRef], offset: usize) -> Vec<Node> {
+/// Appends the subtree over `prims` (which sit at `offset` in the final order) to `out`,
+/// depth first: the subtree's root at `out.len()`, a left child right after its parent.
+/// Node indices are positions in `out`. Subtrees of large nodes are built in parallel into
+/// their own arrays and appended in a fixed order (left, then right), so the result is the
+/// same for any thread count.
+fn build_into(prims: &mut [PrimRef], offset: usize, out: &mut Vec<Node>) {
     let mut bounds = Bounds::EMPTY;
     let mut cbounds = Bounds::EMPTY;
     for p in prims.iter() {
@@ -118,12 +122,16 @@ fn build_range(prims: &mut [PrimRef], offset: usize) -> Vec<Node> {
     }
     let n = prims.len();
     if n <= MAX_LEAF {
-        return vec![leaf(&bounds, offset, n)];
+        out.push(leaf(&bounds, offset, n));
+        return;
     }
     let mid = match find_split(prims, &bounds, &cbounds) {
         Some((axis, pos)) => partition(prims, |p| p.centroid[axis] < pos),
         // The SAH prefers a leaf.
-        None if n <= 2 * MAX_LEAF => return vec![leaf(&bounds, offset, n)],
+        None if n <= 2 * MAX_LEAF => {
+            out.push(leaf(&bounds, offset, n));
+            return;
+        }
         // All centroids equal: split in halves below.
         None => 0,
     };
@@ -140,30 +148,41 @@ fn build_range(prims: &mut [PrimRef], offset: usize) -> Vec<Node> {
     } else {
         mid
     };
-    let (lp, rp) = prims.split_at_mut(mid);
-    let (left, right) = if n > PARALLEL_THRESHOLD {
-        rayon::join(|| build_range(lp, offset), || build_range(rp, offset + mid))
-    } else {
-        (build_range(lp, offset), build_range(rp, offset + mid))
-    };
-    let mut nodes = Vec::with_capacity(1 + left.len() + right.len());
-    let right_base = 1 + left.len();
-    nodes.push(Node {
+    let me = out.len();
+    out.push(Node {
         min: bounds.min.to_array(),
-        index: right_base as u32,
+        index: 0,
         max: bounds.max.to_array(),
         count: 0,
     });
-    append_shifted(&mut nodes, &left, 1);
-    append_shifted(&mut nodes, &right, right_base);
-    nodes
+    let (lp, rp) = prims.split_at_mut(mid);
+    let right = if n > PARALLEL_THRESHOLD {
+        let build = |p: &mut [PrimRef], off: usize| {
+            let mut v = Vec::new();
+            build_into(p, off, &mut v);
+            v
+        };
+        let (l, r) = rayon::join(|| build(lp, offset), || build(rp, offset + mid));
+        append_shifted(out, &l);
+        let right = out.len();
+        append_shifted(out, &r);
+        right
+    } else {
+        build_into(lp, offset, out);
+        let right = out.len();
+        build_into(rp, offset + mid, out);
+        right
+    };
+    out[me].index = right as u32;
 }
 
-fn append_shifted(nodes: &mut Vec<Node>, sub: &[Node], base: usize) {
-    nodes.extend(sub.iter().map(|&nd| {
+/// Appends a subtree built on its own, shifting its child indices by where it lands.
+fn append_shifted(out: &mut Vec<Node>, sub: &[Node]) {
+    let base = out.len() as u32;
+    out.extend(sub.iter().map(|&nd| {
         let mut nd = nd;
         if nd.count == 0 {
-            nd.index += base as u32;
+            nd.index += base;
         }
         nd
     }));
@@ -180,15 +199,32 @@ fn longest_axis(b: &Bounds) -> usize {
     }
 }
 
-/// The best binned SAH split (axis, position) over the three axes, or `None` when a leaf
-/// is cheaper or the centroids do not spread.
+/// The best binned SAH split (axis, position) over the three axes (one pass over the
+/// primitives bins all three), or `None` when a leaf is cheaper or the centroids do not
+/// spread.
 fn find_split(prims: &[PrimRef], bounds: &Bounds, cbounds: &Bounds) -> Option<(usize, f32)> {
+    let lo = cbounds.min;
+    let extent = cbounds.max - cbounds.min;
+    let scale = Vec3::select(extent.cmpgt(Vec3::ZERO), BINS as f32 / extent, Vec3::ZERO);
+    let mut counts = [[0usize; BINS]; 3];
+    let mut boxes = [[Bounds::EMPTY; BINS]; 3];
+    for p in prims {
+        let k = ((p.centroid - lo) * scale).min(Vec3::splat((BINS - 1) as f32));
+        for axis in 0..3 {
+            let b = k[axis] as usize;
+            counts[axis][b] += 1;
+            boxes[axis][b].grow_box(p.min, p.max);
+        }
+    }
     let mut best: Option<(f32, usize, f32)> = None;
     for axis in 0..3 {
-        if let Some((cost, pos)) = best_split_on_axis(prims, cbounds, axis)
+        if extent[axis].is_nan() || extent[axis] <= 0.0 {
+            continue;
+        }
+        if let Some((cost, bin)) = best_boundary(&counts[axis], &boxes[axis])
             && best.is_none_or(|(c, ..)| cost < c)
         {
-            best = Some((cost, axis, pos));
+            best = Some((cost, axis, lo[axis] + bin as f32 / scale[axis]));
         }
     }
     let (cost, axis, pos) = best?;
@@ -200,21 +236,9 @@ fn find_split(prims: &[PrimRef], bounds: &Bounds, cbounds: &Bounds) -> Option<(u
     Some((axis, pos))
 }
 
-/// The cheapest of the [`BINS`] − 1 bin boundaries on one axis: (SAH cost, position).
-fn best_split_on_axis(prims: &[PrimRef], cbounds: &Bounds, axis: usize) -> Option<(f32, f32)> {
-    let lo = cbounds.min[axis];
-    let extent = cbounds.max[axis] - lo;
-    if extent.is_nan() || extent <= 0.0 {
-        return None;
-    }
-    let scale = BINS as f32 / extent;
-    let mut counts = [0usize; BINS];
-    let mut boxes = [Bounds::EMPTY; BINS];
-    for p in prims {
-        let b = (((p.centroid[axis] - lo) * scale) as usize).min(BINS - 1);
-        counts[b] += 1;
-        boxes[b].grow_box(p.min, p.max);
-    }
+/// The cheapest of the [`BINS`] − 1 bin boundaries of one axis: (SAH cost, first bin of the
+/// right side).
+fn best_boundary(counts: &[usize; BINS], boxes: &[Bounds; BINS]) -> Option<(f32, usize)> {
     // Sweep from the right for suffix areas and counts.
     let mut right_area = [0.0f32; BINS];
     let mut right_count = [0usize; BINS];
@@ -240,9 +264,7 @@ fn best_split_on_axis(prims: &[PrimRef], cbounds: &Bounds, axis: usize) -> Optio
             best = (cost, i + 1);
         }
     }
-    best.0
-        .is_finite()
-        .then(|| (best.0, lo + best.1 as f32 / scale))
+    best.0.is_finite().then_some(best)
 }
 
 /// Partitions in place (stable enough for determinism: the result depends only on the
