@@ -371,3 +371,56 @@ fn hofcr_reference_bad_probes_fail_cleanly() {
     assert_eq!(e.trim().lines().count(), 1, "{e}");
     assert!(!out.exists() && !dir.path().join("q.csv").exists());
 }
+
+/// Irradiance from a Lambertian emitter depends only on solid angles: the plates scaled to
+/// 1 mm and to 10 km give the same vertex irradiance (χ² against Lambert at each scale).
+#[test]
+fn plates_at_1mm_and_10km() {
+    for scale in [1e-3f32, 1e4] {
+        let mut scene = load_scene("builtin:plates").unwrap();
+        let t = hofcr::mesh::Similarity::new(
+            glam::Quat::from_rotation_x(0.3),
+            scale,
+            Vec3::splat(0.7 * scale),
+        )
+        .unwrap();
+        for inst in &mut scene.instances {
+            inst.transform = t;
+        }
+        let mc = MonteCarlo::new(&scene).unwrap();
+        let table = VertexTable::new(&scene);
+        let opts = McOptions {
+            samples: 256,
+            ..McOptions::default()
+        };
+        let (est, _) = mc.vertices(&table, &opts, &no_progress).unwrap();
+        // Lambert in the unscaled frame: undo the similarity on the row positions.
+        let inv = |p: Vec3| t.rotation().inverse() * ((p - t.translation()) / scale);
+        let expect: Vec<[f64; 3]> = table
+            .rows()
+            .iter()
+            .map(|r| {
+                let p = inv(r.position);
+                if p.z < 0.5 {
+                    [lambert_polygon(p.as_dvec3(), DVec3::Z, &emitter()); 3]
+                } else {
+                    [0.0; 3]
+                }
+            })
+            .collect();
+        assert!(est.iter().all(|e| e.irradiance[0].is_finite()));
+        assert_chi2(&format!("plates at scale {scale}"), chi2(&est, &expect));
+    }
+}
+
+/// A tighter χ² on the plates (16 384 samples per vertex, ~3 s in release).
+/// `cargo test --release --test reference -- --ignored`
+#[test]
+#[ignore]
+fn plates_vertices_tight() {
+    let (table, est, _) = vertex_run("builtin:plates", 16_384);
+    assert_chi2(
+        "plates vertices, 16384 samples",
+        chi2(&est, &plates_expected(&table)),
+    );
+}
