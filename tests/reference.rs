@@ -424,3 +424,44 @@ fn plates_vertices_tight() {
         chi2(&est, &plates_expected(&table)),
     );
 }
+
+/// Path continuation uses per-vertex reflectance where the mesh has it: the furnace with its
+/// material's ρ set to 0 but vertex colours ρ = 0.5 still gives E = 2 (with ρ = 0 it would
+/// be 1); a material override wins over vertex colours (ρ = 0 → E = 1).
+#[test]
+fn vertex_reflectance_is_used_and_overrides_win() {
+    use hofcr::error::Source;
+    use hofcr::mesh::{Material, Mesh, MeshParts, Rgb};
+    let mut scene = load_scene("builtin:furnace").unwrap();
+    let mesh = scene.models[0].mesh.clone();
+    let mut material = mesh.materials()[0].clone();
+    material.reflectance = Rgb::ZERO;
+    let parts = MeshParts {
+        name: "box".into(),
+        positions: mesh.positions().to_vec(),
+        triangles: mesh.triangles().to_vec(),
+        triangle_materials: mesh.triangle_materials().to_vec(),
+        materials: vec![material.clone()],
+        vertex_reflectance: Some(vec![Rgb::splat(0.5); mesh.vertex_count()]),
+    };
+    scene.models[0].mesh = std::sync::Arc::new(Mesh::new(&Source("t".into()), parts).unwrap());
+    let run = |scene: &hofcr::mesh::Scene| {
+        let mc = MonteCarlo::new(scene).unwrap();
+        let table = VertexTable::new(scene);
+        let opts = McOptions {
+            samples: 256,
+            ..McOptions::default()
+        };
+        mc.vertices(&table, &opts, &no_progress).unwrap().0
+    };
+    let est = run(&scene);
+    assert_chi2("vertex colours", chi2(&est, &vec![[2.0; 3]; est.len()]));
+    scene.instances[0].material_override = Some(Material {
+        name: "black glow".into(),
+        reflectance: Rgb::ZERO,
+        emittance: Rgb::splat(1.0),
+    });
+    let est = run(&scene);
+    // ρ = 0 everywhere: E = e = 1 (no interreflection).
+    assert_chi2("override", chi2(&est, &vec![[1.0; 3]; est.len()]));
+}
