@@ -8,7 +8,7 @@
 //! their two subtrees with `rayon::join`; each subtree fills its own node array and the two
 //! are concatenated in a fixed order, so the tree is the same for any thread count.
 
-use glam::{Vec3, Vec3A};
+use glam::Vec3;
 
 /// Centroid bins per split.
 const BINS: usize = 16;
@@ -278,20 +278,6 @@ fn partition(prims: &mut [PrimRef], pred: impl Fn(&PrimRef) -> bool) -> usize {
         }
     }
     i
-}
-
-/// The entry distance of a ray (origin `o`, inverse direction `inv`) into a node's box
-/// within [t_min, t_max], or `None` when it misses. SIMD (`Vec3A`) slabs; NaN-safe: the
-/// min/max reductions drop the NaN that 0 · ∞ gives for a ray in a slab's plane.
-#[inline]
-pub(crate) fn ray_box(node: &Node, o: Vec3A, inv: Vec3A, t_min: f32, t_max: f32) -> Option<f32> {
-    let t0 = (Vec3A::from_array(node.min) - o) * inv;
-    let t1 = (Vec3A::from_array(node.max) - o) * inv;
-    let lo = t0.min(t1);
-    let hi = t0.max(t1);
-    let enter = t_min.max(lo.x).max(lo.y).max(lo.z);
-    let exit = t_max.min(hi.x).min(hi.y).min(hi.z);
-    if enter <= exit { Some(enter) } else { None }
 }
 
 /// The squared distance from `p` to a node's box (0 inside).

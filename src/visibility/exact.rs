@@ -1,11 +1,12 @@
 //! Exact visibility: ray–triangle tests over a binned-SAH BVH of every placed triangle of a
 //! scene (instances applied), plus closest-hit ray queries and nearest-surface-point queries.
 
-use super::bvh::{self, Node, PrimRef, point_box_distance2, ray_box};
+use super::bvh::{self, Node, PrimRef, point_box_distance2};
+use super::wide::{self, Node4, hit_lanes, ray_box4};
 use super::{Exclusion, RayCounters, Visibility};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
-use glam::{DVec3, Vec3, Vec3A};
+use glam::{DVec3, Vec3};
 use std::cell::Cell;
 
 /// A segment x → y is open by this fraction of its length at both ends, on top of the
@@ -68,7 +69,10 @@ pub struct NearestPoint {
 /// e1 = v1 − v0, e2 = v2 − v0) in BVH leaf order.
 #[derive(Clone, Debug)]
 pub struct ExactVisibility {
+    /// The binary tree (nearest-point queries).
     nodes: Vec<Node>,
+    /// The same tree collapsed 4-wide (ray queries).
+    wide: Vec<Node4>,
     /// [v0, e1, e2] per triangle in leaf order.
     tris: Vec<[Vec3; 3]>,
     /// (instance, face, key) per triangle in leaf order.
@@ -261,6 +265,7 @@ impl ExactVisibility {
         if corners.is_empty() {
             return Ok(ExactVisibility {
                 nodes: Vec::new(),
+                wide: Vec::new(),
                 tris: Vec::new(),
                 meta: Vec::new(),
                 instance_base,
@@ -290,8 +295,10 @@ impl ExactVisibility {
             .collect();
         let meta = order.iter().map(|&g| meta[g as usize]).collect();
         let depth = tree_depth(&nodes);
+        let wide = wide::collapse(&nodes);
         Ok(ExactVisibility {
             nodes,
+            wide,
             tris,
             meta,
             instance_base,
@@ -319,6 +326,7 @@ impl ExactVisibility {
     /// Memory held by the structure, in bytes.
     pub fn bytes(&self) -> usize {
         self.nodes.len() * std::mem::size_of::<Node>()
+            + self.wide.len() * std::mem::size_of::<Node4>()
             + self.tris.len() * (std::mem::size_of::<[Vec3; 3]>() + 12 + 4)
     }
 
@@ -382,23 +390,28 @@ impl ExactVisibility {
             return None;
         }
         let t_min = self.origin_guard(origin) / len;
-        let inv = Vec3A::from(dir.recip());
-        let o = Vec3A::from(origin);
+        let inv = dir.recip().to_array();
+        let o = origin.to_array();
         let mut best: Option<(f32, usize, f32, f32)> = None;
         let mut t_far = t_max;
         let mut stack = Stack::new();
-        counters.node_tests += 1;
-        let t_root = ray_box(&self.nodes[0], o, inv, t_min, t_far)?;
-        stack.push(0, t_root);
+        stack.push(0, t_min);
         while let Some((ni, t_enter)) = stack.pop() {
             // A box entered beyond the closest hit so far cannot hold a closer one.
             if t_enter > t_far {
                 continue;
             }
-            let node = &self.nodes[ni as usize];
-            if node.count > 0 {
-                let start = node.index as usize;
-                for slot in start..start + node.count as usize {
+            let node = &self.wide[ni as usize];
+            counters.node_tests += 4;
+            let (lanes, k) = hit_lanes(&ray_box4(node, o, inv, t_min, t_far));
+            // Leaves first, nearest first (they shorten t_far); then the inner children,
+            // pushed farthest first so the nearest is visited next.
+            for &(lane, t) in &lanes[..k] {
+                if node.count[lane] == 0 || t > t_far {
+                    continue;
+                }
+                let start = node.child[lane] as usize;
+                for slot in start..start + node.count[lane] as usize {
                     let [inst, _, key] = self.meta[slot];
                     if exclude.excludes(inst, key) {
                         continue;
@@ -410,26 +423,11 @@ impl ExactVisibility {
                         best = Some((t, slot, u, v));
                     }
                 }
-                continue;
             }
-            let (l, r) = (ni + 1, node.index);
-            counters.node_tests += 2;
-            let tl = ray_box(&self.nodes[l as usize], o, inv, t_min, t_far);
-            let tr = ray_box(&self.nodes[r as usize], o, inv, t_min, t_far);
-            match (tl, tr) {
-                (Some(a), Some(b)) => {
-                    // Visit the nearer child first: push it last.
-                    if a <= b {
-                        stack.push(r, b);
-                        stack.push(l, a);
-                    } else {
-                        stack.push(l, a);
-                        stack.push(r, b);
-                    }
+            for &(lane, t) in lanes[..k].iter().rev() {
+                if node.count[lane] == 0 && t <= t_far {
+                    stack.push(node.child[lane], t);
                 }
-                (Some(a), None) => stack.push(l, a),
-                (None, Some(b)) => stack.push(r, b),
-                (None, None) => {}
             }
         }
         best.map(|(t, slot, u, v)| {
@@ -469,19 +467,24 @@ impl ExactVisibility {
         if t_min >= t_max {
             return false;
         }
-        let inv = Vec3A::from(d.recip());
-        let xo = Vec3A::from(x);
+        let inv = d.recip().to_array();
+        let xo = x.to_array();
         let mut stack = Stack::new();
         stack.push(0, 0.0);
         while let Some((ni, _)) = stack.pop() {
-            let node = &self.nodes[ni as usize];
-            counters.node_tests += 1;
-            if ray_box(node, xo, inv, t_min, t_max).is_none() {
-                continue;
-            }
-            if node.count > 0 {
-                let start = node.index as usize;
-                for slot in start..start + node.count as usize {
+            let node = &self.wide[ni as usize];
+            counters.node_tests += 4;
+            let enter = ray_box4(node, xo, inv, t_min, t_max);
+            for lane in 0..4 {
+                if enter[lane] == f32::INFINITY {
+                    continue;
+                }
+                if node.count[lane] == 0 {
+                    stack.push(node.child[lane], 0.0);
+                    continue;
+                }
+                let start = node.child[lane] as usize;
+                for slot in start..start + node.count[lane] as usize {
                     let [inst, _, key] = self.meta[slot];
                     if exclude.excludes(inst, key) {
                         continue;
@@ -491,9 +494,6 @@ impl ExactVisibility {
                         return true;
                     }
                 }
-            } else {
-                stack.push(node.index, 0.0);
-                stack.push(ni + 1, 0.0);
             }
         }
         false

@@ -17,6 +17,7 @@ mod bvh;
 mod counters;
 mod exact;
 mod exclusion;
+mod wide;
 
 pub use counters::RayCounters;
 pub use exact::{ExactVisibility, Hit, NearestPoint, SEGMENT_EPSILON, WorldTriangle};
