@@ -475,8 +475,8 @@ impl ExactVisibility {
             let node = &self.wide[ni as usize];
             counters.node_tests += 4;
             let enter = ray_box4(node, xo, inv, t_min, t_max);
-            for lane in 0..4 {
-                if enter[lane] == f32::INFINITY {
+            for (lane, &t) in enter.iter().enumerate() {
+                if t == f32::INFINITY {
                     continue;
                 }
                 if node.count[lane] == 0 {
