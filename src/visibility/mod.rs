@@ -1,6 +1,6 @@
 //! Visibility (report §3.3.1; DESIGN §3 "Visibility"): the [`Visibility`] trait, answered
 //! exactly by [`ExactVisibility`] (ray–triangle tests over a binned-SAH BVH of every placed
-//! triangle) and, through the same trait, by the multiresolution estimate through the face
+//! triangle, collapsed 4-wide for rays) and, through the same trait, by the multiresolution estimate through the face
 //! cluster hierarchy (the issue on multiresolution visibility adds it).
 //!
 //! A query is the transmittance τ(x, y) ∈ [0, 1] of the *open* segment x → y (1 = nothing in
@@ -10,8 +10,11 @@
 //! tests) that the solvers merge into their statistics.
 //!
 //! Robustness: all tests are in f32 world space with *relative* tolerances (a segment is
-//! open by [`SEGMENT_EPSILON`] of its length at both ends; boxes are tested with NaN-safe
-//! slabs), so the same scene scaled from 1 mm to 10 km gives the same answers.
+//! open by [`SEGMENT_EPSILON`] of its length at both ends plus a guard of a few ulps of its
+//! end points; triangles are grown by 10⁻⁶ of their size so shared edges do not leak; boxes
+//! are tested with NaN-safe slabs; a ray leaving a surface starts from
+//! [`ExactVisibility::offset_origin`] or excludes its own triangle), so a scene scaled from
+//! 1 mm to 10 km gives the same answers (bit for bit under power-of-two scales).
 
 mod bvh;
 mod counters;
@@ -20,7 +23,9 @@ mod exclusion;
 mod wide;
 
 pub use counters::RayCounters;
-pub use exact::{ExactVisibility, Hit, NearestPoint, SEGMENT_EPSILON, WorldTriangle};
+pub use exact::{
+    ExactVisibility, Hit, NearestPoint, SEGMENT_EPSILON, WorldTriangle, nearest_tie_slack,
+};
 pub use exclusion::{Exclusion, ExclusionItem};
 
 use glam::Vec3;
