@@ -465,3 +465,40 @@ fn vertex_reflectance_is_used_and_overrides_win() {
     // ρ = 0 everywhere: E = e = 1 (no interreflection).
     assert_chi2("override", chi2(&est, &vec![[1.0; 3]; est.len()]));
 }
+
+/// A probe whose normal is tilted (or flipped) against the surface measures the irradiance
+/// of a small sensor lying on the surface with that normal: Lambert's formula with the
+/// probe's normal, the emitter clipped to its half-space; flipped, nothing.
+#[test]
+fn tilted_and_flipped_probe_normals() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let mc = MonteCarlo::new(&scene).unwrap();
+    let x = Vec3::new(0.3, 0.6, 0.0);
+    let normals = [
+        Vec3::new(0.5, 0.0, 0.866_025_4),
+        Vec3::new(-0.3, 0.7, 0.2).normalize(),
+        Vec3::new(0.0, 0.0, -1.0),
+    ];
+    let probes: Vec<Probe> = normals
+        .iter()
+        .map(|&n| Probe {
+            position: x,
+            normal: n,
+        })
+        .collect();
+    let opts = McOptions {
+        samples: 4096,
+        ..McOptions::default()
+    };
+    let (est, _) = mc.probes(&probes, &opts, &no_progress).unwrap();
+    for (e, n) in est.iter().zip(&normals) {
+        let expect = lambert_polygon(x.as_dvec3(), n.as_dvec3(), &emitter());
+        let tol = 5.0 * e.std_error[0] + 1e-12;
+        assert!(
+            (e.irradiance[0] - expect).abs() <= tol,
+            "{n}: {e:?} vs {expect}"
+        );
+    }
+    assert_eq!(est[2].irradiance, [0.0; 3]);
+    assert!(est[1].irradiance[0] > 0.0);
+}
