@@ -502,3 +502,24 @@ fn tilted_and_flipped_probe_normals() {
     assert_eq!(est[2].irradiance, [0.0; 3]);
     assert!(est[1].irradiance[0] > 0.0);
 }
+
+/// A scene without an emitter gives zeros (no NaN, no panic); an empty probe list is fine.
+#[test]
+fn no_emitter_gives_zeros() {
+    let mut scene = load_scene("builtin:furnace").unwrap();
+    scene.instances[0].material_override = Some(hofcr::mesh::Material::default_grey());
+    let mc = MonteCarlo::new(&scene).unwrap();
+    let table = VertexTable::new(&scene);
+    let opts = McOptions {
+        samples: 16,
+        ..McOptions::default()
+    };
+    let (est, _) = mc.vertices(&table, &opts, &no_progress).unwrap();
+    assert!(
+        est.iter()
+            .all(|e| e.irradiance == [0.0; 3] && e.std_error == [0.0; 3])
+    );
+    assert!(mc.probes(&[], &opts, &no_progress).unwrap().0.is_empty());
+    let zero = McOptions { samples: 0, ..opts };
+    assert!(mc.vertices(&table, &zero, &no_progress).is_err());
+}
