@@ -371,3 +371,155 @@ fn hofcr_reference_bad_probes_fail_cleanly() {
     assert_eq!(e.trim().lines().count(), 1, "{e}");
     assert!(!out.exists() && !dir.path().join("q.csv").exists());
 }
+
+/// Irradiance from a Lambertian emitter depends only on solid angles: the plates scaled to
+/// 1 mm and to 10 km give the same vertex irradiance (χ² against Lambert at each scale).
+#[test]
+fn plates_at_1mm_and_10km() {
+    for scale in [1e-3f32, 1e4] {
+        let mut scene = load_scene("builtin:plates").unwrap();
+        let t = hofcr::mesh::Similarity::new(
+            glam::Quat::from_rotation_x(0.3),
+            scale,
+            Vec3::splat(0.7 * scale),
+        )
+        .unwrap();
+        for inst in &mut scene.instances {
+            inst.transform = t;
+        }
+        let mc = MonteCarlo::new(&scene).unwrap();
+        let table = VertexTable::new(&scene);
+        let opts = McOptions {
+            samples: 256,
+            ..McOptions::default()
+        };
+        let (est, _) = mc.vertices(&table, &opts, &no_progress).unwrap();
+        // Lambert in the unscaled frame: undo the similarity on the row positions.
+        let inv = |p: Vec3| t.rotation().inverse() * ((p - t.translation()) / scale);
+        let expect: Vec<[f64; 3]> = table
+            .rows()
+            .iter()
+            .map(|r| {
+                let p = inv(r.position);
+                if p.z < 0.5 {
+                    [lambert_polygon(p.as_dvec3(), DVec3::Z, &emitter()); 3]
+                } else {
+                    [0.0; 3]
+                }
+            })
+            .collect();
+        assert!(est.iter().all(|e| e.irradiance[0].is_finite()));
+        assert_chi2(&format!("plates at scale {scale}"), chi2(&est, &expect));
+    }
+}
+
+/// A tighter χ² on the plates (16 384 samples per vertex, ~3 s in release).
+/// `cargo test --release --test reference -- --ignored`
+#[test]
+#[ignore]
+fn plates_vertices_tight() {
+    let (table, est, _) = vertex_run("builtin:plates", 16_384);
+    assert_chi2(
+        "plates vertices, 16384 samples",
+        chi2(&est, &plates_expected(&table)),
+    );
+}
+
+/// Path continuation uses per-vertex reflectance where the mesh has it: the furnace with its
+/// material's ρ set to 0 but vertex colours ρ = 0.5 still gives E = 2 (with ρ = 0 it would
+/// be 1); a material override wins over vertex colours (ρ = 0 → E = 1).
+#[test]
+fn vertex_reflectance_is_used_and_overrides_win() {
+    use hofcr::error::Source;
+    use hofcr::mesh::{Material, Mesh, MeshParts, Rgb};
+    let mut scene = load_scene("builtin:furnace").unwrap();
+    let mesh = scene.models[0].mesh.clone();
+    let mut material = mesh.materials()[0].clone();
+    material.reflectance = Rgb::ZERO;
+    let parts = MeshParts {
+        name: "box".into(),
+        positions: mesh.positions().to_vec(),
+        triangles: mesh.triangles().to_vec(),
+        triangle_materials: mesh.triangle_materials().to_vec(),
+        materials: vec![material.clone()],
+        vertex_reflectance: Some(vec![Rgb::splat(0.5); mesh.vertex_count()]),
+    };
+    scene.models[0].mesh = std::sync::Arc::new(Mesh::new(&Source("t".into()), parts).unwrap());
+    let run = |scene: &hofcr::mesh::Scene| {
+        let mc = MonteCarlo::new(scene).unwrap();
+        let table = VertexTable::new(scene);
+        let opts = McOptions {
+            samples: 256,
+            ..McOptions::default()
+        };
+        mc.vertices(&table, &opts, &no_progress).unwrap().0
+    };
+    let est = run(&scene);
+    assert_chi2("vertex colours", chi2(&est, &vec![[2.0; 3]; est.len()]));
+    scene.instances[0].material_override = Some(Material {
+        name: "black glow".into(),
+        reflectance: Rgb::ZERO,
+        emittance: Rgb::splat(1.0),
+    });
+    let est = run(&scene);
+    // ρ = 0 everywhere: E = e = 1 (no interreflection).
+    assert_chi2("override", chi2(&est, &vec![[1.0; 3]; est.len()]));
+}
+
+/// A probe whose normal is tilted (or flipped) against the surface measures the irradiance
+/// of a small sensor lying on the surface with that normal: Lambert's formula with the
+/// probe's normal, the emitter clipped to its half-space; flipped, nothing.
+#[test]
+fn tilted_and_flipped_probe_normals() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let mc = MonteCarlo::new(&scene).unwrap();
+    let x = Vec3::new(0.3, 0.6, 0.0);
+    let normals = [
+        Vec3::new(0.5, 0.0, 0.866_025_4),
+        Vec3::new(-0.3, 0.7, 0.2).normalize(),
+        Vec3::new(0.0, 0.0, -1.0),
+    ];
+    let probes: Vec<Probe> = normals
+        .iter()
+        .map(|&n| Probe {
+            position: x,
+            normal: n,
+        })
+        .collect();
+    let opts = McOptions {
+        samples: 4096,
+        ..McOptions::default()
+    };
+    let (est, _) = mc.probes(&probes, &opts, &no_progress).unwrap();
+    for (e, n) in est.iter().zip(&normals) {
+        let expect = lambert_polygon(x.as_dvec3(), n.as_dvec3(), &emitter());
+        let tol = 5.0 * e.std_error[0] + 1e-12;
+        assert!(
+            (e.irradiance[0] - expect).abs() <= tol,
+            "{n}: {e:?} vs {expect}"
+        );
+    }
+    assert_eq!(est[2].irradiance, [0.0; 3]);
+    assert!(est[1].irradiance[0] > 0.0);
+}
+
+/// A scene without an emitter gives zeros (no NaN, no panic); an empty probe list is fine.
+#[test]
+fn no_emitter_gives_zeros() {
+    let mut scene = load_scene("builtin:furnace").unwrap();
+    scene.instances[0].material_override = Some(hofcr::mesh::Material::default_grey());
+    let mc = MonteCarlo::new(&scene).unwrap();
+    let table = VertexTable::new(&scene);
+    let opts = McOptions {
+        samples: 16,
+        ..McOptions::default()
+    };
+    let (est, _) = mc.vertices(&table, &opts, &no_progress).unwrap();
+    assert!(
+        est.iter()
+            .all(|e| e.irradiance == [0.0; 3] && e.std_error == [0.0; 3])
+    );
+    assert!(mc.probes(&[], &opts, &no_progress).unwrap().0.is_empty());
+    let zero = McOptions { samples: 0, ..opts };
+    assert!(mc.vertices(&table, &zero, &no_progress).is_err());
+}
