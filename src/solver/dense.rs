@@ -254,11 +254,11 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
             let row = &rows[i].0;
             // N_b ≤ 10 for every family.
             let mut new = [[0.0f64; 3]; 10];
-            for beta in 0..R::N {
+            for (beta, nb) in new.iter_mut().take(R::N).enumerate() {
                 let e = gather(row, &b, beta);
                 for c in 0..3 {
                     let own = if beta == 0 { el.emittance[c] } else { 0.0 };
-                    new[beta][c] = own + el.reflectance[c] * el.normal.dot(e[c]);
+                    nb[c] = own + el.reflectance[c] * el.normal.dot(e[c]);
                 }
             }
             for c in 0..3 {
@@ -271,11 +271,11 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
                     clamps += 1;
                 }
             }
-            for beta in 0..R::N {
+            for (old, nb) in b[i * R::N..(i + 1) * R::N].iter_mut().zip(&new) {
                 for c in 0..3 {
-                    delta = delta.max((new[beta][c] - b[i * R::N + beta][c]).abs());
+                    delta = delta.max((nb[c] - old[c]).abs());
                 }
-                b[i * R::N + beta] = new[beta];
+                *old = *nb;
             }
         }
         residual = delta / scale;
