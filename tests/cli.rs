@@ -201,3 +201,65 @@ fn bad_options_are_refused() {
         assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn dense_bake_writes_csv_probes_and_stats() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("plates.csv");
+    let stats = dir.path().join("stats.json");
+    let probes = common::write(dir.path(), "p.csv", "x,y,z,nx,ny,nz\n0.5,0.5,0.1,0,0,1\n");
+    let o = hofcr(&[
+        "bake",
+        "builtin:plates",
+        "--solver",
+        "dense",
+        "--visibility",
+        "exact",
+        "--out",
+        csv.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+        "--probes",
+        probes.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], hofcr::display::VERTEX_CSV_HEADER);
+    assert_eq!(lines.len(), 1 + 17 * 17 + 5 * 5);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    for key in [
+        "triangles",
+        "clusters",
+        "vertices",
+        "preprocess_seconds",
+        "solve_seconds",
+        "iterations",
+        "converged",
+        "residual",
+        "elements",
+        "leaf_elements",
+        "links",
+        "rays",
+        "clamps",
+        "model_bytes",
+        "solution_bytes",
+        "peak_heap_bytes",
+    ] {
+        assert!(json.get(key).is_some(), "stats lack {key}: {json}");
+    }
+    assert_eq!(json["converged"], true);
+    assert!(json["peak_heap_bytes"].as_u64().unwrap() > 0);
+    // The probe at the centre of the receiver, 0.1 above it: its nearest surface point is the
+    // receiver's centre, whose irradiance is 0.239456 (DESIGN §6).
+    let out = std::fs::read_to_string(dir.path().join("p.out.csv")).unwrap();
+    let row: Vec<f64> = out
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!((row[7] - 0.239_456).abs() < 2e-3, "{out}");
+}

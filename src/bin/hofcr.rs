@@ -1,19 +1,26 @@
 //! `hofcr`: the command-line tool (DESIGN §4).
 
+#[path = "hofcr/bake_cmd.rs"]
+mod bake_cmd;
 #[path = "hofcr/cluster_cmd.rs"]
 mod cluster_cmd;
 #[path = "hofcr/info.rs"]
 mod info;
+#[path = "hofcr/progress.rs"]
+mod progress;
 #[path = "hofcr/reference_cmd.rs"]
 mod reference_cmd;
 
 use clap::{Args, Parser, Subcommand};
-use hofcr::basis::HalfSpaceRule;
+use hofcr::basis::{BasisKind, HalfSpaceRule};
 use hofcr::solver::{
     ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+#[global_allocator]
+static ALLOCATOR: progress::CountingAllocator = progress::CountingAllocator;
 
 /// Hierarchical higher-order face cluster radiosity.
 #[derive(Parser)]
@@ -66,11 +73,11 @@ pub struct BakeArgs {
     /// SCENE: a path (.obj, .ply, .toml, .hfc) or builtin:NAME[:TRIANGLES].
     pub scene: String,
     /// Radiosity basis.
-    #[arg(long, default_value = "constant", value_parser = ["constant", "linear", "bilinear", "quadratic", "cubic"])]
-    pub radiosity_basis: String,
+    #[arg(long, default_value = "constant", value_parser = parse_switch::<BasisKind>)]
+    pub radiosity_basis: BasisKind,
     /// Irradiance basis.
-    #[arg(long, default_value = "linear", value_parser = ["constant", "linear", "bilinear", "quadratic", "cubic"])]
-    pub irradiance_basis: String,
+    #[arg(long, default_value = "linear", value_parser = parse_switch::<BasisKind>)]
+    pub irradiance_basis: BasisKind,
     /// Solver: shoot, gather or dense.
     #[arg(long, default_value = "shoot", value_parser = parse_switch::<SolverKind>)]
     pub solver: SolverKind,
@@ -314,15 +321,10 @@ fn run(cli: Cli) -> hofcr::Result<Outcome> {
                 .into(),
         )),
         Command::Bake(args) => {
-            let _options = args.solve_options()?;
+            args.solve_options()?;
             check_out_extensions(&args.out, &BAKE_OUTPUTS)?;
             set_threads(args.threads)?;
-            let _scene = load_scene_reporting(&args.scene)?;
-            Ok(Outcome::NotImplemented(format!(
-                "bake with --solver {} (the solvers are built by the transport, hierarchical \
-                 radiosity and gathering issues)",
-                args.solver
-            )))
+            bake_cmd::run(&args)
         }
         Command::Cluster(args) => cluster_cmd::run(&args),
         Command::Reference(args) => {

@@ -1,5 +1,6 @@
 //! `hofcr reference`: the Monte Carlo yardstick (DESIGN §4, §6).
 
+use crate::progress::progress;
 use crate::{Outcome, ReferenceArgs, load_scene_reporting};
 use hofcr::display::{
     ExtraColumns, STANDARD_ERROR_COLUMNS, VertexTable, default_probes_out, read_probes,
@@ -7,25 +8,7 @@ use hofcr::display::{
 };
 use hofcr::mesh::Rgb;
 use hofcr::reference::{McOptions, MonteCarlo, PointEstimate};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
 use std::time::Instant;
-
-/// A progress bar on stderr, hidden when stderr is not a terminal.
-fn progress(len: u64, what: &str) -> ProgressBar {
-    let target = if std::io::stderr().is_terminal() {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    };
-    let bar = ProgressBar::with_draw_target(Some(len), target);
-    if let Ok(style) = ProgressStyle::with_template(&format!(
-        "{what} [{{elapsed_precise}}] {{bar:40}} {{pos}}/{{len}} (eta {{eta}})"
-    )) {
-        bar.set_style(style);
-    }
-    bar
-}
 
 /// The irradiance and standard-error columns of a list of estimates.
 fn split(est: &[PointEstimate]) -> (Vec<Rgb>, Vec<Rgb>) {

@@ -1,0 +1,103 @@
+//! `hofcr bake`: solve a scene and write its outputs.
+
+use crate::progress::peak_heap_bytes;
+use crate::{BakeArgs, Outcome, load_scene_reporting};
+use hofcr::basis::BasisPair;
+use hofcr::display::{
+    VertexTable, default_probes_out, read_probes, write_probe_csv, write_vertex_csv,
+};
+use hofcr::mesh::Rgb;
+use hofcr::output::{io_err, write_atomic};
+use hofcr::solver::{SolverKind, VisibilityKind, solve_dense};
+use hofcr::visibility::{ExactVisibility, RayCounters};
+use std::time::Instant;
+
+/// The output types `bake` writes today; the others come with the irradiance-map issue.
+const WRITTEN_NOW: [&str; 1] = ["csv"];
+
+/// Runs `hofcr bake`.
+pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
+    let options = args.solve_options()?;
+    let pair = BasisPair::new(args.radiosity_basis, args.irradiance_basis)
+        .map_err(|e| hofcr::Error::Option(e.to_string()))?;
+    for o in &args.out {
+        let ext = o
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        if !WRITTEN_NOW.contains(&ext.as_str()) {
+            return Ok(Outcome::NotImplemented(format!(
+                "writing .{ext} from bake (issue on the vector irradiance map); .csv works"
+            )));
+        }
+    }
+    let probes = match &args.probes {
+        Some(p) => Some(read_probes(p)?),
+        None => None,
+    };
+    let start = Instant::now();
+    let scene = load_scene_reporting(&args.scene)?;
+    let load_seconds = start.elapsed().as_secs_f64();
+    if options.solver != SolverKind::Dense {
+        return Ok(Outcome::NotImplemented(format!(
+            "bake with --solver {} (issues on hierarchical radiosity and on gathering); \
+             --solver dense works",
+            options.solver
+        )));
+    }
+    if options.visibility == VisibilityKind::Multires {
+        eprintln!(
+            "warning: multiresolution visibility is not built yet: the dense solver uses exact visibility"
+        );
+    }
+    let t = Instant::now();
+    let vis = ExactVisibility::build(&scene, None)?;
+    let bvh_seconds = t.elapsed().as_secs_f64();
+    let (map, mut stats) = solve_dense(&scene, pair, &options, &vis)?;
+    stats.preprocess_seconds += bvh_seconds;
+    stats.model_bytes += vis.bytes() as u64;
+
+    let table = VertexTable::new(&scene);
+    let irr = map.vertex_irradiance(&table);
+    for o in &args.out {
+        write_vertex_csv(o, &table, &irr, None)?;
+    }
+    if let (Some(path), Some(probes)) = (&args.probes, &probes) {
+        let mut counters = RayCounters::default();
+        let values: Vec<Rgb> = probes
+            .iter()
+            .map(|p| match vis.nearest_point(p.position, &mut counters) {
+                Some(n) => map.irradiance(n.instance, n.face, n.point.as_dvec3(), p.normal),
+                None => Rgb::ZERO,
+            })
+            .collect();
+        let out = args
+            .probes_out
+            .clone()
+            .unwrap_or_else(|| default_probes_out(path));
+        write_probe_csv(&out, probes, &values, None)?;
+    }
+    stats.peak_heap_bytes = peak_heap_bytes();
+    if let Some(path) = &args.stats {
+        let json = serde_json::to_string_pretty(&stats)
+            .map_err(|e| hofcr::Error::Option(format!("stats: {e}")))?;
+        write_atomic(path, |w| writeln!(w, "{json}").map_err(io_err(path)))?;
+    }
+    println!(
+        "bake: {} ({}), {} triangles, {} leaf elements, {} links, {} rays",
+        args.scene, pair, stats.triangles, stats.leaf_elements, stats.links, stats.rays
+    );
+    println!(
+        "load {load_seconds:.3} s, preprocess {:.3} s, solve {:.3} s ({} iterations, residual {:.2e}, {})",
+        stats.preprocess_seconds,
+        stats.solve_seconds,
+        stats.iterations,
+        stats.residual,
+        if stats.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        }
+    );
+    Ok(Outcome::Done)
+}
