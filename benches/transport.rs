@@ -1,0 +1,102 @@
+//! Coupling evaluations per second per basis pair (a far and a near pair of triangles),
+//! and the dense solver on the furnace.
+//!
+//! `cargo bench --bench transport`
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use glam::{DVec3, Vec3};
+use hofcr::basis::{Basis, BasisPair, PairVisitor, SubBasis};
+use hofcr::mesh::load_scene;
+use hofcr::solver::{SolveOptions, solve_dense};
+use hofcr::transport::{ElementShape, InnerIntegral, Patch, Projection, coupling};
+use hofcr::visibility::{ExactVisibility, Exclusion, RayCounters, Visibility};
+use std::hint::black_box;
+use std::time::Duration;
+
+struct Clear;
+impl Visibility for Clear {
+    fn transmittance(&self, _: Vec3, _: Vec3, _: &Exclusion, _: &mut RayCounters) -> f32 {
+        1.0
+    }
+}
+
+fn tri(c: [DVec3; 3]) -> Patch<'static> {
+    let a = 0.5 * (c[1] - c[0]).cross(c[2] - c[0]);
+    Patch {
+        shape: ElementShape::Triangle(c),
+        area: a.length(),
+        projection: Projection::Planar {
+            normal: a.normalize(),
+        },
+    }
+}
+
+struct Couple<'a> {
+    receiver: &'a Patch<'a>,
+    emitter: &'a Patch<'a>,
+}
+
+impl PairVisitor for Couple<'_> {
+    type Output = usize;
+    fn visit<R: SubBasis<E>, E: Basis>(self) -> usize {
+        let order = E::CUBATURE_ORDER.max(3);
+        let inner = InnerIntegral::<R>::new(self.emitter, order, &Clear, &Exclusion::NONE);
+        let mut k = vec![DVec3::ZERO; E::N * R::N];
+        let mut c = RayCounters::default();
+        coupling::<R, E>(self.receiver, &inner, order, &mut c, &mut k);
+        black_box(&k);
+        k.len()
+    }
+}
+
+fn couplings(c: &mut Criterion) {
+    let receiver = tri([DVec3::ZERO, DVec3::X, DVec3::Y]);
+    let far = tri([
+        DVec3::new(0.0, 0.0, 3.0),
+        DVec3::new(0.0, 1.0, 3.0),
+        DVec3::new(1.0, 0.0, 3.0),
+    ]);
+    let near = tri([DVec3::ZERO, DVec3::new(0.0, 0.0, 1.0), DVec3::Y]);
+    let mut g = c.benchmark_group("coupling");
+    g.measurement_time(Duration::from_secs(2))
+        .warm_up_time(Duration::from_millis(500));
+    for pair in BasisPair::ALL {
+        for (name, emitter) in [("far", &far), ("near", &near)] {
+            g.bench_with_input(
+                BenchmarkId::new(name, pair.to_string()),
+                &pair,
+                |b, &pair| {
+                    b.iter(|| {
+                        pair.dispatch(Couple {
+                            receiver: &receiver,
+                            emitter,
+                        })
+                    })
+                },
+            );
+        }
+    }
+    g.finish();
+}
+
+fn dense(c: &mut Criterion) {
+    let scene = load_scene("builtin:furnace").unwrap();
+    let vis = ExactVisibility::build(&scene, None).unwrap();
+    let opts = SolveOptions {
+        max_elements: Some(192),
+        ..SolveOptions::default()
+    };
+    let mut g = c.benchmark_group("dense_furnace_192");
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    for pair in [BasisPair::default(), "cubic/cubic".parse().unwrap()] {
+        g.bench_with_input(
+            BenchmarkId::from_parameter(pair.to_string()),
+            &pair,
+            |b, &pair| b.iter(|| solve_dense(&scene, pair, &opts, &vis).unwrap()),
+        );
+    }
+    g.finish();
+}
+
+criterion_group!(benches, couplings, dense);
+criterion_main!(benches);
