@@ -1,0 +1,528 @@
+//! Greedy dual-edge contraction (Garland, Willmott and Heckbert, I3D 2001; DESIGN §3
+//! "Cluster construction"): the dual graph of the mesh's faces, one heap entry per dual
+//! edge keyed on the weighted cost of merging its two clusters, lazy re-costing of the
+//! merged cluster's edges, and finally a proximity phase that joins disconnected pieces
+//! under one root.
+//!
+//! O(N log N): every merge pops O(1) amortised heap entries and pushes one per neighbour of
+//! the merged cluster, whose boundary (hence degree) stays small on surfaces.
+
+use super::ClusterWeights;
+use super::quadric::{ClusterQuadric, CostTerms};
+use crate::mesh::Mesh;
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+use std::cmp::Ordering;
+
+/// A binary merge tree: leaves 0..n are the mesh's triangles (by index), internal node
+/// n + i is `merges[i]`; the root is the last node.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MergeTree {
+    /// Number of leaves (triangles).
+    pub leaves: usize,
+    /// The two children of each internal node, in merge order.
+    pub merges: Vec<[u32; 2]>,
+}
+
+impl MergeTree {
+    /// The root node's id.
+    pub fn root(&self) -> u32 {
+        (self.leaves + self.merges.len() - 1) as u32
+    }
+}
+
+/// A heap entry: the cheapest dual edge (a, b) of cluster `a` when it was pushed at `time`.
+/// There is one live entry per cluster (the latest); ordered so that [`MinHeap`] pops the
+/// cheapest first, ties by the edge's (min, max) slots: a fixed order, so the result never
+/// depends on the heap's internals.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    cost: f64,
+    a: u32,
+    b: u32,
+    time: u32,
+}
+
+impl Entry {
+    fn key(&self) -> (u32, u32, u32) {
+        (self.a.min(self.b), self.a.max(self.b), self.a)
+    }
+
+    fn less(&self, o: &Entry) -> bool {
+        match self.cost.total_cmp(&o.cost) {
+            Ordering::Less => true,
+            Ordering::Greater => false,
+            Ordering::Equal => self.key() < o.key(),
+        }
+    }
+}
+
+/// A 4-ary min-heap: half the depth of a binary heap, and the four children of a node share
+/// a cache line, which matters because the heap is far larger than the caches.
+struct MinHeap(Vec<Entry>);
+
+impl MinHeap {
+    fn from(v: Vec<Entry>) -> MinHeap {
+        let mut h = MinHeap(v);
+        for i in (0..h.0.len() / 4 + 1).rev() {
+            h.down(i);
+        }
+        h
+    }
+
+    fn push(&mut self, e: Entry) {
+        self.0.push(e);
+        let mut i = self.0.len() - 1;
+        while i > 0 {
+            let p = (i - 1) / 4;
+            if self.0[i].less(&self.0[p]) {
+                self.0.swap(i, p);
+                i = p;
+            } else {
+                break;
+            }
+        }
+    }
+
+    fn pop(&mut self) -> Option<Entry> {
+        let last = self.0.pop()?;
+        if self.0.is_empty() {
+            return Some(last);
+        }
+        let top = std::mem::replace(&mut self.0[0], last);
+        self.down(0);
+        Some(top)
+    }
+
+    fn down(&mut self, mut i: usize) {
+        let n = self.0.len();
+        loop {
+            let c = 4 * i + 1;
+            if c >= n {
+                return;
+            }
+            let mut m = c;
+            for k in c + 1..(c + 4).min(n) {
+                if self.0[k].less(&self.0[m]) {
+                    m = k;
+                }
+            }
+            if self.0[m].less(&self.0[i]) {
+                self.0.swap(i, m);
+                i = m;
+            } else {
+                return;
+            }
+        }
+    }
+}
+
+/// One neighbour in a cluster's adjacency list: its slot, the shared border length and the
+/// cost of merging with it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Adj {
+    n: u32,
+    shared: f64,
+    cost: f64,
+}
+
+/// How many neighbours in Morton order each disconnected piece is linked to for the
+/// proximity phase (the graph is connected already with 1; more gives better choices).
+const PROXIMITY_WINDOW: usize = 3;
+
+/// The contraction state. Slot `s` holds the live cluster whose representative is `s`
+/// (a merged cluster takes its first part's slot), `node[s]` its id in the merge tree.
+struct Contraction<'w> {
+    weights: &'w ClusterWeights,
+    quadric: Vec<ClusterQuadric>,
+    bounds: Vec<[Vec3; 2]>,
+    adj: Vec<Vec<Adj>>,
+    /// The time of each cluster's live heap entry.
+    best_time: Vec<u32>,
+    time: u32,
+    alive: Vec<bool>,
+    node: Vec<u32>,
+    merges: Vec<[u32; 2]>,
+    proximity: bool,
+    diag2: f64,
+    total_area: f64,
+    terms: Option<Vec<CostTerms>>,
+}
+
+impl Contraction<'_> {
+    /// The cost of merging slots `a` and `b`: the weighted terms plus ln(A / A_model), the
+    /// balance term (see [`ClusterWeights`]).
+    fn cost(&self, a: u32, b: u32, shared: f64) -> f64 {
+        if self.proximity {
+            return self.proximity_cost(a, b);
+        }
+        let (qa, qb) = (&self.quadric[a as usize], &self.quadric[b as usize]);
+        let m = qa.merge(qb, shared);
+        let t = m.terms(qa.compactness(), qb.compactness());
+        self.weights.combine(&t) + (m.area / self.total_area).ln()
+    }
+
+    /// Squared gap between the two bounding boxes, plus a hundredth of the squared centre
+    /// distance to order overlapping pieces, over the model's squared diagonal
+    /// (dimensionless).
+    fn proximity_cost(&self, a: u32, b: u32) -> f64 {
+        let [la, ha] = self.bounds[a as usize];
+        let [lb, hb] = self.bounds[b as usize];
+        let gap = (la - hb).max(lb - ha).max(Vec3::ZERO).as_dvec3();
+        let dc = ((la + ha) - (lb + hb)).as_dvec3() * 0.5;
+        (gap.length_squared() + 0.01 * dc.length_squared()) / self.diag2
+    }
+
+    /// The cheapest edge of slot `a`, ties by neighbour slot.
+    fn best(&self, a: u32) -> Option<Adj> {
+        let mut best: Option<Adj> = None;
+        for &x in &self.adj[a as usize] {
+            if best.is_none_or(|b| x.cost < b.cost || (x.cost == b.cost && x.n < b.n)) {
+                best = Some(x);
+            }
+        }
+        best
+    }
+
+    /// Pushes slot `a`'s cheapest edge, superseding its previous entry.
+    fn push_best(&mut self, a: u32, heap: &mut MinHeap) {
+        if let Some(x) = self.best(a) {
+            self.time += 1;
+            self.best_time[a as usize] = self.time;
+            heap.push(Entry {
+                cost: x.cost,
+                a,
+                b: x.n,
+                time: self.time,
+            });
+        }
+    }
+
+    fn is_current(&self, e: &Entry) -> bool {
+        self.alive[e.a as usize]
+            && self.alive[e.b as usize]
+            && self.best_time[e.a as usize] == e.time
+    }
+
+    /// Merges slot `b` into slot `a` (a < b), re-costs the merged cluster's edges and
+    /// pushes the new cheapest edges of it and of every neighbour whose cheapest edge
+    /// changed.
+    fn merge(&mut self, a: u32, b: u32, heap: &mut MinHeap) {
+        let (ai, bi) = (a as usize, b as usize);
+        let adj_a = std::mem::take(&mut self.adj[ai]);
+        let adj_b = std::mem::take(&mut self.adj[bi]);
+        let shared: f64 = adj_a.iter().filter(|x| x.n == b).map(|x| x.shared).sum();
+        if let Some(terms) = &mut self.terms {
+            let (qa, qb) = (&self.quadric[ai], &self.quadric[bi]);
+            terms.push(
+                qa.merge(qb, shared)
+                    .terms(qa.compactness(), qb.compactness()),
+            );
+        }
+        self.quadric[ai] = self.quadric[ai].merge(&self.quadric[bi], shared);
+        let [la, ha] = self.bounds[ai];
+        let [lb, hb] = self.bounds[bi];
+        self.bounds[ai] = [la.min(lb), ha.max(hb)];
+        self.alive[bi] = false;
+        self.merges.push([self.node[ai], self.node[bi]]);
+        self.node[ai] = (self.quadric.len() + self.merges.len() - 1) as u32;
+        let mut merged = merge_adjacency(&adj_a, &adj_b, a, b);
+        for x in merged.iter_mut() {
+            x.cost = self.cost(a, x.n, x.shared);
+        }
+        for &x in &merged {
+            let before = self.best(x.n);
+            let list = &mut self.adj[x.n as usize];
+            list.retain(|y| y.n != a && y.n != b);
+            let at = list.partition_point(|y| y.n < a);
+            list.insert(
+                at,
+                Adj {
+                    n: a,
+                    shared: x.shared,
+                    cost: x.cost,
+                },
+            );
+            if self.best(x.n) != before || before.is_some_and(|y| y.n == a || y.n == b) {
+                self.push_best(x.n, heap);
+            }
+        }
+        self.adj[ai] = merged;
+        self.push_best(a, heap);
+    }
+
+    /// Links the remaining pieces to their neighbours in Morton order of their box centres
+    /// and switches to proximity costs.
+    fn start_proximity(&mut self, heap: &mut MinHeap, lo: Vec3, hi: Vec3) {
+        self.proximity = true;
+        let ext = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE)).as_dvec3();
+        let mut roots: Vec<(u64, u32)> = (0..self.alive.len() as u32)
+            .filter(|&s| self.alive[s as usize])
+            .map(|s| {
+                let [l, h] = self.bounds[s as usize];
+                let c = ((l + h).as_dvec3() * 0.5 - lo.as_dvec3()) / ext;
+                (morton(c), s)
+            })
+            .collect();
+        roots.sort_unstable();
+        for i in 0..roots.len() {
+            for j in i + 1..(i + 1 + PROXIMITY_WINDOW).min(roots.len()) {
+                let (a, b) = (roots[i].1, roots[j].1);
+                let cost = self.proximity_cost(a, b);
+                self.adj[a as usize].push(Adj {
+                    n: b,
+                    shared: 0.0,
+                    cost,
+                });
+                self.adj[b as usize].push(Adj {
+                    n: a,
+                    shared: 0.0,
+                    cost,
+                });
+            }
+        }
+        for &(_, s) in &roots {
+            let l = &mut self.adj[s as usize];
+            l.sort_unstable_by_key(|x| x.n);
+            l.dedup_by_key(|x| x.n);
+        }
+        for &(_, s) in &roots {
+            self.push_best(s, heap);
+        }
+    }
+}
+
+/// The adjacency of the union of `a` and `b`, sorted by neighbour, with the border
+/// lengths of a neighbour of both added (costs left to the caller).
+fn merge_adjacency(x: &[Adj], y: &[Adj], a: u32, b: u32) -> Vec<Adj> {
+    let mut out: Vec<Adj> = Vec::with_capacity(x.len() + y.len());
+    let (mut i, mut j) = (0, 0);
+    while i < x.len() || j < y.len() {
+        let next = if j == y.len() || (i < x.len() && x[i].n <= y[j].n) {
+            i += 1;
+            x[i - 1]
+        } else {
+            j += 1;
+            y[j - 1]
+        };
+        if next.n == a || next.n == b {
+            continue;
+        }
+        match out.last_mut() {
+            Some(last) if last.n == next.n => last.shared += next.shared,
+            _ => out.push(next),
+        }
+    }
+    out
+}
+
+/// Interleaves 21 bits of each coordinate in [0, 1] into a Morton code.
+fn morton(c: DVec3) -> u64 {
+    let q = |v: f64| -> u64 {
+        let x = (v.clamp(0.0, 1.0) * ((1u64 << 21) - 1) as f64) as u64;
+        let mut x = x & 0x1f_ffff;
+        x = (x | x << 32) & 0x001f_0000_0000_ffff;
+        x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+        x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+        x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+        (x | x << 2) & 0x1249_2492_4924_9249
+    };
+    q(c.x) | q(c.y) << 1 | q(c.z) << 2
+}
+
+/// Builds the merge tree of `mesh`. `progress(done, total)` is called now and then with
+/// the number of merges done. With `record`, the accepted merges' cost terms are returned
+/// in merge order (for calibrating the weights).
+pub fn contract(
+    mesh: &Mesh,
+    weights: &ClusterWeights,
+    progress: &mut dyn FnMut(usize, usize),
+    record: bool,
+) -> (MergeTree, Option<Vec<CostTerms>>) {
+    let n = mesh.triangle_count();
+    let tris = mesh.triangles();
+    let pos = mesh.positions();
+    let bounds = mesh.bounds();
+    // Coordinates relative to the box centre keep Σppᵀ − ΣpΣpᵀ/n accurate far from the
+    // origin; the centre scales exactly with the mesh, so costs stay scale-free.
+    let origin = bounds.center().as_dvec3();
+    let diag2 = f64::from(bounds.diagonal()).powi(2).max(f64::MIN_POSITIVE);
+    let (quadric, fbounds): (Vec<ClusterQuadric>, Vec<[Vec3; 2]>) = (0..n)
+        .into_par_iter()
+        .map(|t| {
+            let c = mesh.corners(t);
+            let rel = c.map(|p| p.as_dvec3() - origin);
+            let q = ClusterQuadric::triangle(rel, mesh.area_vector(t));
+            (q, [c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2])])
+        })
+        .unzip();
+
+    // Dual edges: faces sorted by the (undirected) edges they hold; k faces on one edge
+    // are chained (k − 1 dual edges), which caps the O(k²) of non-manifold fans.
+    let mut half: Vec<(u64, u32)> = (0..n)
+        .into_par_iter()
+        .flat_map_iter(|t| {
+            let [a, b, c] = tris[t];
+            [(a, b), (b, c), (c, a)].map(move |(u, v)| {
+                let (u, v) = (u.min(v), u.max(v));
+                ((u64::from(u) << 32) | u64::from(v), t as u32)
+            })
+        })
+        .collect();
+    half.par_sort_unstable();
+    let mut adj: Vec<Vec<Adj>> = vec![Vec::new(); n];
+    let edge = |n: u32, shared: f64| Adj {
+        n,
+        shared,
+        cost: 0.0,
+    };
+    let mut i = 0;
+    while i < half.len() {
+        let mut j = i + 1;
+        while j < half.len() && half[j].0 == half[i].0 {
+            j += 1;
+        }
+        if j - i >= 2 {
+            let key = half[i].0;
+            let (u, v) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
+            let len = (pos[u].as_dvec3() - pos[v].as_dvec3()).length();
+            for k in i..j - 1 {
+                let (f, g) = (half[k].1, half[k + 1].1);
+                adj[f as usize].push(edge(g, len));
+                adj[g as usize].push(edge(f, len));
+            }
+        }
+        i = j;
+    }
+    drop(half);
+    adj.par_iter_mut().for_each(|l| {
+        l.sort_unstable_by_key(|x| x.n);
+        // Two faces sharing several edges (a folded pair, a duplicated face) are one dual
+        // edge whose border is the sum.
+        let mut out: Vec<Adj> = Vec::with_capacity(l.len());
+        for &x in l.iter() {
+            match out.last_mut() {
+                Some(last) if last.n == x.n => last.shared += x.shared,
+                _ => out.push(x),
+            }
+        }
+        *l = out;
+    });
+
+    let mut st = Contraction {
+        weights,
+        quadric,
+        bounds: fbounds,
+        adj: Vec::new(),
+        best_time: vec![0; n],
+        time: 0,
+        alive: vec![true; n],
+        node: (0..n as u32).collect(),
+        merges: Vec::with_capacity(n.saturating_sub(1)),
+        proximity: false,
+        diag2,
+        total_area: mesh.total_area(),
+        terms: record.then(Vec::new),
+    };
+    adj.par_iter_mut().enumerate().for_each(|(a, l)| {
+        for x in l.iter_mut() {
+            x.cost = st.cost(a as u32, x.n, x.shared);
+        }
+    });
+    st.adj = adj;
+    let mut initial = Vec::with_capacity(n);
+    for a in 0..n as u32 {
+        if let Some(x) = st.best(a) {
+            st.time += 1;
+            st.best_time[a as usize] = st.time;
+            initial.push(Entry {
+                cost: x.cost,
+                a,
+                b: x.n,
+                time: st.time,
+            });
+        }
+    }
+    let mut heap = MinHeap::from(initial);
+    let total = n - 1;
+    let step = (total / 256).max(1);
+    progress(0, total);
+    while st.merges.len() < total {
+        let Some(e) = heap.pop() else {
+            // The dual graph is exhausted with pieces left: join them by proximity. The
+            // proximity graph is connected, so this happens at most once.
+            if st.proximity {
+                break;
+            }
+            st.start_proximity(&mut heap, bounds.min, bounds.max);
+            continue;
+        };
+        if !st.is_current(&e) {
+            continue;
+        }
+        st.merge(e.a.min(e.b), e.a.max(e.b), &mut heap);
+        if st.merges.len().is_multiple_of(step) {
+            progress(st.merges.len(), total);
+        }
+    }
+    progress(st.merges.len(), total);
+    let tree = MergeTree {
+        leaves: n,
+        merges: st.merges,
+    };
+    (tree, st.terms)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn adjacency_merge() {
+        let e = |n: u32, shared: f64| Adj {
+            n,
+            shared,
+            cost: 0.0,
+        };
+        let x = [e(1, 1.0), e(3, 2.0), e(5, 1.0)];
+        let y = [e(0, 1.0), e(3, 0.5), e(6, 1.0)];
+        assert_eq!(
+            merge_adjacency(&x, &y, 0, 1),
+            vec![e(3, 2.5), e(5, 1.0), e(6, 1.0)]
+        );
+    }
+
+    #[test]
+    fn heap_pops_in_order() {
+        let mut r = 12345u64;
+        let mut entries = Vec::new();
+        let mut h = MinHeap::from(Vec::new());
+        for i in 0..1000 {
+            r = r
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let e = Entry {
+                cost: (r >> 54) as f64,
+                a: i,
+                b: i + 1,
+                time: 0,
+            };
+            h.push(e);
+            entries.push(e);
+        }
+        let mut h2 = MinHeap::from(entries);
+        let mut last = f64::NEG_INFINITY;
+        while let Some(e) = h.pop() {
+            assert!(e.cost >= last);
+            last = e.cost;
+            assert_eq!(h2.pop().map(|x| x.a), Some(e.a));
+        }
+    }
+
+    #[test]
+    fn morton_orders_by_octant() {
+        assert!(morton(DVec3::ZERO) < morton(DVec3::new(1.0, 0.0, 0.0)));
+        assert!(morton(DVec3::new(1.0, 0.0, 0.0)) < morton(DVec3::new(0.0, 1.0, 0.0)));
+        assert_eq!(morton(DVec3::ONE), (1u64 << 63) - 1);
+    }
+}

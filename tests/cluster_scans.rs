@@ -1,0 +1,70 @@
+//! The hierarchy on the shared scans (`../shared/data`; each test skips with a message when
+//! its file is absent).
+
+mod cluster_util;
+use cluster_util::*;
+use hofcr::cluster::{ClusterHierarchy, ClusterId, ClusterWeights};
+
+fn build_scan(file: &str) -> Option<(hofcr::mesh::Mesh, ClusterHierarchy)> {
+    let m = read_scan(&shared_data(file)?);
+    let h = ClusterHierarchy::build(&m, &ClusterWeights::default()).expect("scans build");
+    Some((m, h))
+}
+
+#[test]
+fn small_bunnies_keep_the_invariants() {
+    for f in ["bunny_small.ply", "bunny_res4.ply"] {
+        if let Some((m, h)) = build_scan(f) {
+            check_invariants(&m, &h);
+        }
+    }
+}
+
+fn percentile(v: &mut [f64], q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q) as usize]
+}
+
+/// Clusters 3 to 5 levels above the Venus leaves (8 to 32 faces) are nearly planar. The
+/// measures: A_n / A = |Σ A_k n_k| / Σ A_k (1 for a plane; cos θ for a crease of angle 2θ),
+/// and the RMS distance of the face corners to their best-fit plane relative to the
+/// cluster's size √A (0 for a plane).
+#[test]
+fn venus_low_clusters_are_nearly_planar() {
+    let Some((_, h)) = build_scan("venus.ply") else {
+        return;
+    };
+    let mut flat = Vec::new();
+    let mut rms = Vec::new();
+    for i in 0..h.internal_count() as u32 {
+        let id = ClusterId(i);
+        let n = h.face_range(id).len();
+        if (8..=32).contains(&n) {
+            flat.push(h.normal_area(id) / h.area(id));
+            rms.push(h.planarity(id).sqrt());
+        }
+    }
+    assert!(flat.len() > 1000, "{} clusters of 8-32 faces", flat.len());
+    let (f50, f10) = (percentile(&mut flat, 0.5), percentile(&mut flat, 0.1));
+    let (r50, r90) = (percentile(&mut rms, 0.5), percentile(&mut rms, 0.9));
+    println!(
+        "venus, {} clusters of 8-32 faces: A_n/A median {f50:.4}, 10th percentile {f10:.4}; RMS/√A median {r50:.4}, 90th percentile {r90:.4}",
+        flat.len()
+    );
+    assert!(f50 >= 0.99 && f10 >= 0.95);
+    assert!(r50 <= 0.02 && r90 <= 0.05);
+}
+
+#[test]
+fn venus_invariants() {
+    let Some((m, h)) = build_scan("venus.ply") else {
+        return;
+    };
+    assert_eq!(h.triangle_count(), 100_000);
+    check_invariants(&m, &h);
+    println!(
+        "venus: depth {}, {:.1} bytes/triangle",
+        h.depth(),
+        h.model_bytes() as f64 / 1e5
+    );
+}
