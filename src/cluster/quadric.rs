@@ -42,7 +42,8 @@ pub fn outer(p: DVec3, w: f64) -> Sym3 {
 /// The eigenvector comes from the largest cross product of two rows of M − λI; `None`
 /// when λ is (numerically) a repeated eigenvalue and the direction is undetermined. The
 /// returned value is the Rayleigh quotient vᵀMv of that vector (quadratically more accurate
-/// than the closed form, and exactly 0 for exactly planar point sets).
+/// than the closed form, and exactly 0 for exactly planar point sets); without a vector, the
+/// closed form's value, accurate to about √ε · ‖M‖.
 pub fn smallest_eigen(m: &Sym3) -> (f64, Option<DVec3>) {
     let [xx, xy, xz, yy, yz, zz] = *m;
     let q = (xx + yy + zz) / 3.0;
@@ -79,8 +80,9 @@ pub fn smallest_eigen(m: &Sym3) -> (f64, Option<DVec3>) {
         (c12, l12)
     };
     // A cross product of two rows is ~p² in size when λ is simple; far below it, the two
-    // smallest eigenvalues coincide and the eigenvector is not defined.
-    if len2.is_nan() || len2 <= 1e-20 * p2 * p2 {
+    // smallest eigenvalues coincide and the eigenvector is not defined. (The closed form
+    // loses √ε of precision near a repeated root, acos being steep at ±1: hence 1e-10.)
+    if len2.is_nan() || len2 <= 1e-10 * p2 * p2 {
         return (lambda.max(0.0), None);
     }
     let v = best / len2.sqrt();
@@ -218,8 +220,9 @@ mod tests {
 
     #[test]
     fn repeated_smallest_eigenvalue_has_no_direction() {
+        // At a repeated root the closed form is only √ε accurate (see smallest_eigen).
         let (l, v) = smallest_eigen(&[1.0, 0.0, 0.0, 1.0, 0.0, 5.0]);
-        assert!((l - 1.0).abs() < 1e-9);
+        assert!((l - 1.0).abs() < 1e-6);
         assert!(v.is_none());
     }
 

@@ -165,42 +165,11 @@ pub fn shared_data(file: &str) -> Option<std::path::PathBuf> {
     }
 }
 
-/// Reads a binary little-endian PLY of the form `shared/data/README.md` describes (float
-/// x, y, z; uchar-int face lists) — enough for the tests until the mesh loaders land.
+/// Reads a shared scan with the project's PLY reader.
 pub fn read_scan(path: &std::path::Path) -> Mesh {
-    let bytes = std::fs::read(path).expect("readable scan");
-    let end = bytes
-        .windows(11)
-        .position(|w| w == b"end_header\n")
-        .expect("PLY header")
-        + 11;
-    let header = std::str::from_utf8(&bytes[..end]).expect("ASCII header");
-    let count = |what: &str| -> usize {
-        header
-            .lines()
-            .find_map(|l| l.strip_prefix(what))
-            .and_then(|s| s.trim().parse().ok())
-            .expect("element count")
-    };
-    let (nv, nf) = (count("element vertex "), count("element face "));
-    let f = |o: usize| f32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
-    let positions = (0..nv)
-        .map(|i| Vec3::new(f(end + 12 * i), f(end + 12 * i + 4), f(end + 12 * i + 8)))
-        .collect();
-    let mut o = end + 12 * nv;
-    let mut tris = Vec::with_capacity(nf);
-    for _ in 0..nf {
-        let k = bytes[o] as usize;
-        o += 1;
-        let idx: Vec<u32> = (0..k)
-            .map(|j| u32::from_le_bytes(bytes[o + 4 * j..o + 4 * j + 4].try_into().unwrap()))
-            .collect();
-        o += 4 * k;
-        for j in 1..k.saturating_sub(1) {
-            tris.push([idx[0], idx[j], idx[j + 1]]);
-        }
-    }
-    mesh("scan", positions, tris)
+    hofcr::mesh::read_ply(path)
+        .expect("the shared scans are valid")
+        .0
 }
 
 use hofcr::cluster::{ClusterHierarchy, ClusterId};
