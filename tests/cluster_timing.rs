@@ -6,16 +6,36 @@ use cluster_util::*;
 use hofcr::cluster::{ClusterHierarchy, ClusterWeights};
 use std::time::Instant;
 
+/// CPU seconds of the calling thread (utime + stime from /proc), for timings on a loaded
+/// machine: the contraction is single-threaded.
+fn thread_cpu() -> f64 {
+    let s = std::fs::read_to_string("/proc/thread-self/stat").unwrap_or_default();
+    let rest = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    // Fields after the name: state, ppid, ... utime is the 12th numeric field here.
+    if f.len() > 13 {
+        (f[10] + f[11]) / 100.0
+    } else {
+        0.0
+    }
+}
+
 #[test]
 #[ignore]
 fn timing() {
     for n in [100_000usize, 1_000_000] {
-        let m = torus_of(n);
+        let scene = hofcr::mesh::load_scene(&format!("builtin:sculpture:{n}")).unwrap();
+        let m = (*scene.models[0].mesh).clone();
         let t = Instant::now();
+        let c0 = thread_cpu();
         let (tree, _) =
             ClusterHierarchy::merge_tree(&m, &ClusterWeights::default(), &mut |_, _| {}, false)
                 .unwrap();
         let t1 = t.elapsed().as_secs_f64();
+        println!("contract cpu {:.3}s", thread_cpu() - c0);
         let h = ClusterHierarchy::build(&m, &ClusterWeights::default()).unwrap();
         let t2 = t.elapsed().as_secs_f64() - t1;
         println!(
@@ -73,6 +93,16 @@ fn calibrate() {
             );
         }
     }
+}
+
+#[test]
+#[ignore]
+fn sculpture_1m() {
+    let scene = hofcr::mesh::load_scene("builtin:sculpture:1000000").unwrap();
+    let t = Instant::now();
+    let (_, stats) =
+        hofcr::cluster::build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {}).unwrap();
+    println!("sculpture 1M: {:.3}s {stats:?}", t.elapsed().as_secs_f64());
 }
 
 #[test]

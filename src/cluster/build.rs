@@ -1,11 +1,14 @@
 //! Greedy dual-edge contraction (Garland, Willmott and Heckbert, I3D 2001; DESIGN §3
-//! "Cluster construction"): the dual graph of the mesh's faces, one heap entry per dual
-//! edge keyed on the weighted cost of merging its two clusters, lazy re-costing of the
-//! merged cluster's edges, and finally a proximity phase that joins disconnected pieces
-//! under one root.
+//! "Cluster construction"): the dual graph of the mesh's faces, every dual edge keyed on the
+//! cost of merging its two clusters, the cheapest merged first, the merged cluster's edges
+//! re-keyed, and finally a proximity phase that joins disconnected pieces under one root.
 //!
-//! O(N log N): every merge pops O(1) amortised heap entries and pushes one per neighbour of
-//! the merged cluster, whose boundary (hence degree) stays small on surfaces.
+//! Two economies keep it O(N log N) and fast, without changing which merge is cheapest:
+//! the heap holds one entry per cluster (its cheapest edge), not one per edge; and an edge
+//! is keyed on a cheap lower bound of its cost (shape and balance terms, no eigen-solve)
+//! until it reaches the top of the heap, where the exact cost replaces it. Every merge
+//! re-keys the merged cluster's edges (its degree stays small on surfaces) and pushes O(1)
+//! entries amortised.
 
 use super::ClusterWeights;
 use super::quadric::{ClusterQuadric, CostTerms};
@@ -118,10 +121,11 @@ impl MinHeap {
 }
 
 /// One neighbour in a cluster's adjacency list: its slot, the shared border length and the
-/// cost of merging with it.
+/// key of merging with it: the exact cost, or (`exact` false) a lower bound of it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Adj {
     n: u32,
+    exact: bool,
     shared: f64,
     cost: f64,
 }
@@ -162,6 +166,46 @@ impl Contraction<'_> {
         self.weights.combine(&t) + (m.area / self.total_area).ln()
     }
 
+    /// A lower bound of [`Contraction::cost`] without the eigen-solve: the shape and balance
+    /// terms alone (planarity and orientation are ≥ 0, and floating-point addition of
+    /// non-negative terms is monotone, so the bound holds bitwise). Edges are keyed on it
+    /// until they reach the top of the heap, so most edges of a merged cluster, superseded
+    /// before they are popped, never pay for the exact cost.
+    fn lower_cost(&self, a: u32, b: u32, shared: f64) -> f64 {
+        if self.proximity {
+            return self.proximity_cost(a, b);
+        }
+        let (qa, qb) = (&self.quadric[a as usize], &self.quadric[b as usize]);
+        let area = qa.area + qb.area;
+        let perimeter = (qa.perimeter + qb.perimeter - 2.0 * shared).max(0.0);
+        let g = ClusterQuadric::compactness_of(perimeter, area);
+        let shape = ClusterQuadric::shape_term(g, qa.compactness(), qb.compactness());
+        self.weights.shape * shape + (area / self.total_area).ln()
+    }
+
+    /// Replaces the lower bound of edge (a, b) by its exact cost, in both lists.
+    fn make_exact(&mut self, a: u32, b: u32) {
+        let Ok(i) = self.adj[a as usize].binary_search_by_key(&b, |x| x.n) else {
+            return;
+        };
+        let shared = self.adj[a as usize][i].shared;
+        let cost = self.cost(a.min(b), a.max(b), shared);
+        self.adj[a as usize][i].cost = cost;
+        self.adj[a as usize][i].exact = true;
+        if let Ok(j) = self.adj[b as usize].binary_search_by_key(&a, |x| x.n) {
+            self.adj[b as usize][j].cost = cost;
+            self.adj[b as usize][j].exact = true;
+        }
+    }
+
+    /// The stored key of edge (a, b) and whether it is exact.
+    fn key(&self, a: u32, b: u32) -> Option<(f64, bool)> {
+        let l = &self.adj[a as usize];
+        l.binary_search_by_key(&b, |x| x.n)
+            .ok()
+            .map(|i| (l[i].cost, l[i].exact))
+    }
+
     /// Squared gap between the two bounding boxes, plus a hundredth of the squared centre
     /// distance to order overlapping pieces, over the model's squared diagonal
     /// (dimensionless).
@@ -198,15 +242,15 @@ impl Contraction<'_> {
         }
     }
 
+    /// True when `e` is slot `a`'s latest entry (its other end may have changed since).
     fn is_current(&self, e: &Entry) -> bool {
-        self.alive[e.a as usize]
-            && self.alive[e.b as usize]
-            && self.best_time[e.a as usize] == e.time
+        self.alive[e.a as usize] && self.best_time[e.a as usize] == e.time
     }
 
-    /// Merges slot `b` into slot `a` (a < b), re-costs the merged cluster's edges and
-    /// pushes the new cheapest edges of it and of every neighbour whose cheapest edge
-    /// changed.
+    /// Merges slot `b` into slot `a` (a < b), re-keys the merged cluster's edges and pushes
+    /// its cheapest. Neighbours push nothing: every edge whose key changed is an edge of the
+    /// merged cluster, covered by its entry, and a neighbour's entry that pointed at `a` or
+    /// `b` is re-pushed when it is popped (see [`contract`]).
     fn merge(&mut self, a: u32, b: u32, heap: &mut MinHeap) {
         let (ai, bi) = (a as usize, b as usize);
         let adj_a = std::mem::take(&mut self.adj[ai]);
@@ -227,11 +271,20 @@ impl Contraction<'_> {
         self.merges.push([self.node[ai], self.node[bi]]);
         self.node[ai] = (self.quadric.len() + self.merges.len() - 1) as u32;
         let mut merged = merge_adjacency(&adj_a, &adj_b, a, b);
+        // Touch every neighbour's quadric and adjacency list first: independent loads that
+        // the processor overlaps, where the costing loop below would wait for each miss in
+        // turn (the contraction is bound by memory latency on large meshes).
+        let mut touch = 0.0f64;
+        for x in &merged {
+            let l = &self.adj[x.n as usize];
+            touch += self.quadric[x.n as usize].area + l.first().map_or(0.0, |y| y.cost);
+        }
+        std::hint::black_box(touch);
         for x in merged.iter_mut() {
-            x.cost = self.cost(a, x.n, x.shared);
+            x.cost = self.lower_cost(a, x.n, x.shared);
+            x.exact = self.proximity;
         }
         for &x in &merged {
-            let before = self.best(x.n);
             let list = &mut self.adj[x.n as usize];
             list.retain(|y| y.n != a && y.n != b);
             let at = list.partition_point(|y| y.n < a);
@@ -239,13 +292,11 @@ impl Contraction<'_> {
                 at,
                 Adj {
                     n: a,
+                    exact: x.exact,
                     shared: x.shared,
                     cost: x.cost,
                 },
             );
-            if self.best(x.n) != before || before.is_some_and(|y| y.n == a || y.n == b) {
-                self.push_best(x.n, heap);
-            }
         }
         self.adj[ai] = merged;
         self.push_best(a, heap);
@@ -269,16 +320,14 @@ impl Contraction<'_> {
             for j in i + 1..(i + 1 + PROXIMITY_WINDOW).min(roots.len()) {
                 let (a, b) = (roots[i].1, roots[j].1);
                 let cost = self.proximity_cost(a, b);
-                self.adj[a as usize].push(Adj {
-                    n: b,
+                let edge = |n| Adj {
+                    n,
+                    exact: true,
                     shared: 0.0,
                     cost,
-                });
-                self.adj[b as usize].push(Adj {
-                    n: a,
-                    shared: 0.0,
-                    cost,
-                });
+                };
+                self.adj[a as usize].push(edge(b));
+                self.adj[b as usize].push(edge(a));
             }
         }
         for &(_, s) in &roots {
@@ -347,9 +396,31 @@ pub fn contract(
     // origin; the centre scales exactly with the mesh, so costs stay scale-free.
     let origin = bounds.center().as_dvec3();
     let diag2 = f64::from(bounds.diagonal()).powi(2).max(f64::MIN_POSITIVE);
-    let (quadric, fbounds): (Vec<ClusterQuadric>, Vec<[Vec3; 2]>) = (0..n)
+    // Slots in Morton order of the face centroids: a cluster's neighbours then sit near
+    // it in memory, and the contraction, bound by the latency of reading neighbours'
+    // quadrics and adjacency lists, runs several times faster on large meshes.
+    let ext = bounds
+        .extent()
+        .max(Vec3::splat(f32::MIN_POSITIVE))
+        .as_dvec3();
+    let lo = bounds.min.as_dvec3();
+    let mut order: Vec<(u64, u32)> = (0..n)
         .into_par_iter()
         .map(|t| {
+            let c = mesh.corners(t).map(Vec3::as_dvec3);
+            (morton(((c[0] + c[1] + c[2]) / 3.0 - lo) / ext), t as u32)
+        })
+        .collect();
+    order.par_sort_unstable();
+    let face_of: Vec<u32> = order.into_iter().map(|(_, t)| t).collect();
+    let mut slot_of = vec![0u32; n];
+    for (s, &t) in face_of.iter().enumerate() {
+        slot_of[t as usize] = s as u32;
+    }
+    let (quadric, fbounds): (Vec<ClusterQuadric>, Vec<[Vec3; 2]>) = face_of
+        .par_iter()
+        .map(|&t| {
+            let t = t as usize;
             let c = mesh.corners(t);
             let rel = c.map(|p| p.as_dvec3() - origin);
             let q = ClusterQuadric::triangle(rel, mesh.area_vector(t));
@@ -363,9 +434,10 @@ pub fn contract(
         .into_par_iter()
         .flat_map_iter(|t| {
             let [a, b, c] = tris[t];
+            let slot = slot_of[t];
             [(a, b), (b, c), (c, a)].map(move |(u, v)| {
                 let (u, v) = (u.min(v), u.max(v));
-                ((u64::from(u) << 32) | u64::from(v), t as u32)
+                ((u64::from(u) << 32) | u64::from(v), slot)
             })
         })
         .collect();
@@ -373,6 +445,7 @@ pub fn contract(
     let mut adj: Vec<Vec<Adj>> = vec![Vec::new(); n];
     let edge = |n: u32, shared: f64| Adj {
         n,
+        exact: false,
         shared,
         cost: 0.0,
     };
@@ -417,7 +490,7 @@ pub fn contract(
         best_time: vec![0; n],
         time: 0,
         alive: vec![true; n],
-        node: (0..n as u32).collect(),
+        node: face_of,
         merges: Vec::with_capacity(n.saturating_sub(1)),
         proximity: false,
         diag2,
@@ -426,7 +499,7 @@ pub fn contract(
     };
     adj.par_iter_mut().enumerate().for_each(|(a, l)| {
         for x in l.iter_mut() {
-            x.cost = st.cost(a as u32, x.n, x.shared);
+            x.cost = st.lower_cost(a as u32, x.n, x.shared);
         }
     });
     st.adj = adj;
@@ -460,7 +533,18 @@ pub fn contract(
         if !st.is_current(&e) {
             continue;
         }
-        st.merge(e.a.min(e.b), e.a.max(e.b), &mut heap);
+        // Invariant: every edge's key is ≥ the key of some live entry of one of its ends,
+        // so the first current entry whose key is still the edge's is the cheapest edge.
+        match st.key(e.a, e.b).filter(|_| st.alive[e.b as usize]) {
+            Some((k, true)) if k == e.cost => st.merge(e.a.min(e.b), e.a.max(e.b), &mut heap),
+            Some((k, false)) if k == e.cost => {
+                st.make_exact(e.a, e.b);
+                st.push_best(e.a, &mut heap);
+            }
+            // The other end was merged away or the key changed since the push: the entry
+            // still bounds `a`'s other edges from below, so push `a`'s cheapest anew.
+            _ => st.push_best(e.a, &mut heap),
+        }
         if st.merges.len().is_multiple_of(step) {
             progress(st.merges.len(), total);
         }
@@ -481,6 +565,7 @@ mod tests {
     fn adjacency_merge() {
         let e = |n: u32, shared: f64| Adj {
             n,
+            exact: false,
             shared,
             cost: 0.0,
         };

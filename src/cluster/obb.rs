@@ -251,56 +251,60 @@ pub fn tangent_pair(z: DVec3) -> (DVec3, DVec3) {
 }
 
 /// Fits a box with unit z axis `z` to the points `pts`, measured relative to `origin` (the
-/// cluster's area-weighted centroid, which fixes the mid-rectangle's height). `scratch` is
-/// reused between calls. Returns the box and its frame as the quaternion that is stored.
-pub fn fit_box(pts: &[Vec3], z: DVec3, origin: DVec3, scratch: &mut Vec<[f64; 3]>) -> (Obb, Quat) {
+/// cluster's area-weighted centroid, which fixes the mid-rectangle's height). `hull_pts`
+/// is scratch space, reused between calls. Returns the box and its frame as the quaternion
+/// that is stored.
+///
+/// Three streaming passes over the points and no per-point buffer: the passes are
+/// memory-bound, and a buffer the size of the root cluster would cost more in page faults
+/// than recomputing the projections.
+pub fn fit_box(pts: &[Vec3], z: DVec3, origin: DVec3, hull_pts: &mut Vec<P2>) -> (Obb, Quat) {
     let (t1, t2) = tangent_pair(z);
-    scratch.clear();
-    let mut radius2 = 0.0f64;
-    // Akl–Toussaint: the 8 extreme points in the directions ±x, ±y, ±(x+y), ±(x−y) bound
-    // an octagon; points strictly inside it cannot be on the hull.
-    let mut ext = [f64::NEG_INFINITY; 8];
-    let mut ext_p = [[0.0f64; 2]; 8];
-    for &p in pts {
+    let project = |p: Vec3| {
         let d = p.as_dvec3() - origin;
-        radius2 = radius2.max(d.length_squared());
-        let q = [d.dot(t1), d.dot(t2), d.dot(z)];
-        scratch.push(q);
+        [d.dot(t1), d.dot(t2)]
+    };
+    let mut radius2 = 0.0f64;
+    // Akl–Toussaint: the extreme points in the directions +x, +(x+y), +y, (y−x), −x,
+    // −(x+y), −y, (x−y) (counter-clockwise) bound an octagon inside the hull; points
+    // strictly inside it cannot be hull vertices.
+    let mut ext = [f64::NEG_INFINITY; 8];
+    let mut oct = [[0.0f64; 2]; 8];
+    for &p in pts {
+        radius2 = radius2.max((p.as_dvec3() - origin).length_squared());
+        let q = project(p);
         let keys = [
             q[0],
-            -q[0],
-            q[1],
-            -q[1],
             q[0] + q[1],
-            -q[0] - q[1],
-            q[0] - q[1],
+            q[1],
             q[1] - q[0],
+            -q[0],
+            -q[0] - q[1],
+            -q[1],
+            q[0] - q[1],
         ];
         for k in 0..8 {
             if keys[k] > ext[k] {
                 ext[k] = keys[k];
-                ext_p[k] = [q[0], q[1]];
+                oct[k] = q;
             }
         }
     }
-    // The octagon counter-clockwise: +x, +(x+y), +y, −(x−y)... ordered by angle.
-    let order = [0usize, 4, 2, 7, 1, 5, 3, 6];
-    let mut oct: Vec<P2> = order.iter().map(|&k| ext_p[k]).collect();
-    oct.dedup();
-    let inside = |p: P2| {
-        oct.len() >= 3 && (0..oct.len()).all(|i| cross(oct[i], oct[(i + 1) % oct.len()], p) > 0.0)
-    };
-    let mut cand: Vec<P2> = scratch
-        .iter()
-        .map(|q| [q[0], q[1]])
-        .filter(|&p| !inside(p))
-        .collect();
-    let hull = convex_hull(&mut cand);
+    let mut poly = oct.to_vec();
+    poly.dedup();
+    while poly.len() > 1 && poly.first() == poly.last() {
+        poly.pop();
+    }
+    let m = poly.len();
+    let inside = |q: P2| m >= 3 && (0..m).all(|i| cross(poly[i], poly[(i + 1) % m], q) > 0.0);
+    hull_pts.clear();
+    hull_pts.extend(pts.iter().map(|&p| project(p)).filter(|&q| !inside(q)));
+    let hull = convex_hull(hull_pts);
     let rect = min_area_rect(&hull);
     let u0 = (rect.u[0] * t1 + rect.u[1] * t2).normalize();
     let u1 = z.cross(u0);
     // Round the frame to the f32 quaternion stored in the tables, so that the axes the
-    // queries see are the ones the extents were measured along (up to the inflation).
+    // queries see are the ones the extents were measured along.
     let q = DQuat::from_mat3(&DMat3::from_cols(u0, u1, z))
         .as_quat()
         .normalize();
@@ -308,8 +312,8 @@ pub fn fit_box(pts: &[Vec3], z: DVec3, origin: DVec3, scratch: &mut Vec<[f64; 3]
     let ad: [DVec3; 3] = axes.map(Vec3::as_dvec3);
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
-    for q in scratch.iter() {
-        let d = q[0] * t1 + q[1] * t2 + q[2] * z;
+    for &p in pts {
+        let d = p.as_dvec3() - origin;
         for k in 0..3 {
             let s = d.dot(ad[k]);
             lo[k] = lo[k].min(s);
@@ -319,9 +323,9 @@ pub fn fit_box(pts: &[Vec3], z: DVec3, origin: DVec3, scratch: &mut Vec<[f64; 3]
     let centre64 = origin + (0..3).map(|k| 0.5 * (lo[k] + hi[k]) * ad[k]).sum::<DVec3>();
     let centre = centre64.as_vec3();
     let shift = centre64 - centre.as_dvec3();
-    // The f64 → f32 rounding of the axes moves points by at most ~1e-7 of the radius; the
-    // inflation covers it, and the centre's rounding is added exactly.
-    let slack = 1e-6 * radius2.sqrt();
+    // The centre's f32 rounding is added exactly; the slack covers the f64 rounding of
+    // the projections (~1e-16 of the radius) many times over.
+    let slack = 1e-9 * radius2.sqrt();
     let half = Vec3::from_array(std::array::from_fn(|k| {
         round_up(0.5 * (hi[k] - lo[k]) + shift.dot(ad[k]).abs() + slack)
     }));

@@ -187,7 +187,17 @@ impl ClusterQuadric {
 
     /// γ = P² / (4π A): 1 for a disc, larger for less compact shapes.
     pub fn compactness(&self) -> f64 {
-        self.perimeter * self.perimeter / (4.0 * std::f64::consts::PI * self.area)
+        Self::compactness_of(self.perimeter, self.area)
+    }
+
+    /// γ = P² / (4π A) of a perimeter and an area.
+    pub fn compactness_of(perimeter: f64, area: f64) -> f64 {
+        perimeter * perimeter / (4.0 * std::f64::consts::PI * area)
+    }
+
+    /// The shape term (γ − max(γ₁, γ₂)) / γ of a merge; 0 for a closed result (γ = 0).
+    pub fn shape_term(g: f64, g1: f64, g2: f64) -> f64 {
+        if g > 0.0 { (g - g1.max(g2)) / g } else { 0.0 }
     }
 
     /// The cost terms of this merged cluster, made from parts with compactness `g1`, `g2`.
@@ -196,8 +206,7 @@ impl ClusterQuadric {
         let orientation = ((self.area - 2.0 * n.dot(self.an) + quadratic_form(&self.nnt, n))
             / self.area)
             .max(0.0);
-        let g = self.compactness();
-        let shape = if g > 0.0 { (g - g1.max(g2)) / g } else { 0.0 };
+        let shape = Self::shape_term(self.compactness(), g1, g2);
         CostTerms {
             planarity,
             orientation,
