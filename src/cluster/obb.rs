@@ -255,7 +255,7 @@ pub fn tangent_pair(z: DVec3) -> (DVec3, DVec3) {
 /// is scratch space, reused between calls. Returns the box and its frame as the quaternion
 /// that is stored.
 ///
-/// Three streaming passes over the points and no per-point buffer: the passes are
+/// Two streaming passes over the points and no per-point buffer: the passes are
 /// memory-bound, and a buffer the size of the root cluster would cost more in page faults
 /// than recomputing the projections.
 pub fn fit_box(pts: &[Vec3], z: DVec3, origin: DVec3, hull_pts: &mut Vec<P2>) -> (Obb, Quat) {
@@ -265,14 +265,18 @@ pub fn fit_box(pts: &[Vec3], z: DVec3, origin: DVec3, hull_pts: &mut Vec<P2>) ->
         [d.dot(t1), d.dot(t2)]
     };
     let mut radius2 = 0.0f64;
+    let mut zr = [f64::INFINITY, f64::NEG_INFINITY];
     // Akl–Toussaint: the extreme points in the directions +x, +(x+y), +y, (y−x), −x,
     // −(x+y), −y, (x−y) (counter-clockwise) bound an octagon inside the hull; points
     // strictly inside it cannot be hull vertices.
     let mut ext = [f64::NEG_INFINITY; 8];
     let mut oct = [[0.0f64; 2]; 8];
     for &p in pts {
-        radius2 = radius2.max((p.as_dvec3() - origin).length_squared());
-        let q = project(p);
+        let d = p.as_dvec3() - origin;
+        radius2 = radius2.max(d.length_squared());
+        let h = d.dot(z);
+        zr = [zr[0].min(h), zr[1].max(h)];
+        let q = [d.dot(t1), d.dot(t2)];
         let keys = [
             q[0],
             q[0] + q[1],
@@ -303,33 +307,28 @@ pub fn fit_box(pts: &[Vec3], z: DVec3, origin: DVec3, hull_pts: &mut Vec<P2>) ->
     let rect = min_area_rect(&hull);
     let u0 = (rect.u[0] * t1 + rect.u[1] * t2).normalize();
     let u1 = z.cross(u0);
-    // Round the frame to the f32 quaternion stored in the tables, so that the axes the
-    // queries see are the ones the extents were measured along.
+    // The frame is stored as an f32 quaternion; its axes differ from (u0, u1, z) by ~1e-7
+    // rad, which moves a point's coordinates by at most ~1e-7 of the radius: the slack
+    // below covers it, so the extents come from the hull and the z range already known,
+    // with no third pass over the points.
     let q = DQuat::from_mat3(&DMat3::from_cols(u0, u1, z))
         .as_quat()
         .normalize();
     let axes = frame_axes(q);
-    let ad: [DVec3; 3] = axes.map(Vec3::as_dvec3);
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for &p in pts {
-        let d = p.as_dvec3() - origin;
-        for k in 0..3 {
-            let s = d.dot(ad[k]);
-            lo[k] = lo[k].min(s);
-            hi[k] = hi[k].max(s);
-        }
-    }
-    let centre64 = origin + (0..3).map(|k| 0.5 * (lo[k] + hi[k]) * ad[k]).sum::<DVec3>();
+    let lo = [rect.u_range[0], rect.v_range[0], zr[0]];
+    let hi = [rect.u_range[1], rect.v_range[1], zr[1]];
+    let exact = [u0, u1, z];
+    let centre64 = origin
+        + (0..3)
+            .map(|k| 0.5 * (lo[k] + hi[k]) * exact[k])
+            .sum::<DVec3>();
     let centre = centre64.as_vec3();
     let shift = centre64 - centre.as_dvec3();
-    // The centre's f32 rounding is added exactly; the slack covers the f64 rounding of
-    // the projections (~1e-16 of the radius) many times over.
-    let slack = 1e-9 * radius2.sqrt();
+    let slack = 1e-6 * radius2.sqrt();
     let half = Vec3::from_array(std::array::from_fn(|k| {
-        round_up(0.5 * (hi[k] - lo[k]) + shift.dot(ad[k]).abs() + slack)
+        round_up(0.5 * (hi[k] - lo[k]) + shift.length() + slack)
     }));
-    let mid_offset = (origin - centre.as_dvec3()).dot(ad[2]) as f32;
+    let mid_offset = (origin - centre.as_dvec3()).dot(axes[2].as_dvec3()) as f32;
     (
         Obb {
             centre,

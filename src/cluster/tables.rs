@@ -45,7 +45,7 @@ pub(super) struct Node {
     pub d_minus: [f32; 3],
 }
 
-/// The per-face values, in cluster order, that the internal nodes are summed from.
+/// The values of one face that its parent's sums are made from.
 #[derive(Clone, Copy)]
 struct FaceData {
     area_vector: DVec3,
@@ -141,20 +141,21 @@ pub(super) fn layout(mesh: &Mesh, tree: &MergeTree) -> ClusterHierarchy {
         .par_iter()
         .map(|&t| mesh.corners(t as usize))
         .collect();
-    let data: Vec<FaceData> = faces
+    let area_vectors: Vec<DVec3> = faces
         .par_iter()
-        .zip(&corners)
-        .map(|(&t, c)| {
-            let area_vector = mesh.area_vector(t as usize);
-            let m = mats[mesh.triangle_materials()[t as usize] as usize];
-            FaceData {
-                area_vector,
-                area: area_vector.length(),
-                centroid: (c[0].as_dvec3() + c[1].as_dvec3() + c[2].as_dvec3()) / 3.0,
-                bounds: face_materials(m, tris[t as usize], vr),
-            }
-        })
+        .map(|&t| mesh.area_vector(t as usize))
         .collect();
+    // A leaf's sums, made when its parent is summed rather than stored for every face.
+    let face_data = |pos: usize| {
+        let c = corners[pos];
+        let area_vector = area_vectors[pos];
+        FaceData {
+            area_vector,
+            area: area_vector.length(),
+            centroid: (c[0].as_dvec3() + c[1].as_dvec3() + c[2].as_dvec3()) / 3.0,
+            bounds: face_materials(mats[face_material[pos] as usize], triangles[pos], vr),
+        }
+    };
 
     // Bottom-up sums: children follow their parent in preorder, so reverse preorder sees
     // both children before the parent.
@@ -168,7 +169,7 @@ pub(super) fn layout(mesh: &Mesh, tree: &MergeTree) -> ClusterHierarchy {
             } else {
                 (
                     Sums::of_face(
-                        &data[c as usize - internal],
+                        &face_data(c as usize - internal),
                         face_material[c as usize - internal],
                     ),
                     1,
@@ -198,7 +199,6 @@ pub(super) fn layout(mesh: &Mesh, tree: &MergeTree) -> ClusterHierarchy {
         };
     }
 
-    let area_vectors: Vec<DVec3> = data.iter().map(|d| d.area_vector).collect();
     let geo: Vec<(Obb, Quat, [f64; 3], [f64; 3])> = (0..internal)
         .into_par_iter()
         .map_init(Vec::new, |scratch, i| {
