@@ -422,3 +422,41 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn instances_transform_boxes_and_projected_areas() {
+    use glam::Quat;
+    let m = torus(30, 12, 0.1);
+    let h = build(&m);
+    let sim = Similarity::new(
+        Quat::from_rotation_y(0.7) * Quat::from_rotation_z(0.3),
+        2.5,
+        Vec3::new(1.0, -2.0, 0.5),
+    )
+    .unwrap();
+    // The placed mesh's own projected areas and vertices agree with the transformed queries.
+    for i in (0..h.len() as u32).step_by(7) {
+        let id = ClusterId(i);
+        let b = h.obb(id).transformed(&sim);
+        let p = h.projected(id).transformed(&sim);
+        for pos in h.face_range(id) {
+            for v in h.triangles()[pos] {
+                let q = sim.point(h.vertices()[v as usize]);
+                assert!(b.contains(q, 1e-5 * b.diagonal()));
+            }
+        }
+        let w = DVec3::new(0.3, -0.5, 0.8).normalize();
+        let t: f64 = h
+            .face_range(id)
+            .map(|pos| {
+                let a = h.face_area_vector(pos);
+                (sim.rotation().as_dquat() * a * sim.area_factor())
+                    .dot(w)
+                    .max(0.0)
+            })
+            .sum();
+        let tol = 1e-5 * p.area;
+        assert!(p.lower(w) <= t + tol && t <= p.upper(w) + tol);
+        assert!((p.area - h.area(id) * sim.area_factor()).abs() <= 1e-9 * p.area);
+    }
+}

@@ -68,3 +68,49 @@ fn venus_invariants() {
         h.model_bytes() as f64 / 1e5
     );
 }
+
+/// Random clusters and random directions of a real scan: the unoccluded projected area
+/// Σ_k A_k max(0, n_k·ω) lies between the bounds (3.2) and (3.3), and so does the
+/// energy-preserving estimate, whose integral over the sphere is π A.
+#[test]
+fn bunny_projected_area_bounds_and_estimate() {
+    let Some((_, h)) = build_scan("bunny_small.ply") else {
+        return;
+    };
+    let mut r = Rng(0x5eed);
+    let dirs: Vec<glam::DVec3> = (0..20_000)
+        .map(|i| {
+            // Fibonacci lattice: nearly uniform, weight 4π / n each.
+            let z = 1.0 - (2 * i + 1) as f64 / 20_000.0;
+            let a = std::f64::consts::PI * (3.0 - 5f64.sqrt()) * i as f64;
+            let s = (1.0 - z * z).sqrt();
+            glam::DVec3::new(s * a.cos(), s * a.sin(), z)
+        })
+        .collect();
+    for _ in 0..40 {
+        let id = ClusterId((r.next() % h.len() as u64) as u32);
+        let p = h.projected(id);
+        let tol = 1e-5 * p.area;
+        let mut integral = 0.0;
+        for (k, &w) in dirs.iter().enumerate() {
+            let e = p.estimate(w);
+            integral += e * 4.0 * std::f64::consts::PI / dirs.len() as f64;
+            if k % 50 == 0 {
+                let t: f64 = h
+                    .face_range(id)
+                    .map(|pos| h.face_area_vector(pos).dot(w).max(0.0))
+                    .sum();
+                assert!(
+                    p.lower(w) <= t + tol && t <= p.upper(w) + tol,
+                    "cluster {id:?}"
+                );
+                assert!(p.lower(w) <= e + tol && e <= p.upper(w) + tol);
+            }
+        }
+        let expect = std::f64::consts::PI * p.area;
+        assert!(
+            (integral - expect).abs() < 3e-3 * expect,
+            "{integral} vs {expect}"
+        );
+    }
+}

@@ -119,3 +119,23 @@ fn contract_1m() {
         tree.merges.len()
     );
 }
+
+#[test]
+#[ignore]
+fn venus() {
+    let Some(p) = shared_data("venus.ply") else {
+        return;
+    };
+    let m = read_scan(&p);
+    let t = Instant::now();
+    let c0 = thread_cpu();
+    ClusterHierarchy::merge_tree(&m, &ClusterWeights::default(), &mut |_, _| {}, false).unwrap();
+    println!(
+        "venus contract {:.3}s cpu {:.3}s",
+        t.elapsed().as_secs_f64(),
+        thread_cpu() - c0
+    );
+    let t = Instant::now();
+    ClusterHierarchy::build(&m, &ClusterWeights::default()).unwrap();
+    println!("venus full {:.3}s", t.elapsed().as_secs_f64());
+}

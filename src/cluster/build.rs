@@ -87,6 +87,18 @@ impl MinHeap {
         }
     }
 
+    /// Pops the smallest of the heap and `e` in one sift (a push followed by a pop).
+    fn push_pop(&mut self, e: Entry) -> Entry {
+        match self.0.first() {
+            Some(top) if top.less(&e) => {
+                let top = std::mem::replace(&mut self.0[0], e);
+                self.down(0);
+                top
+            }
+            _ => e,
+        }
+    }
+
     fn pop(&mut self) -> Option<Entry> {
         let last = self.0.pop()?;
         if self.0.is_empty() {
@@ -228,17 +240,23 @@ impl Contraction<'_> {
         best
     }
 
+    /// A new entry for slot `a`'s cheapest edge, superseding its previous entry.
+    fn new_entry(&mut self, a: u32) -> Option<Entry> {
+        let x = self.best(a)?;
+        self.time += 1;
+        self.best_time[a as usize] = self.time;
+        Some(Entry {
+            cost: x.cost,
+            a,
+            b: x.n,
+            time: self.time,
+        })
+    }
+
     /// Pushes slot `a`'s cheapest edge, superseding its previous entry.
     fn push_best(&mut self, a: u32, heap: &mut MinHeap) {
-        if let Some(x) = self.best(a) {
-            self.time += 1;
-            self.best_time[a as usize] = self.time;
-            heap.push(Entry {
-                cost: x.cost,
-                a,
-                b: x.n,
-                time: self.time,
-            });
+        if let Some(e) = self.new_entry(a) {
+            heap.push(e);
         }
     }
 
@@ -247,11 +265,11 @@ impl Contraction<'_> {
         self.alive[e.a as usize] && self.best_time[e.a as usize] == e.time
     }
 
-    /// Merges slot `b` into slot `a` (a < b), re-keys the merged cluster's edges and pushes
-    /// its cheapest. Neighbours push nothing: every edge whose key changed is an edge of the
+    /// Merges slot `b` into slot `a` (a < b), re-keys the merged cluster's edges and returns
+    /// the entry of its cheapest. Neighbours push nothing: every edge whose key changed is an edge of the
     /// merged cluster, covered by its entry, and a neighbour's entry that pointed at `a` or
     /// `b` is re-pushed when it is popped (see [`contract`]).
-    fn merge(&mut self, a: u32, b: u32, heap: &mut MinHeap) {
+    fn merge(&mut self, a: u32, b: u32) -> Option<Entry> {
         let (ai, bi) = (a as usize, b as usize);
         let adj_a = std::mem::take(&mut self.adj[ai]);
         let adj_b = std::mem::take(&mut self.adj[bi]);
@@ -299,7 +317,7 @@ impl Contraction<'_> {
             );
         }
         self.adj[ai] = merged;
-        self.push_best(a, heap);
+        self.new_entry(a)
     }
 
     /// Links the remaining pieces to their neighbours in Morton order of their box centres
@@ -503,25 +521,20 @@ pub fn contract(
         }
     });
     st.adj = adj;
-    let mut initial = Vec::with_capacity(n);
-    for a in 0..n as u32 {
-        if let Some(x) = st.best(a) {
-            st.time += 1;
-            st.best_time[a as usize] = st.time;
-            initial.push(Entry {
-                cost: x.cost,
-                a,
-                b: x.n,
-                time: st.time,
-            });
-        }
-    }
+    let initial: Vec<Entry> = (0..n as u32).filter_map(|a| st.new_entry(a)).collect();
     let mut heap = MinHeap::from(initial);
     let total = n - 1;
     let step = (total / 256).max(1);
     progress(0, total);
+    // The one entry made by the last step, not yet in the heap: when it is the cheapest, it
+    // is taken at once, which saves a push and a pop per step most of the time.
+    let mut pending: Option<Entry> = None;
     while st.merges.len() < total {
-        let Some(e) = heap.pop() else {
+        let next = match pending.take() {
+            Some(p) => Some(heap.push_pop(p)),
+            None => heap.pop(),
+        };
+        let Some(e) = next else {
             // The dual graph is exhausted with pieces left: join them by proximity. The
             // proximity graph is connected, so this happens at most once.
             if st.proximity {
@@ -535,19 +548,29 @@ pub fn contract(
         }
         // Invariant: every edge's key is ≥ the key of some live entry of one of its ends,
         // so the first current entry whose key is still the edge's is the cheapest edge.
-        match st.key(e.a, e.b).filter(|_| st.alive[e.b as usize]) {
-            Some((k, true)) if k == e.cost => st.merge(e.a.min(e.b), e.a.max(e.b), &mut heap),
+        pending = match st.key(e.a, e.b).filter(|_| st.alive[e.b as usize]) {
+            Some((k, true)) if k == e.cost => {
+                let next = st.merge(e.a.min(e.b), e.a.max(e.b));
+                if st.merges.len().is_multiple_of(step) {
+                    progress(st.merges.len(), total);
+                }
+                next
+            }
             Some((k, false)) if k == e.cost => {
                 st.make_exact(e.a, e.b);
-                st.push_best(e.a, &mut heap);
+                st.new_entry(e.a)
             }
             // The other end was merged away or the key changed since the push: the entry
             // still bounds `a`'s other edges from below, so push `a`'s cheapest anew.
-            _ => st.push_best(e.a, &mut heap),
-        }
-        if st.merges.len().is_multiple_of(step) {
-            progress(st.merges.len(), total);
-        }
+            _ => st.new_entry(e.a),
+        };
+    }
+    // The proximity graph is connected, so nothing should be left; should a piece be left
+    // all the same (a NaN cost, say), join the rest in slot order rather than return a
+    // forest.
+    let left: Vec<u32> = (0..n as u32).filter(|&s| st.alive[s as usize]).collect();
+    for &b in left.iter().skip(1) {
+        st.merge(left[0], b);
     }
     progress(st.merges.len(), total);
     let tree = MergeTree {

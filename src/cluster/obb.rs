@@ -68,6 +68,18 @@ impl Obb {
         2.0 * self.half.as_dvec3().length()
     }
 
+    /// The box placed by an instance's similarity x ↦ sRx + t: centre mapped, axes rotated,
+    /// extents scaled by s.
+    pub fn transformed(&self, sim: &crate::mesh::Similarity) -> Obb {
+        let s = sim.scale();
+        Obb {
+            centre: sim.point(self.centre),
+            axes: self.axes.map(|a| sim.direction(a)),
+            half: self.half * s,
+            mid_offset: self.mid_offset * s,
+        }
+    }
+
     /// The eight corners.
     pub fn corners(&self) -> [Vec3; 8] {
         std::array::from_fn(|i| {

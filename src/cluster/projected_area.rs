@@ -44,6 +44,20 @@ impl ProjectedArea {
         (dp, dm)
     }
 
+    /// The summary placed by an instance's similarity x ↦ sRx + t: A, Σ A_k n_k and D^±
+    /// scale by s², the vectors rotate (DESIGN §3 "Instances").
+    pub fn transformed(&self, sim: &crate::mesh::Similarity) -> ProjectedArea {
+        let k = sim.area_factor();
+        let q = sim.rotation().as_dquat();
+        ProjectedArea {
+            area: self.area * k,
+            area_normal: q * self.area_normal * k,
+            axes: self.axes.map(|a| q * a),
+            d_plus: self.d_plus.map(|d| d * k),
+            d_minus: self.d_minus.map(|d| d * k),
+        }
+    }
+
     /// A_n = |Σ_k A_k n_k| (3.1).
     pub fn normal_area(&self) -> f64 {
         self.area_normal.length()
