@@ -139,3 +139,32 @@ fn venus() {
     ClusterHierarchy::build(&m, &ClusterWeights::default()).unwrap();
     println!("venus full {:.3}s", t.elapsed().as_secs_f64());
 }
+
+#[test]
+#[ignore]
+fn small_scene() {
+    let scene = hofcr::mesh::load_scene("builtin:sculpture:10000").unwrap();
+    for m in &scene.models {
+        println!("model {} triangles", m.mesh.triangle_count());
+    }
+    for _ in 0..20 {
+        let t = Instant::now();
+        let (_, stats) =
+            hofcr::cluster::build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {})
+                .unwrap();
+        println!(
+            "sculpture 10K: {:.4}s {}",
+            t.elapsed().as_secs_f64(),
+            stats.triangles
+        );
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let t = Instant::now();
+    pool.install(|| {
+        hofcr::cluster::build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {}).unwrap()
+    });
+    println!("1 thread: {:.4}s", t.elapsed().as_secs_f64());
+}

@@ -313,8 +313,41 @@ pub fn fit_box(pts: &[Vec3], z: DVec3, origin: DVec3, hull_pts: &mut Vec<P2>) ->
     }
     let m = poly.len();
     let inside = |q: P2| m >= 3 && (0..m).all(|i| cross(poly[i], poly[(i + 1) % m], q) > 0.0);
+    // Most points fall in an axis-aligned rectangle inside the octagon, which takes four
+    // comparisons to test instead of eight cross products. The candidate (between the
+    // octagon's side vertices, shrunk by 2%) is used only when its corners are inside the
+    // octagon, which by convexity puts all of it inside.
+    let (x0, x1) = (
+        oct[3][0].max(oct[4][0]).max(oct[5][0]),
+        oct[7][0].min(oct[0][0]).min(oct[1][0]),
+    );
+    let (y0, y1) = (
+        oct[5][1].max(oct[6][1]).max(oct[7][1]),
+        oct[1][1].min(oct[2][1]).min(oct[3][1]),
+    );
+    let (cx, cy, hx, hy) = (
+        0.5 * (x0 + x1),
+        0.5 * (y0 + y1),
+        0.49 * (x1 - x0),
+        0.49 * (y1 - y0),
+    );
+    let inner = [cx - hx, cx + hx, cy - hy, cy + hy];
+    let use_inner = hx > 0.0
+        && hy > 0.0
+        && [
+            [inner[0], inner[2]],
+            [inner[1], inner[2]],
+            [inner[1], inner[3]],
+            [inner[0], inner[3]],
+        ]
+        .iter()
+        .all(|&c| inside(c));
+    let discard = |q: P2| {
+        (use_inner && q[0] > inner[0] && q[0] < inner[1] && q[1] > inner[2] && q[1] < inner[3])
+            || inside(q)
+    };
     hull_pts.clear();
-    hull_pts.extend(pts.iter().map(|&p| project(p)).filter(|&q| !inside(q)));
+    hull_pts.extend(pts.iter().map(|&p| project(p)).filter(|&q| !discard(q)));
     let hull = convex_hull(hull_pts);
     let rect = min_area_rect(&hull);
     let u0 = (rect.u[0] * t1 + rect.u[1] * t2).normalize();
