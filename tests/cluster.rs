@@ -394,6 +394,29 @@ proptest! {
     }
 
     #[test]
+    fn any_accepted_mesh_builds(nv in 3usize..12, tris in prop::collection::vec((0u32..12, 0u32..12, 0u32..12), 1..60), seed in any::<u64>(), scale in -20i32..20) {
+        // Few vertices and many triangles: non-manifold edges, duplicated and oppositely
+        // wound faces, coincident vertices, pieces; whatever Mesh::new accepts must build.
+        let mut r = Rng(seed);
+        let s = 2f32.powi(scale);
+        let mut p: Vec<Vec3> = (0..nv).map(|_| Vec3::new(r.f32(), r.f32(), r.f32()) * s).collect();
+        p[nv - 1] = p[0];
+        let t: Vec<[u32; 3]> = tris.iter().map(|&(a, b, c)| [a % nv as u32, b % nv as u32, c % nv as u32]).collect();
+        let parts = MeshParts {
+            name: "random".into(),
+            triangle_materials: vec![0; t.len()],
+            positions: p,
+            triangles: t,
+            materials: vec![Material::default_grey()],
+            vertex_reflectance: None,
+        };
+        if let Ok(m) = Mesh::new(&Source("random".into()), parts) {
+            let h = build(&m);
+            check_invariants(&m, &h);
+        }
+    }
+
+    #[test]
     fn soups_build_with_invariants(n in 1usize..120, seed in any::<u64>()) {
         let m = soup(n, seed);
         let h = build(&m);
