@@ -37,10 +37,11 @@ impl MergeTree {
 /// A heap entry: the cheapest dual edge (a, b) of cluster `a` when it was pushed at `time`.
 /// There is one live entry per cluster (the latest); ordered so that [`MinHeap`] pops the
 /// cheapest first, ties by the edge's (min, max) slots: a fixed order, so the result never
-/// depends on the heap's internals.
-#[derive(Clone, Copy, Debug)]
+/// depends on the heap's internals. Keys are f32 (rounding is monotone, so a lower bound
+/// stays one) to make an entry 16 bytes: four siblings fill one cache line.
+#[derive(Clone, Copy, Debug, Default)]
 struct Entry {
-    cost: f64,
+    cost: f32,
     a: u32,
     b: u32,
     time: u32,
@@ -60,75 +61,115 @@ impl Entry {
     }
 }
 
-/// A 4-ary min-heap: half the depth of a binary heap, and the four children of a node share
-/// a cache line, which matters because the heap is far larger than the caches.
-struct MinHeap(Vec<Entry>);
+/// Four entries on one cache line.
+#[derive(Clone, Copy, Default)]
+#[repr(C, align(64))]
+struct Line([Entry; 4]);
+
+/// A 4-ary min-heap laid out so that the four children of a node share one cache line
+/// (element j lives at position j + 3, so children 4i+1..4i+4 sit at 4(i+1)..4(i+1)+3):
+/// the heap is far larger than the caches, and a sift then costs one miss per level.
+struct MinHeap {
+    lines: Vec<Line>,
+    len: usize,
+}
 
 impl MinHeap {
+    fn at(&self, j: usize) -> Entry {
+        let k = j + 3;
+        self.lines[k >> 2].0[k & 3]
+    }
+
+    fn set(&mut self, j: usize, e: Entry) {
+        let k = j + 3;
+        self.lines[k >> 2].0[k & 3] = e;
+    }
+
     fn from(v: Vec<Entry>) -> MinHeap {
-        let mut h = MinHeap(v);
-        for i in (0..h.0.len() / 4 + 1).rev() {
+        let mut h = MinHeap {
+            lines: vec![Line::default(); (v.len() + 3) / 4 + 1],
+            len: v.len(),
+        };
+        for (j, e) in v.into_iter().enumerate() {
+            h.set(j, e);
+        }
+        for i in (0..h.len / 4 + 1).rev() {
             h.down(i);
         }
         h
     }
 
     fn push(&mut self, e: Entry) {
-        self.0.push(e);
-        let mut i = self.0.len() - 1;
+        if (self.len + 3) >> 2 >= self.lines.len() {
+            self.lines.push(Line::default());
+        }
+        let mut i = self.len;
+        self.len += 1;
         while i > 0 {
             let p = (i - 1) / 4;
-            if self.0[i].less(&self.0[p]) {
-                self.0.swap(i, p);
+            let pe = self.at(p);
+            if e.less(&pe) {
+                self.set(i, pe);
                 i = p;
             } else {
                 break;
             }
         }
+        self.set(i, e);
     }
 
     /// Pops the smallest of the heap and `e` in one sift (a push followed by a pop).
     fn push_pop(&mut self, e: Entry) -> Entry {
-        match self.0.first() {
-            Some(top) if top.less(&e) => {
-                let top = std::mem::replace(&mut self.0[0], e);
-                self.down(0);
-                top
-            }
-            _ => e,
+        if self.len > 0 && self.at(0).less(&e) {
+            let top = self.at(0);
+            self.set(0, e);
+            self.down(0);
+            top
+        } else {
+            e
         }
     }
 
     fn pop(&mut self) -> Option<Entry> {
-        let last = self.0.pop()?;
-        if self.0.is_empty() {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        let last = self.at(self.len);
+        if self.len == 0 {
             return Some(last);
         }
-        let top = std::mem::replace(&mut self.0[0], last);
+        let top = self.at(0);
+        self.set(0, last);
         self.down(0);
         Some(top)
     }
 
     fn down(&mut self, mut i: usize) {
-        let n = self.0.len();
+        let n = self.len;
+        let e = self.at(i);
         loop {
             let c = 4 * i + 1;
             if c >= n {
-                return;
+                break;
             }
             let mut m = c;
+            let mut me = self.at(c);
             for k in c + 1..(c + 4).min(n) {
-                if self.0[k].less(&self.0[m]) {
+                let ke = self.at(k);
+                if ke.less(&me) {
                     m = k;
+                    me = ke;
                 }
             }
-            if self.0[m].less(&self.0[i]) {
-                self.0.swap(i, m);
+            if me.less(&e) {
+                self.set(i, me);
                 i = m;
             } else {
-                return;
+                break;
             }
         }
+        self.set(i, e);
     }
 }
 
@@ -138,8 +179,8 @@ impl MinHeap {
 struct Adj {
     n: u32,
     exact: bool,
+    cost: f32,
     shared: f64,
-    cost: f64,
 }
 
 /// How many neighbours in Morton order each disconnected piece is linked to for the
@@ -168,14 +209,14 @@ struct Contraction<'w> {
 impl Contraction<'_> {
     /// The cost of merging slots `a` and `b`: the weighted terms plus ln(A / A_model), the
     /// balance term (see [`ClusterWeights`]).
-    fn cost(&self, a: u32, b: u32, shared: f64) -> f64 {
+    fn cost(&self, a: u32, b: u32, shared: f64) -> f32 {
         if self.proximity {
             return self.proximity_cost(a, b);
         }
         let (qa, qb) = (&self.quadric[a as usize], &self.quadric[b as usize]);
         let m = qa.merge(qb, shared);
         let t = m.terms(qa.compactness(), qb.compactness());
-        self.weights.combine(&t) + (m.area / self.total_area).ln()
+        (self.weights.combine(&t) + (m.area / self.total_area).ln()) as f32
     }
 
     /// A lower bound of [`Contraction::cost`] without the eigen-solve: the shape and balance
@@ -183,7 +224,7 @@ impl Contraction<'_> {
     /// non-negative terms is monotone, so the bound holds bitwise). Edges are keyed on it
     /// until they reach the top of the heap, so most edges of a merged cluster, superseded
     /// before they are popped, never pay for the exact cost.
-    fn lower_cost(&self, a: u32, b: u32, shared: f64) -> f64 {
+    fn lower_cost(&self, a: u32, b: u32, shared: f64) -> f32 {
         if self.proximity {
             return self.proximity_cost(a, b);
         }
@@ -192,7 +233,7 @@ impl Contraction<'_> {
         let perimeter = (qa.perimeter + qb.perimeter - 2.0 * shared).max(0.0);
         let g = ClusterQuadric::compactness_of(perimeter, area);
         let shape = ClusterQuadric::shape_term(g, qa.compactness(), qb.compactness());
-        self.weights.shape * shape + (area / self.total_area).ln()
+        (self.weights.shape * shape + (area / self.total_area).ln()) as f32
     }
 
     /// Replaces the lower bound of edge (a, b) by its exact cost, in both lists.
@@ -211,7 +252,7 @@ impl Contraction<'_> {
     }
 
     /// The stored key of edge (a, b) and whether it is exact.
-    fn key(&self, a: u32, b: u32) -> Option<(f64, bool)> {
+    fn key(&self, a: u32, b: u32) -> Option<(f32, bool)> {
         let l = &self.adj[a as usize];
         l.binary_search_by_key(&b, |x| x.n)
             .ok()
@@ -221,12 +262,12 @@ impl Contraction<'_> {
     /// Squared gap between the two bounding boxes, plus a hundredth of the squared centre
     /// distance to order overlapping pieces, over the model's squared diagonal
     /// (dimensionless).
-    fn proximity_cost(&self, a: u32, b: u32) -> f64 {
+    fn proximity_cost(&self, a: u32, b: u32) -> f32 {
         let [la, ha] = self.bounds[a as usize];
         let [lb, hb] = self.bounds[b as usize];
         let gap = (la - hb).max(lb - ha).max(Vec3::ZERO).as_dvec3();
         let dc = ((la + ha) - (lb + hb)).as_dvec3() * 0.5;
-        (gap.length_squared() + 0.01 * dc.length_squared()) / self.diag2
+        ((gap.length_squared() + 0.01 * dc.length_squared()) / self.diag2) as f32
     }
 
     /// The cheapest edge of slot `a`, ties by neighbour slot.
@@ -295,7 +336,7 @@ impl Contraction<'_> {
         let mut touch = 0.0f64;
         for x in &merged {
             let l = &self.adj[x.n as usize];
-            touch += self.quadric[x.n as usize].area + l.first().map_or(0.0, |y| y.cost);
+            touch += self.quadric[x.n as usize].area + l.first().map_or(0.0, |y| y.shared);
         }
         std::hint::black_box(touch);
         for x in merged.iter_mut() {
@@ -610,7 +651,7 @@ mod tests {
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             let e = Entry {
-                cost: (r >> 54) as f64,
+                cost: (r >> 54) as f32,
                 a: i,
                 b: i + 1,
                 time: 0,
@@ -619,12 +660,25 @@ mod tests {
             entries.push(e);
         }
         let mut h2 = MinHeap::from(entries);
-        let mut last = f64::NEG_INFINITY;
+        let mut last = f32::NEG_INFINITY;
         while let Some(e) = h.pop() {
             assert!(e.cost >= last);
             last = e.cost;
             assert_eq!(h2.pop().map(|x| x.a), Some(e.a));
         }
+        assert!(h2.pop().is_none());
+        // push_pop returns the smaller of the new entry and the top.
+        let mk = |c: f32, a: u32| Entry {
+            cost: c,
+            a,
+            b: a + 1,
+            time: 0,
+        };
+        let mut h = MinHeap::from(vec![mk(3.0, 0), mk(1.0, 1), mk(2.0, 2)]);
+        assert_eq!(h.push_pop(mk(0.5, 3)).a, 3);
+        assert_eq!(h.push_pop(mk(5.0, 4)).a, 1);
+        let order: Vec<u32> = std::iter::from_fn(|| h.pop()).map(|e| e.a).collect();
+        assert_eq!(order, vec![2, 0, 4]);
     }
 
     #[test]
