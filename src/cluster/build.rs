@@ -87,7 +87,7 @@ impl MinHeap {
 
     fn from(v: Vec<Entry>) -> MinHeap {
         let mut h = MinHeap {
-            lines: vec![Line::default(); (v.len() + 3) / 4 + 1],
+            lines: vec![Line::default(); v.len().div_ceil(4) + 1],
             len: v.len(),
         };
         for (j, e) in v.into_iter().enumerate() {
