@@ -192,6 +192,8 @@ const PROXIMITY_WINDOW: usize = 3;
 struct Contraction<'w> {
     weights: &'w ClusterWeights,
     quadric: Vec<ClusterQuadric>,
+    /// (area, perimeter) of each slot, a copy of the quadric's, for the lower-bound keys.
+    shape: Vec<[f64; 2]>,
     bounds: Vec<[Vec3; 2]>,
     adj: Vec<Vec<Adj>>,
     /// The time of each cluster's live heap entry.
@@ -228,11 +230,15 @@ impl Contraction<'_> {
         if self.proximity {
             return self.proximity_cost(a, b);
         }
-        let (qa, qb) = (&self.quadric[a as usize], &self.quadric[b as usize]);
-        let area = qa.area + qb.area;
-        let perimeter = (qa.perimeter + qb.perimeter - 2.0 * shared).max(0.0);
+        // From the compact (area, perimeter) table: the full quadrics are 168 bytes each and
+        // this runs for every edge of every merged cluster.
+        let ([aa, pa], [ab, pb]) = (self.shape[a as usize], self.shape[b as usize]);
+        let area = aa + ab;
+        let perimeter = (pa + pb - 2.0 * shared).max(0.0);
         let g = ClusterQuadric::compactness_of(perimeter, area);
-        let shape = ClusterQuadric::shape_term(g, qa.compactness(), qb.compactness());
+        let g1 = ClusterQuadric::compactness_of(pa, aa);
+        let g2 = ClusterQuadric::compactness_of(pb, ab);
+        let shape = ClusterQuadric::shape_term(g, g1, g2);
         (self.weights.shape * shape + (area / self.total_area).ln()) as f32
     }
 
@@ -323,6 +329,7 @@ impl Contraction<'_> {
             );
         }
         self.quadric[ai] = self.quadric[ai].merge(&self.quadric[bi], shared);
+        self.shape[ai] = [self.quadric[ai].area, self.quadric[ai].perimeter];
         let [la, ha] = self.bounds[ai];
         let [lb, hb] = self.bounds[bi];
         self.bounds[ai] = [la.min(lb), ha.max(hb)];
@@ -336,7 +343,7 @@ impl Contraction<'_> {
         let mut touch = 0.0f64;
         for x in &merged {
             let l = &self.adj[x.n as usize];
-            touch += self.quadric[x.n as usize].area + l.first().map_or(0.0, |y| y.shared);
+            touch += self.shape[x.n as usize][0] + l.first().map_or(0.0, |y| y.shared);
         }
         std::hint::black_box(touch);
         for x in merged.iter_mut() {
@@ -543,6 +550,7 @@ pub fn contract(
 
     let mut st = Contraction {
         weights,
+        shape: quadric.iter().map(|q| [q.area, q.perimeter]).collect(),
         quadric,
         bounds: fbounds,
         adj: Vec::new(),
