@@ -4,11 +4,13 @@
 mod cluster_cmd;
 #[path = "hofcr/info.rs"]
 mod info;
+#[path = "hofcr/reference_cmd.rs"]
+mod reference_cmd;
 
 use clap::{Args, Parser, Subcommand};
+use hofcr::basis::HalfSpaceRule;
 use hofcr::solver::{
-    ClusterNormal, EmitterEstimate, HalfSpacePush, SelfTransfer, SolveOptions, SolverKind,
-    VisibilityKind,
+    ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -50,8 +52,12 @@ enum Command {
     },
 }
 
-fn parse_switch<T: std::str::FromStr<Err = String>>(s: &str) -> Result<T, String> {
-    s.parse()
+fn parse_switch<T>(s: &str) -> Result<T, String>
+where
+    T: std::str::FromStr,
+    T::Err: std::fmt::Display,
+{
+    s.parse().map_err(|e: T::Err| e.to_string())
 }
 
 /// The options of `bake` (DESIGN §4).
@@ -120,8 +126,8 @@ pub struct BakeArgs {
     #[arg(long, default_value = "midpoint", value_parser = parse_switch::<SelfTransfer>)]
     pub self_transfer: SelfTransfer,
     /// Half-space rule on push: on or off.
-    #[arg(long, default_value = "on", value_parser = parse_switch::<HalfSpacePush>)]
-    pub half_space_push: HalfSpacePush,
+    #[arg(long, default_value = "on", value_parser = parse_switch::<HalfSpaceRule>)]
+    pub half_space_push: HalfSpaceRule,
     /// Set the four switches above to the report's choices.
     #[arg(long)]
     pub paper_literal: bool,
@@ -322,12 +328,7 @@ fn run(cli: Cli) -> hofcr::Result<Outcome> {
         Command::Reference(args) => {
             check_out_extensions(std::slice::from_ref(&args.out), &["csv"])?;
             set_threads(args.threads)?;
-            let _scene = load_scene_reporting(&args.scene)?;
-            Ok(Outcome::NotImplemented(
-                "the Monte Carlo reference estimator (issue on multiresolution visibility and the \
-                 Monte Carlo yardstick)"
-                    .into(),
-            ))
+            reference_cmd::run(&args)
         }
         Command::Render(args) => {
             check_out_extensions(std::slice::from_ref(&args.out), &["png", "exr", "hdr"])?;

@@ -1,4 +1,18 @@
-//! Independent references (DESIGN §6): closed-form form factors and a brute-force Monte
-//! Carlo irradiance estimator with exact visibility.
-//!
-//! Not built yet: the issues on transport and on the Monte Carlo yardstick fill this module.
+//! Independent references (DESIGN §6): closed-form form factors ([`form_factors`]) and a
+//! brute-force Monte Carlo irradiance estimator with exact visibility ([`monte_carlo`]),
+//! with the surface error measure that compares any solution against it
+//! ([`surface_error`]). The per-vertex rows and the CSV files are
+//! [`display`](crate::display)'s, shared with every solver.
+
+pub mod form_factors;
+
+pub use form_factors::{
+    disk_to_coaxial_disk, lambert_polygon, parallel_rectangles, perpendicular_rectangles,
+    point_to_coaxial_disk, point_to_parallel_rectangle, point_to_rectangle_corner,
+};
+pub mod monte_carlo;
+
+pub use monte_carlo::{McOptions, MonteCarlo, PointEstimate, SplitMix64};
+pub mod surface_error;
+
+pub use surface_error::{luminance, relative_surface_error, surface_probes};
