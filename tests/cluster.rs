@@ -397,7 +397,7 @@ proptest! {
     fn any_accepted_mesh_builds(nv in 3usize..12, tris in prop::collection::vec((0u32..12, 0u32..12, 0u32..12), 1..60), seed in any::<u64>(), scale in -20i32..20) {
         // Few vertices and many triangles: non-manifold edges, duplicated and oppositely
         // wound faces, coincident vertices, pieces; whatever Mesh::new accepts must build.
-        let mut r = Rng(seed);
+        let mut r = cluster_util::Rng::new(seed);
         let s = 2f32.powi(scale);
         let mut p: Vec<Vec3> = (0..nv).map(|_| Vec3::new(r.f32(), r.f32(), r.f32()) * s).collect();
         p[nv - 1] = p[0];
@@ -431,7 +431,7 @@ proptest! {
         let h = build(&m);
         let id = ClusterId(pick % h.len() as u32);
         let p = h.projected(id);
-        let mut r = Rng(seed);
+        let mut r = cluster_util::Rng::new(seed);
         for _ in 0..64 {
             let w = DVec3::new(f64::from(r.f32()) - 0.5, f64::from(r.f32()) - 0.5, f64::from(r.f32()) - 0.5);
             prop_assume!(w.length() > 1e-3);

@@ -77,7 +77,7 @@ fn bunny_projected_area_bounds_and_estimate() {
     let Some((_, h)) = build_scan("bunny_small.ply") else {
         return;
     };
-    let mut r = Rng(0x5eed);
+    let mut r = Rng::new(0x5eed);
     let dirs: Vec<glam::DVec3> = (0..20_000)
         .map(|i| {
             // Fibonacci lattice: nearly uniform, weight 4π / n each.

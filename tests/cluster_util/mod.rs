@@ -108,27 +108,27 @@ pub fn sphere(nlat: usize, nlon: usize) -> Mesh {
     mesh("sphere", p, t)
 }
 
-/// A small deterministic generator (SplitMix64) so the tests need no RNG crate.
-pub struct Rng(pub u64);
+/// A deterministic generator: the project's SplitMix64 (from `reference`).
+pub struct Rng(hofcr::reference::SplitMix64);
 
 impl Rng {
+    /// The stream of `seed`.
+    pub fn new(seed: u64) -> Rng {
+        Rng(hofcr::reference::SplitMix64::for_point(seed, 0, 0))
+    }
     /// The next 64 random bits.
     pub fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     /// Uniform in [0, 1).
     pub fn f32(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+        (self.0.next_u64() >> 40) as f32 / (1u64 << 24) as f32
     }
 }
 
 /// `n` independent random triangles in the unit cube (n disconnected pieces).
 pub fn soup(n: usize, seed: u64) -> Mesh {
-    let mut r = Rng(seed);
+    let mut r = Rng::new(seed);
     let mut p = Vec::with_capacity(3 * n);
     for _ in 0..3 * n {
         p.push(Vec3::new(r.f32(), r.f32(), r.f32()));
