@@ -48,6 +48,13 @@ pub fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     move |e| Error::write(path, e)
 }
 
+/// Writes `value` as pretty-printed JSON to `path`, atomically (the stats files of DESIGN §4).
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    let json = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::Option(format!("{}: cannot encode JSON: {e}", path.display())))?;
+    write_atomic(path, |w| writeln!(w, "{json}").map_err(io_err(path)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -263,3 +263,36 @@ fn dense_bake_writes_csv_probes_and_stats() {
         .collect();
     assert!((row[7] - 0.239_456).abs() < 2e-3, "{out}");
 }
+
+#[test]
+fn cluster_reports_its_statistics() {
+    let dir = tempfile::tempdir().unwrap();
+    let stats = dir.path().join("c.json");
+    let o = hofcr(&[
+        "cluster",
+        "builtin:furnace",
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("triangles: 192") && out.contains("clusters: 383"),
+        "{out}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    for key in [
+        "triangles",
+        "clusters",
+        "depth",
+        "seconds",
+        "model_bytes",
+        "bytes_per_triangle",
+    ] {
+        assert!(json.get(key).is_some(), "{key}: {json}");
+    }
+    let o = hofcr(&["cluster", "builtin:furnace", "--cluster-weights", "1,x,1"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--cluster-weights"), "{}", stderr(&o));
+}

@@ -7,7 +7,7 @@ use hofcr::display::{
     VertexTable, default_probes_out, read_probes, write_probe_csv, write_vertex_csv,
 };
 use hofcr::mesh::Rgb;
-use hofcr::output::{io_err, write_atomic};
+use hofcr::output::write_json;
 use hofcr::solver::{SolverKind, VisibilityKind, solve_dense};
 use hofcr::visibility::{ExactVisibility, RayCounters};
 use std::time::Instant;
@@ -18,6 +18,9 @@ const WRITTEN_NOW: [&str; 1] = ["csv"];
 /// Runs `hofcr bake`.
 pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     let options = args.solve_options()?;
+    if let Some(w) = &args.cluster_weights {
+        w.parse::<hofcr::cluster::ClusterWeights>()?;
+    }
     let pair = BasisPair::new(args.radiosity_basis, args.irradiance_basis)
         .map_err(|e| hofcr::Error::Option(e.to_string()))?;
     for o in &args.out {
@@ -79,9 +82,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     }
     stats.peak_heap_bytes = peak_heap_bytes();
     if let Some(path) = &args.stats {
-        let json = serde_json::to_string_pretty(&stats)
-            .map_err(|e| hofcr::Error::Option(format!("stats: {e}")))?;
-        write_atomic(path, |w| writeln!(w, "{json}").map_err(io_err(path)))?;
+        write_json(path, &stats)?;
     }
     println!(
         "bake: {} ({}), {} triangles, {} leaf elements, {} links, {} rays",
