@@ -30,6 +30,17 @@ fn furnace_gives_b_equal_two_for_every_pair() {
             }
         }
         assert!(worst < 1e-3, "{pair}: worst |b − 2| = {worst}");
+        // And per point, anywhere on a face: b(x) = e + ρ max(0, n·E(x)).
+        let mesh = &scene.models[0].mesh;
+        for t in (0..mesh.triangle_count()).step_by(17) {
+            let c = mesh.corners(t);
+            let x = (c[0].as_dvec3() * 0.6 + c[1].as_dvec3() * 0.3 + c[2].as_dvec3() * 0.1);
+            let b = map.radiosity(&scene, 0, t as u32, x, mesh.normal(t));
+            assert!(
+                b.0.iter().all(|v| (v - 2.0).abs() < 1e-3),
+                "{pair}: b(x) = {b:?}"
+            );
+        }
         // Energy balance: emitted 6 W = absorbed in a closed scene.
         let absorbed = map.absorbed_power();
         assert!(

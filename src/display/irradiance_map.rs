@@ -8,7 +8,7 @@ use super::vertex_table::VertexTable;
 use crate::basis::{Basis, BasisPair, Cubic, RgbVector, TriangleChild};
 use crate::error::{Error, Result};
 use crate::mesh::{Rgb, Scene};
-use crate::transport::{ElementShape, RectangleRule, TriangleRule};
+use crate::transport::{ElementShape, RectangleRule, TriangleRule, barycentric};
 use glam::{DVec3, Vec3};
 
 /// Marks "no children" and "no coefficients".
@@ -232,6 +232,27 @@ impl IrradianceMap {
         Rgb(e.0.map(|v| n.dot(v).max(0.0)))
     }
 
+    /// Radiosity b(x) = e + ρ max(0, n·E(x)) per channel at the point `x` of face `face` of
+    /// `instance` (report (3.6)), with the unit normal `n` (the face's, or an interpolated
+    /// vertex normal), the face's emittance and its reflectance at x (vertex colours
+    /// interpolated where the mesh has them).
+    pub fn radiosity(&self, scene: &Scene, instance: u32, face: u32, x: DVec3, n: Vec3) -> Rgb {
+        let Some(inst) = scene.instances.get(instance as usize) else {
+            return Rgb::ZERO;
+        };
+        let mesh = &scene.model_of(inst).mesh;
+        if face as usize >= mesh.triangle_count() {
+            return Rgb::ZERO;
+        }
+        let corners = mesh
+            .corners(face as usize)
+            .map(|p| inst.transform.point(p).as_dvec3());
+        let rho = scene.reflectance_at(inst, face as usize, barycentric(&corners, x));
+        let e = scene.material(inst, face as usize).emittance;
+        let irr = self.irradiance(instance, face, x, n);
+        Rgb([0, 1, 2].map(|c| e.0[c] + rho.0[c] * irr.0[c]))
+    }
+
     /// The vertex irradiance of DESIGN §3 "Vertex radiosity" for every row of `table`:
     /// irr(v) = Σ_f A_f max(0, n_f·E_f(v)) / Σ_f A_f over the adjacent faces, each E_f
     /// evaluated at v from f's own leaf, so creases keep their per-face normals. Zero for
@@ -321,7 +342,7 @@ impl LeafData {
 mod tests {
     use super::*;
     use crate::basis::{Bilinear, Domain, Linear, Quadratic};
-    use crate::transport::{barycentric, triangle_children};
+    use crate::transport::triangle_children;
 
     #[test]
     fn every_family_is_the_prefix_of_the_cubic_one() {

@@ -1,7 +1,7 @@
 //! Scenes: models (meshes stored once) placed by instances (a similarity transform and an
 //! optional material override, DESIGN §3 "Instances").
 
-use super::material::{Material, add_power};
+use super::material::{Material, Rgb, add_power};
 use super::trimesh::{Aabb, Mesh};
 use crate::error::{Error, Result, Source};
 use glam::{DVec3, Quat, Vec3};
@@ -198,6 +198,27 @@ impl Scene {
         match &instance.material_override {
             Some(m) => m,
             None => self.model_of(instance).mesh.material_of(t),
+        }
+    }
+
+    /// The reflectance at point (u, v) of triangle `t` of an instance, in the affine map
+    /// p0 + u (p1 − p0) + v (p2 − p0): the override's, else the vertex colours interpolated
+    /// where the mesh has them, else the triangle's material.
+    pub fn reflectance_at(&self, instance: &Instance, t: usize, [u, v]: [f64; 2]) -> Rgb {
+        let mesh = &self.model_of(instance).mesh;
+        match (&instance.material_override, mesh.vertex_reflectance()) {
+            (None, Some(vr)) => {
+                let tri = mesh.triangles()[t];
+                let w = [1.0 - u - v, u, v];
+                let mut r = [0.0f64; 3];
+                for (k, &vi) in tri.iter().enumerate() {
+                    for (rc, c) in r.iter_mut().zip(vr[vi as usize].0) {
+                        *rc += w[k] * f64::from(c);
+                    }
+                }
+                Rgb(r.map(|c| c as f32))
+            }
+            _ => self.material(instance, t).reflectance,
         }
     }
 

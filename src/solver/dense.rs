@@ -53,27 +53,6 @@ fn level_for(triangles: u64, budget: u64, max_depth: u32) -> Result<u32> {
     Ok(level)
 }
 
-/// The reflectance at domain point (u, v) of face `t` of an instance: the material's, or
-/// the vertex colours interpolated.
-fn reflectance_at(scene: &Scene, inst: u32, t: usize, uv: [f64; 2]) -> [f64; 3] {
-    let instance = &scene.instances[inst as usize];
-    let mesh = &scene.model_of(instance).mesh;
-    match (&instance.material_override, mesh.vertex_reflectance()) {
-        (None, Some(vr)) => {
-            let tri = mesh.triangles()[t];
-            let w = [1.0 - uv[0] - uv[1], uv[0], uv[1]];
-            let mut r = [0.0; 3];
-            for (k, &v) in tri.iter().enumerate() {
-                for (rc, c) in r.iter_mut().zip(vr[v as usize].0) {
-                    *rc += w[k] * f64::from(c);
-                }
-            }
-            r
-        }
-        _ => scene.material(instance, t).reflectance.0.map(f64::from),
-    }
-}
-
 fn elements(scene: &Scene, level: u32) -> Vec<Element> {
     let mut out = Vec::new();
     for (ii, inst) in scene.instances.iter().enumerate() {
@@ -102,7 +81,10 @@ fn elements(scene: &Scene, level: u32) -> Vec<Element> {
                     corners: c,
                     area: a.length(),
                     normal: a.normalize_or_zero(),
-                    reflectance: reflectance_at(scene, ii as u32, t, barycentric(&face, centroid)),
+                    reflectance: scene
+                        .reflectance_at(inst, t, barycentric(&face, centroid))
+                        .0
+                        .map(f64::from),
                     emittance: e,
                 });
             }
