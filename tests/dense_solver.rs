@@ -34,7 +34,7 @@ fn furnace_gives_b_equal_two_for_every_pair() {
         let mesh = &scene.models[0].mesh;
         for t in (0..mesh.triangle_count()).step_by(17) {
             let c = mesh.corners(t);
-            let x = (c[0].as_dvec3() * 0.6 + c[1].as_dvec3() * 0.3 + c[2].as_dvec3() * 0.1);
+            let x = c[0].as_dvec3() * 0.6 + c[1].as_dvec3() * 0.3 + c[2].as_dvec3() * 0.1;
             let b = map.radiosity(&scene, 0, t as u32, x, mesh.normal(t));
             assert!(
                 b.0.iter().all(|v| (v - 2.0).abs() < 1e-3),
