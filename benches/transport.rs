@@ -8,7 +8,7 @@ use glam::{DVec3, Vec3};
 use hofcr::basis::{Basis, BasisPair, PairVisitor, SubBasis};
 use hofcr::mesh::load_scene;
 use hofcr::solver::{SolveOptions, solve_dense};
-use hofcr::transport::{ElementShape, InnerIntegral, Patch, Projection, coupling};
+use hofcr::transport::{InnerIntegral, Patch, coupling};
 use hofcr::visibility::{ExactVisibility, Exclusion, RayCounters, Visibility};
 use std::hint::black_box;
 use std::time::Duration;
@@ -21,14 +21,7 @@ impl Visibility for Clear {
 }
 
 fn tri(c: [DVec3; 3]) -> Patch<'static> {
-    let a = 0.5 * (c[1] - c[0]).cross(c[2] - c[0]);
-    Patch {
-        shape: ElementShape::Triangle(c),
-        area: a.length(),
-        projection: Projection::Planar {
-            normal: a.normalize(),
-        },
-    }
+    Patch::triangle(c)
 }
 
 struct Couple<'a> {

@@ -36,14 +36,7 @@ fn rect(center: DVec3, x: DVec3, y: DVec3, half: [f64; 2]) -> Patch<'static> {
 }
 
 fn tri(c: [DVec3; 3]) -> Patch<'static> {
-    let a = 0.5 * (c[1] - c[0]).cross(c[2] - c[0]);
-    Patch {
-        shape: ElementShape::Triangle(c),
-        area: a.length(),
-        projection: Projection::Planar {
-            normal: a.normalize(),
-        },
-    }
+    Patch::triangle(c)
 }
 
 /// F_ij = n_i · K_{i0;j0} for the constant pair.

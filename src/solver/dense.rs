@@ -9,7 +9,7 @@ use crate::display::{IrradianceMap, LeafData};
 use crate::error::{Error, Result};
 use crate::mesh::{Rgb, Scene};
 use crate::transport::{
-    ElementShape, InnerIntegral, Patch, Projection, barycentric, coupling, triangle_children,
+    ElementShape, InnerIntegral, Patch, barycentric, coupling, triangle_children,
 };
 use crate::visibility::{Exclusion, ExclusionItem, RayCounters, Visibility};
 use glam::{DVec3, Vec3};
@@ -153,14 +153,7 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
     }
     // Enough nodes for the 1/r² kernel even for the constant basis.
     let order = E::CUBATURE_ORDER.max(3);
-    let patches: Vec<Patch> = els
-        .iter()
-        .map(|e| Patch {
-            shape: ElementShape::Triangle(e.corners),
-            area: e.area,
-            projection: Projection::Planar { normal: e.normal },
-        })
-        .collect();
+    let patches: Vec<Patch> = els.iter().map(|e| Patch::triangle(e.corners)).collect();
 
     // Couplings, one receiver row per task: rows are independent, so the result does not
     // depend on the thread count.

@@ -23,7 +23,7 @@
 use super::cubature::{Node, RectangleRule, TriangleRule};
 use super::element::ElementShape;
 use super::kernel::{cluster_kernel, polygon_irradiance_vector};
-use crate::basis::{Affine2, Basis, Domain, SubBasis, TriangleChild};
+use crate::basis::{Affine2, Basis, Domain, RectFrame, SubBasis, TriangleChild};
 use crate::visibility::{Exclusion, RayCounters, Visibility};
 use glam::DVec3;
 
@@ -55,6 +55,31 @@ pub struct Patch<'a> {
     pub area: f64,
     /// Its projected area.
     pub projection: Projection<'a>,
+}
+
+impl Patch<'static> {
+    /// A planar triangle element (corners counter-clockwise around its front).
+    pub fn triangle(corners: [DVec3; 3]) -> Patch<'static> {
+        let a = 0.5 * (corners[1] - corners[0]).cross(corners[2] - corners[0]);
+        Patch {
+            shape: ElementShape::Triangle(corners),
+            area: a.length(),
+            projection: Projection::Planar {
+                normal: a.normalize_or_zero(),
+            },
+        }
+    }
+
+    /// A planar rectangle element: its frame, front = x × y.
+    pub fn rectangle(frame: RectFrame) -> Patch<'static> {
+        Patch {
+            shape: ElementShape::Rectangle(frame),
+            area: frame.area(),
+            projection: Projection::Planar {
+                normal: frame.normal(),
+            },
+        }
+    }
 }
 
 impl Patch<'_> {
