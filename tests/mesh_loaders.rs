@@ -271,3 +271,18 @@ fn obj_reader_and_tobj_agree_on_geometry() {
         }
     }
 }
+
+#[test]
+fn toml_inline_arrays_of_tables_load_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = write(
+        dir.path(),
+        "inline.toml",
+        "object = [ { rectangle = { corner = [0, 0, 0], edge_u = [1, 0, 0], edge_v = [0, 1, 0], subdivisions = 2 } } ]\n\
+         light = [ { corner = [0, 0, 1], edge_u = [0, 1, 0], edge_v = [1, 0, 0], emittance = [2, 2, 2] } ]\n",
+    );
+    let s = load(&toml).unwrap();
+    assert_eq!(s.instances.len(), 2);
+    assert_eq!(s.triangle_count(), 8 + 2);
+    assert!((s.emitted_power()[0] - 2.0).abs() < 1e-6);
+}

@@ -143,15 +143,19 @@ pub fn read_toml_scene(path: &Path) -> Result<Scene> {
     let mut cache: BTreeMap<PathBuf, LoadedFile> = BTreeMap::new();
     let (mut objects, mut lights) = (file.object.iter(), file.light.iter());
     let (mut n_obj, mut n_light) = (0usize, 0usize);
-    for kind in order {
+    // Headers give the interleaving; entries written as inline arrays have no header line
+    // and follow in array order, objects first.
+    let rest = std::iter::repeat_n(TableKind::Object, file.object.len())
+        .chain(std::iter::repeat_n(TableKind::Light, file.light.len()));
+    for kind in order.into_iter().chain(rest) {
         match kind {
             TableKind::Object => {
-                let Some(obj) = objects.next() else { break };
+                let Some(obj) = objects.next() else { continue };
                 n_obj += 1;
                 add_object(&mut scene, &source, dir, n_obj, obj, &mut cache)?;
             }
             TableKind::Light => {
-                let Some(light) = lights.next() else { break };
+                let Some(light) = lights.next() else { continue };
                 n_light += 1;
                 add_light(&mut scene, &source, n_light, light)?;
             }
