@@ -4,6 +4,7 @@
 
 mod csv;
 mod irradiance_map;
+mod render;
 mod vertex_table;
 
 pub use csv::{
@@ -11,4 +12,5 @@ pub use csv::{
     default_probes_out, parse_probes, read_probes, write_probe_csv, write_vertex_csv,
 };
 pub use irradiance_map::{IrradianceMap, LeafData, MapElement};
+pub use render::{CREASE_COS, Image, automatic_camera, automatic_exposure, render, write_image};
 pub use vertex_table::{FaceRef, VertexRow, VertexTable};

@@ -4,16 +4,17 @@ use crate::progress::peak_heap_bytes;
 use crate::{BakeArgs, Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
 use hofcr::display::{
-    VertexTable, default_probes_out, read_probes, write_probe_csv, write_vertex_csv,
+    VertexTable, automatic_camera, automatic_exposure, default_probes_out, read_probes, render,
+    write_image, write_probe_csv, write_vertex_csv,
 };
-use hofcr::mesh::Rgb;
+use hofcr::mesh::{Camera, Rgb, Scene};
 use hofcr::output::write_json;
 use hofcr::solver::{SolverKind, VisibilityKind, solve_dense};
 use hofcr::visibility::{ExactVisibility, RayCounters};
 use std::time::Instant;
 
 /// The output types `bake` writes today; the others come with the irradiance-map issue.
-const WRITTEN_NOW: [&str; 1] = ["csv"];
+const WRITTEN_NOW: [&str; 3] = ["csv", "png", "hdr"];
 
 /// Runs `hofcr bake`.
 pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
@@ -30,7 +31,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
             .unwrap_or_default();
         if !WRITTEN_NOW.contains(&ext.as_str()) {
             return Ok(Outcome::NotImplemented(format!(
-                "writing .{ext} from bake (issue on the vector irradiance map); .csv works"
+                "writing .{ext} from bake (issue on the vector irradiance map); .csv, .png and .hdr work"
             )));
         }
     }
@@ -62,8 +63,31 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
 
     let table = VertexTable::new(&scene);
     let irr = map.vertex_irradiance(&table);
+    let mut image = None;
     for o in &args.out {
-        write_vertex_csv(o, &table, &irr, None)?;
+        let ext = o
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        if ext == "csv" {
+            write_vertex_csv(o, &table, &irr, None)?;
+            continue;
+        }
+        if image.is_none() {
+            let camera = camera_for(&scene, args.camera);
+            let t = Instant::now();
+            let img = render(&scene, &map, &camera, args.width, args.height)?;
+            println!(
+                "render: {}x{} in {:.3} s",
+                args.width,
+                args.height,
+                t.elapsed().as_secs_f64()
+            );
+            image = Some(img);
+        }
+        if let Some(img) = &image {
+            write_image(o, img, automatic_exposure(img))?;
+        }
     }
     if let (Some(path), Some(probes)) = (&args.probes, &probes) {
         let mut counters = RayCounters::default();
@@ -101,4 +125,17 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         }
     );
     Ok(Outcome::Done)
+}
+
+/// The camera of `--camera`, else the scene's, else an automatic framing.
+pub fn camera_for(scene: &Scene, given: Option<[f32; 7]>) -> Camera {
+    match given {
+        Some(c) => Camera {
+            eye: glam::Vec3::new(c[0], c[1], c[2]),
+            at: glam::Vec3::new(c[3], c[4], c[5]),
+            up: scene.camera.map(|c| c.up).unwrap_or(glam::Vec3::Z),
+            fov_deg: c[6],
+        },
+        None => scene.camera.unwrap_or_else(|| automatic_camera(scene)),
+    }
 }

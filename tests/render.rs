@@ -1,0 +1,70 @@
+//! The software renderer: per-pixel b from the irradiance map, depth order, near-plane
+//! clipping, and the image files.
+
+mod common;
+
+use hofcr::basis::BasisPair;
+use hofcr::display::{automatic_exposure, render, write_image};
+use hofcr::mesh::load_scene;
+use hofcr::solver::{SolveOptions, solve_dense};
+use hofcr::visibility::ExactVisibility;
+
+#[test]
+fn furnace_from_inside_is_b_equal_two_at_every_pixel() {
+    let scene = load_scene("builtin:furnace").unwrap();
+    let vis = ExactVisibility::build(&scene, None).unwrap();
+    let opts = SolveOptions {
+        max_elements: Some(192),
+        ..SolveOptions::default()
+    };
+    let (map, _) = solve_dense(&scene, BasisPair::default(), &opts, &vis).unwrap();
+    // The scene's camera is inside the box: every pixel sees a wall, across the near plane.
+    let cam = scene.camera.unwrap();
+    let img = render(&scene, &map, &cam, 96, 64).unwrap();
+    assert!(img.covered.iter().all(|&c| c), "holes in the image");
+    for p in &img.pixels {
+        assert!(p.0.iter().all(|v| (v - 2.0).abs() < 2e-3), "{p:?}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("f.png");
+    write_image(&png, &img, automatic_exposure(&img)).unwrap();
+    let back = image::open(&png).unwrap().to_rgb8();
+    assert_eq!(back.dimensions(), (96, 64));
+    let hdr = dir.path().join("f.hdr");
+    write_image(&hdr, &img, 1.0).unwrap();
+    let back = image::open(&hdr).unwrap().to_rgb32f();
+    let v = back.get_pixel(10, 10).0[0];
+    assert!((v - 2.0 / std::f32::consts::PI).abs() < 0.01, "{v}");
+    assert!(write_image(&dir.path().join("f.bmp"), &img, 1.0).is_err());
+}
+
+#[test]
+fn the_nearest_surface_wins_and_backs_are_black() {
+    let dir = tempfile::tempdir().unwrap();
+    // A red light in front of a green light, both facing the camera on −y… and a third
+    // rectangle seen from behind.
+    let toml = common::write(
+        dir.path(),
+        "depth.toml",
+        "[[light]]\ncorner = [-0.5, 0.0, -0.5]\nedge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\nemittance = [5, 0, 0]\n\n\
+         [[light]]\ncorner = [-2.0, 2.0, -2.0]\nedge_u = [4, 0, 0]\nedge_v = [0, 0, 4]\nemittance = [0, 5, 0]\n\n\
+         [[light]]\ncorner = [1.2, -1.0, -0.3]\nedge_u = [0, 0, 0.6]\nedge_v = [0.6, 0, 0]\nemittance = [0, 0, 5]\n\n\
+         [camera]\neye = [0, -5, 0]\nat = [0, 0, 0]\nfov = 60\n",
+    );
+    let scene = load_scene(toml.to_str().unwrap()).unwrap();
+    let vis = ExactVisibility::build(&scene, None).unwrap();
+    let (map, _) =
+        solve_dense(&scene, BasisPair::default(), &SolveOptions::default(), &vis).unwrap();
+    let img = render(&scene, &map, &scene.camera.unwrap(), 101, 101).unwrap();
+    let at = |x: u32, y: u32| img.pixels[(y * 101 + x) as usize].0;
+    assert_eq!(
+        at(50, 50),
+        [5.0, 0.0, 0.0],
+        "the near red light hides the green one"
+    );
+    assert_eq!(at(50, 30), [0.0, 5.0, 0.0], "green around it");
+    // The blue light faces away from the camera (+y): its back is black, not blue.
+    // x = 1.5 at distance 4 through a 60° field of view.
+    let blue_px = ((1.0 + 1.5 / (4.0 * 30f32.to_radians().tan())) * 50.5) as u32;
+    assert_eq!(at(blue_px, 50), [0.0, 0.0, 0.0]);
+}
