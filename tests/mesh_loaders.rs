@@ -286,3 +286,16 @@ fn toml_inline_arrays_of_tables_load_too() {
     assert_eq!(s.triangle_count(), 8 + 2);
     assert!((s.emitted_power()[0] - 2.0).abs() < 1e-6);
 }
+
+#[test]
+fn the_small_room_scene_loads() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/small-room.toml");
+    let s = load_scene(path).unwrap();
+    assert_eq!(s.instances.len(), 5);
+    assert_eq!(s.triangle_count(), 3 * 128 + 12 + 2);
+    // The cube is scaled by 0.6: six faces of 0.36 m².
+    let cube = &s.instances[3];
+    let area: f64 = (0..12).map(|t| s.world_area_vector(cube, t).length()).sum();
+    assert!((area - 6.0 * 0.36).abs() < 1e-5, "{area}");
+    assert!((s.emitted_power()[0] - 0.25 * 30.0).abs() < 1e-4);
+}
