@@ -29,13 +29,31 @@ fn rgb(w: &mut dyn Write, c: Rgb) -> std::io::Result<()> {
     write!(w, ",{},{},{}", c.0[0], c.0[1], c.0[2])
 }
 
-fn check_len(what: &str, expected: usize, got: usize) -> Result<()> {
-    if expected == got {
-        Ok(())
-    } else {
-        Err(Error::Option(format!(
-            "{what}: {got} values for {expected} rows"
-        )))
+/// Fails unless there is one irradiance (and one extra value) per row.
+fn check_lengths(
+    what: &str,
+    rows: usize,
+    irradiance: &[Rgb],
+    extra: Option<&ExtraColumns<'_>>,
+) -> Result<()> {
+    for (name, got) in [
+        (what, irradiance.len()),
+        ("extra columns", extra.map_or(rows, |x| x.values.len())),
+    ] {
+        if got != rows {
+            return Err(Error::Option(format!(
+                "{name}: {got} values for {rows} rows"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The header line: the fixed columns, then the extra ones.
+fn header(w: &mut dyn Write, fixed: &str, extra: Option<&ExtraColumns<'_>>) -> std::io::Result<()> {
+    match extra {
+        Some(x) => writeln!(w, "{fixed},{}", x.names.join(",")),
+        None => writeln!(w, "{fixed}"),
     }
 }
 
@@ -48,17 +66,10 @@ pub fn write_vertex_csv(
     irradiance: &[Rgb],
     extra: Option<ExtraColumns<'_>>,
 ) -> Result<()> {
-    check_len("vertex irradiance", table.len(), irradiance.len())?;
-    if let Some(x) = &extra {
-        check_len("extra columns", table.len(), x.values.len())?;
-    }
+    check_lengths("vertex irradiance", table.len(), irradiance, extra.as_ref())?;
     write_atomic(path, |w| {
         let err = io_err(path);
-        write!(w, "{VERTEX_CSV_HEADER}").map_err(&err)?;
-        if let Some(x) = &extra {
-            write!(w, ",{}", x.names.join(",")).map_err(&err)?;
-        }
-        writeln!(w).map_err(&err)?;
+        header(w, VERTEX_CSV_HEADER, extra.as_ref()).map_err(&err)?;
         for (i, row) in table.rows().iter().enumerate() {
             let p = row.position;
             write!(w, "{},{},{},{}", row.index, p.x, p.y, p.z).map_err(&err)?;
@@ -175,17 +186,10 @@ pub fn write_probe_csv(
     irradiance: &[Rgb],
     extra: Option<ExtraColumns<'_>>,
 ) -> Result<()> {
-    check_len("probe irradiance", probes.len(), irradiance.len())?;
-    if let Some(x) = &extra {
-        check_len("extra columns", probes.len(), x.values.len())?;
-    }
+    check_lengths("probe irradiance", probes.len(), irradiance, extra.as_ref())?;
     write_atomic(path, |w| {
         let err = io_err(path);
-        write!(w, "{PROBE_CSV_HEADER}").map_err(&err)?;
-        if let Some(x) = &extra {
-            write!(w, ",{}", x.names.join(",")).map_err(&err)?;
-        }
-        writeln!(w).map_err(&err)?;
+        header(w, PROBE_CSV_HEADER, extra.as_ref()).map_err(&err)?;
         for (i, p) in probes.iter().enumerate() {
             let (q, n) = (p.position, p.normal);
             write!(w, "{i},{},{},{},{},{},{}", q.x, q.y, q.z, n.x, n.y, n.z).map_err(&err)?;
