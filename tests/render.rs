@@ -68,3 +68,50 @@ fn the_nearest_surface_wins_and_backs_are_black() {
     let blue_px = ((1.0 + 1.5 / (4.0 * 30f32.to_radians().tan())) * 50.5) as u32;
     assert_eq!(at(blue_px, 50), [0.0, 0.0, 0.0]);
 }
+
+#[test]
+fn ply_export_carries_radiosity_and_colours() {
+    use hofcr::display::{VertexTable, vertex_exposure, write_radiosity_ply};
+    let scene = load_scene("builtin:furnace").unwrap();
+    let vis = ExactVisibility::build(&scene, None).unwrap();
+    let opts = SolveOptions {
+        max_elements: Some(192),
+        ..SolveOptions::default()
+    };
+    let (map, _) = solve_dense(&scene, BasisPair::default(), &opts, &vis).unwrap();
+    let table = VertexTable::new(&scene);
+    let irr = map.vertex_irradiance(&table);
+    let rad: Vec<_> = table
+        .rows()
+        .iter()
+        .zip(&irr)
+        .map(|(r, e)| r.radiosity(*e))
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("f.ply");
+    write_radiosity_ply(&path, &scene, &table, &irr, vertex_exposure(&rad)).unwrap();
+    // Our own reader sees the geometry and the colours…
+    let (mesh, _) = hofcr::mesh::read_ply(&path).unwrap();
+    assert_eq!(mesh.triangle_count(), 192);
+    assert_eq!(mesh.positions(), scene.models[0].mesh.positions());
+    let c0 = mesh.vertex_reflectance().unwrap()[0];
+    assert!(mesh.vertex_reflectance().unwrap().iter().all(|c| *c == c0));
+    // …and the float radiosity is there for anyone who wants numbers.
+    #[derive(serde::Deserialize)]
+    struct V {
+        rad_r: f32,
+        rad_g: f32,
+        rad_b: f32,
+    }
+    let mut r = serde_ply::PlyReader::from_reader(std::io::BufReader::new(
+        std::fs::File::open(&path).unwrap(),
+    ))
+    .unwrap();
+    let vs: Vec<V> = r.next_element().unwrap();
+    assert_eq!(vs.len(), 98);
+    assert!(vs.iter().all(|v| {
+        [v.rad_r, v.rad_g, v.rad_b]
+            .iter()
+            .all(|b| (b - 2.0).abs() < 1e-3)
+    }));
+}

@@ -5,6 +5,7 @@
 //! sub-face shadows. Exposure and sRGB tone mapping; PNG and Radiance HDR output.
 
 use super::IrradianceMap;
+use super::export::srgb8;
 use crate::error::{Error, Result};
 use crate::mesh::{Camera, Rgb, Scene};
 use crate::output::write_atomic;
@@ -326,17 +327,6 @@ pub fn automatic_exposure(image: &Image) -> f32 {
     l.sort_by(f32::total_cmp);
     let p99 = l[((l.len() - 1) as f64 * 0.99) as usize];
     0.9 / p99
-}
-
-/// Linear [0, 1] to an 8-bit sRGB value.
-fn srgb8(v: f32) -> u8 {
-    let v = v.clamp(0.0, 1.0);
-    let s = if v <= 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0).round() as u8
 }
 
 /// Writes an image by extension: `.png` (exposure × b, sRGB, 8 bit) or `.hdr` (Radiance RGBE
