@@ -115,3 +115,36 @@ fn ply_export_carries_radiosity_and_colours() {
             .all(|b| (b - 2.0).abs() < 1e-3)
     }));
 }
+
+#[test]
+fn glb_reads_back_with_the_same_vertex_colours() {
+    use hofcr::display::{write_glb, VertexTable};
+    let dir = tempfile::tempdir().unwrap();
+    let scene = load_scene(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/small-room.toml")).unwrap();
+    // Any per-row values will do: the test is about the file, not the solution.
+    let table = VertexTable::new(&scene);
+    let irr: Vec<hofcr::mesh::Rgb> = (0..table.len())
+        .map(|i| hofcr::mesh::Rgb([0.01 * (i % 50) as f32, 0.5, 0.002 * (i % 300) as f32]))
+        .collect();
+    let path = dir.path().join("room.glb");
+    write_glb(&path, &scene, &table, &irr, 0.8).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let gltf = gltf::Gltf::from_slice(&bytes).unwrap();
+    let blob = gltf.blob.clone().unwrap();
+    let mesh = gltf.meshes().next().unwrap();
+    let prim = mesh.primitives().next().unwrap();
+    let reader = prim.reader(|_| Some(&blob[..]));
+    let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+    let colours: Vec<[f32; 3]> = reader.read_colors(0).unwrap().into_rgb_f32().collect();
+    let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
+    let n: usize = scene.instances.iter().map(|i| scene.model_of(i).mesh.vertex_count()).sum();
+    assert_eq!(positions.len(), n);
+    assert_eq!(indices.len(), 3 * scene.triangle_count());
+    // Vertex k of the first instance is row k of the first block.
+    for k in 0..scene.models[0].mesh.vertex_count() {
+        let row = &table.rows()[k];
+        let want = row.radiosity(irr[k]).0.map(|c| (c * 0.8).clamp(0.0, 1.0));
+        assert_eq!(colours[k], want, "vertex {k}");
+        assert_eq!(positions[k], row.position.to_array());
+    }
+}

@@ -5,7 +5,8 @@ use crate::{BakeArgs, Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
 use hofcr::display::{
     VertexTable, automatic_camera, automatic_exposure, default_probes_out, read_probes, render,
-    vertex_exposure, write_image, write_probe_csv, write_radiosity_ply, write_vertex_csv,
+    vertex_exposure, write_glb, write_image, write_probe_csv, write_radiosity_ply,
+    write_vertex_csv,
 };
 use hofcr::mesh::{Camera, Rgb, Scene};
 use hofcr::output::write_json;
@@ -14,7 +15,7 @@ use hofcr::visibility::{ExactVisibility, RayCounters};
 use std::time::Instant;
 
 /// The output types `bake` writes today; the others come with the irradiance-map issue.
-const WRITTEN_NOW: [&str; 4] = ["csv", "ply", "png", "hdr"];
+const WRITTEN_NOW: [&str; 5] = ["csv", "ply", "glb", "png", "hdr"];
 
 /// Runs `hofcr bake`.
 pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
@@ -31,7 +32,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
             .unwrap_or_default();
         if !WRITTEN_NOW.contains(&ext.as_str()) {
             return Ok(Outcome::NotImplemented(format!(
-                "writing .{ext} from bake (issue on the vector irradiance map); .csv, .ply, .png and .hdr work"
+                "writing .{ext} from bake (issue on the vector irradiance map); .csv, .ply, .glb, .png and .hdr work"
             )));
         }
     }
@@ -73,14 +74,19 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
             write_vertex_csv(o, &table, &irr, None)?;
             continue;
         }
-        if ext == "ply" {
+        if ext == "ply" || ext == "glb" {
             let rad: Vec<Rgb> = table
                 .rows()
                 .iter()
                 .zip(&irr)
                 .map(|(r, e)| r.radiosity(*e))
                 .collect();
-            write_radiosity_ply(o, &scene, &table, &irr, vertex_exposure(&rad))?;
+            let exposure = vertex_exposure(&rad);
+            if ext == "ply" {
+                write_radiosity_ply(o, &scene, &table, &irr, exposure)?;
+            } else {
+                write_glb(o, &scene, &table, &irr, exposure)?;
+            }
             continue;
         }
         if image.is_none() {
