@@ -88,14 +88,14 @@ pub struct ExactVisibility {
 }
 
 /// A LIFO stack of (node index, entry distance) held inline, spilling to the heap only for deep trees.
-struct Stack {
+pub(super) struct Stack {
     inline: [(u32, f32); 64],
     len: usize,
     spill: Vec<(u32, f32)>,
 }
 
 impl Stack {
-    fn new() -> Stack {
+    pub(super) fn new() -> Stack {
         Stack {
             inline: [(0, 0.0); 64],
             len: 0,
@@ -103,7 +103,7 @@ impl Stack {
         }
     }
     #[inline]
-    fn push(&mut self, node: u32, t: f32) {
+    pub(super) fn push(&mut self, node: u32, t: f32) {
         let x = (node, t);
         if self.len < self.inline.len() {
             self.inline[self.len] = x;
@@ -113,7 +113,7 @@ impl Stack {
         }
     }
     #[inline]
-    fn pop(&mut self) -> Option<(u32, f32)> {
+    pub(super) fn pop(&mut self) -> Option<(u32, f32)> {
         if let Some(x) = self.spill.pop() {
             Some(x)
         } else if self.len > 0 {
@@ -128,7 +128,13 @@ impl Stack {
 /// The Möller–Trumbore ray–triangle test: (t, w1, w2) when the ray o + t d meets the
 /// triangle [v0, e1, e2] with t in (t_min, t_max), barycentrics grown by [`BARY_SLACK`].
 #[inline]
-fn intersect(tri: &[Vec3; 3], o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
+pub(super) fn intersect(
+    tri: &[Vec3; 3],
+    o: Vec3,
+    d: Vec3,
+    t_min: f32,
+    t_max: f32,
+) -> Option<(f32, f32, f32)> {
     let [v0, e1, e2] = *tri;
     let p = d.cross(e2);
     let det = e1.dot(p);
@@ -218,24 +224,7 @@ impl ExactVisibility {
     /// Errors: `face_keys` with the wrong number of models or of faces; more than 2³² − 1
     /// triangles. An empty scene gives a structure that blocks nothing.
     pub fn build(scene: &Scene, face_keys: Option<&[Vec<u32>]>) -> Result<ExactVisibility> {
-        if let Some(keys) = face_keys {
-            if keys.len() != scene.models.len() {
-                return Err(Error::Option(format!(
-                    "face keys for {} models, but the scene has {}",
-                    keys.len(),
-                    scene.models.len()
-                )));
-            }
-            for (m, (k, model)) in keys.iter().zip(&scene.models).enumerate() {
-                if k.len() != model.mesh.triangle_count() {
-                    return Err(Error::Option(format!(
-                        "face keys of model {m}: {} keys for {} triangles",
-                        k.len(),
-                        model.mesh.triangle_count()
-                    )));
-                }
-            }
-        }
+        check_face_keys(scene, face_keys)?;
         let total = scene.triangle_count();
         if total >= u32::MAX as usize {
             return Err(Error::Option(format!(
@@ -256,12 +245,7 @@ impl ExactVisibility {
                 meta.push([i as u32, f as u32, key]);
             }
         }
-        let diag = scene.bounds().diagonal();
-        let guard = if diag.is_finite() {
-            SCENE_GUARD * diag
-        } else {
-            0.0
-        };
+        let guard = scene_guard(scene);
         if corners.is_empty() {
             return Ok(ExactVisibility {
                 nodes: Vec::new(),
@@ -362,7 +346,7 @@ impl ExactVisibility {
     /// The absolute floating-point guard for rays leaving `origin`: hits closer than
     /// 4 ε_f32 ‖origin‖_∞ + 1e-7 × the scene diagonal are rounding noise and ignored.
     pub fn origin_guard(&self, origin: Vec3) -> f32 {
-        4.0 * f32::EPSILON * origin.abs().max_element() + self.guard
+        origin_guard(origin, self.guard)
     }
 
     /// A ray origin for leaving a surface point `p` with unit front normal `n`: p moved along
@@ -462,11 +446,9 @@ impl ExactVisibility {
         if self.nodes.is_empty() || !(len > 0.0 && len.is_finite()) {
             return false;
         }
-        let t_min = SEGMENT_EPSILON.max(self.origin_guard(x) / len);
-        let t_max = 1.0 - SEGMENT_EPSILON.max(self.origin_guard(y) / len);
-        if t_min >= t_max {
+        let Some((t_min, t_max)) = segment_range(x, y, len, self.guard) else {
             return false;
-        }
+        };
         let inv = d.recip().to_array();
         let xo = x.to_array();
         let mut stack = Stack::new();
@@ -579,6 +561,57 @@ impl ExactVisibility {
             }
         }
     }
+}
+
+/// The absolute guard of a scene: [`SCENE_GUARD`] × its bounding-box diagonal (0 when the
+/// diagonal is not finite, as for an empty scene).
+pub(super) fn scene_guard(scene: &Scene) -> f32 {
+    let diag = scene.bounds().diagonal();
+    if diag.is_finite() {
+        SCENE_GUARD * diag
+    } else {
+        0.0
+    }
+}
+
+/// 4 ε_f32 ‖origin‖_∞ + `guard`: hits closer than this to `origin` are rounding noise.
+#[inline]
+pub(super) fn origin_guard(origin: Vec3, guard: f32) -> f32 {
+    4.0 * f32::EPSILON * origin.abs().max_element() + guard
+}
+
+/// The open parameter range (t_min, t_max) of the segment x + t (y − x) of length `len`
+/// that a query tests: shortened at both ends by [`SEGMENT_EPSILON`] and by the guards of
+/// the end points; `None` when nothing is left.
+#[inline]
+pub(super) fn segment_range(x: Vec3, y: Vec3, len: f32, guard: f32) -> Option<(f32, f32)> {
+    let t_min = SEGMENT_EPSILON.max(origin_guard(x, guard) / len);
+    let t_max = 1.0 - SEGMENT_EPSILON.max(origin_guard(y, guard) / len);
+    (t_min < t_max).then_some((t_min, t_max))
+}
+
+/// Checks per-model face keys (see [`ExactVisibility::build`]): one table per model, one
+/// key per triangle.
+pub(super) fn check_face_keys(scene: &Scene, face_keys: Option<&[Vec<u32>]>) -> Result<()> {
+    if let Some(keys) = face_keys {
+        if keys.len() != scene.models.len() {
+            return Err(Error::Option(format!(
+                "face keys for {} models, but the scene has {}",
+                keys.len(),
+                scene.models.len()
+            )));
+        }
+        for (m, (k, model)) in keys.iter().zip(&scene.models).enumerate() {
+            if k.len() != model.mesh.triangle_count() {
+                return Err(Error::Option(format!(
+                    "face keys of model {m}: {} keys for {} triangles",
+                    k.len(),
+                    model.mesh.triangle_count()
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn tree_depth(nodes: &[Node]) -> usize {

@@ -1,7 +1,7 @@
 //! Visibility (report §3.3.1; DESIGN §3 "Visibility"): the [`Visibility`] trait, answered
 //! exactly by [`ExactVisibility`] (ray–triangle tests over a binned-SAH BVH of every placed
-//! triangle, collapsed 4-wide for rays) and, through the same trait, by the multiresolution estimate through the face
-//! cluster hierarchy (the issue on multiresolution visibility adds it).
+//! triangle, collapsed 4-wide for rays) and, through the same trait, by the multiresolution
+//! estimate through the face cluster hierarchy, [`MultiresVisibility`].
 //!
 //! A query is the transmittance τ(x, y) ∈ [0, 1] of the *open* segment x → y (1 = nothing in
 //! between, 0 = blocked), with the triangles of an [`Exclusion`] ignored: the receiver's and
@@ -20,6 +20,7 @@ mod bvh;
 mod counters;
 mod exact;
 mod exclusion;
+mod multires;
 mod wide;
 
 pub use counters::RayCounters;
@@ -27,6 +28,7 @@ pub use exact::{
     ExactVisibility, Hit, NearestPoint, SEGMENT_EPSILON, WorldTriangle, nearest_tie_slack,
 };
 pub use exclusion::{Exclusion, ExclusionItem};
+pub use multires::{DEFAULT_RELATIVE_SPACING, MultiresVisibility, NodeSpacing};
 
 use glam::Vec3;
 

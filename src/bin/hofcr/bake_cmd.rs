@@ -9,7 +9,7 @@ use hofcr::display::{
 use hofcr::mesh::Rgb;
 use hofcr::output::write_json;
 use hofcr::solver::{SolverKind, VisibilityKind, solve_dense};
-use hofcr::visibility::{ExactVisibility, RayCounters};
+use hofcr::visibility::{ExactVisibility, MultiresVisibility, RayCounters};
 use std::time::Instant;
 
 /// The output types `bake` writes today; the others come with the irradiance-map issue.
@@ -18,9 +18,10 @@ const WRITTEN_NOW: [&str; 1] = ["csv"];
 /// Runs `hofcr bake`.
 pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     let options = args.solve_options()?;
-    if let Some(w) = &args.cluster_weights {
-        w.parse::<hofcr::cluster::ClusterWeights>()?;
-    }
+    let weights = match &args.cluster_weights {
+        Some(w) => w.parse::<hofcr::cluster::ClusterWeights>()?,
+        None => hofcr::cluster::ClusterWeights::default(),
+    };
     let pair = BasisPair::new(args.radiosity_basis, args.irradiance_basis)
         .map_err(|e| hofcr::Error::Option(e.to_string()))?;
     for o in &args.out {
@@ -48,17 +49,25 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
             options.solver
         )));
     }
-    if options.visibility == VisibilityKind::Multires {
-        eprintln!(
-            "warning: multiresolution visibility is not built yet: the dense solver uses exact visibility"
-        );
-    }
     let t = Instant::now();
+    // Nearest-point queries for the probes use the exact structure in either mode.
     let vis = ExactVisibility::build(&scene, None)?;
-    let bvh_seconds = t.elapsed().as_secs_f64();
-    let (map, mut stats) = solve_dense(&scene, pair, &options, &vis)?;
-    stats.preprocess_seconds += bvh_seconds;
-    stats.model_bytes += vis.bytes() as u64;
+    let (map, mut stats) = if options.visibility == VisibilityKind::Multires {
+        // The dense solver's exclusions use keys = mesh face index: `None` face keys.
+        let (hierarchies, _) = hofcr::cluster::build_scene(&scene, &weights, &mut |_, _| {})?;
+        let multires = MultiresVisibility::new(&scene, hierarchies, None, options.kappa as f32)?;
+        let build_seconds = t.elapsed().as_secs_f64();
+        let (map, mut stats) = solve_dense(&scene, pair, &options, &multires)?;
+        stats.preprocess_seconds += build_seconds;
+        stats.model_bytes += multires.bytes() as u64;
+        (map, stats)
+    } else {
+        let bvh_seconds = t.elapsed().as_secs_f64();
+        let (map, mut stats) = solve_dense(&scene, pair, &options, &vis)?;
+        stats.preprocess_seconds += bvh_seconds;
+        stats.model_bytes += vis.bytes() as u64;
+        (map, stats)
+    };
 
     let table = VertexTable::new(&scene);
     let irr = map.vertex_irradiance(&table);

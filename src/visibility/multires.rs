@@ -1,0 +1,483 @@
+//! Multiresolution visibility through the face cluster hierarchy (report §3.3.1; DESIGN §3
+//! "Visibility").
+//!
+//! A segment x → y (x the **receiver** end, y the **emitter** end, as
+//! [`crate::transport`] queries it) is tested against every instance whose root box it
+//! crosses (a linear list of world-space root boxes: scenes have few instances). Inside an
+//! instance the ray is taken into model space (x ↦ R⁻¹(x − t)/s) and the cluster tree is
+//! descended while the ray crosses a cluster's box. A cluster stops the descent when its
+//! shadow on the receiver is small,
+//!
+//! diam(box) · |x − y| / |c − y| < κ · h,
+//!
+//! c the box centre, h the spacing of the receiver's cubature nodes (see [`NodeSpacing`]);
+//! there it has the two-sided opacity
+//!
+//! α = clamp(max(Â(r̂), Â(−r̂)) / A_box(r̂), 0, 1),
+//!
+//! Â the energy-preserving projected-area estimate
+//! ([`ClusterHierarchy::projected_area_estimate`]), A_box the box's silhouette area
+//! ([`Obb::projected_area`]), r̂ the ray direction; all three are ratios of lengths or of
+//! areas, so they are the same in model and in world space. The transmittance is
+//! τ = Π (1 − α) over the stops; a one-triangle leaf is tested exactly (τ = 0 on a hit).
+//!
+//! **End points.** A cluster whose box (grown by the rounding slack) holds x or y is
+//! descended into, never an opaque stop: the boxes of a surface's clusters overlap their
+//! neighbours, so a stop there would shade a receiver point by the clusters around it
+//! (measured: 44% surface error on two plates with a sphere between them when coarse stops
+//! were allowed next to the receiver). The leaves' exact triangle tests decide there.
+//!
+//! **Exclusions.** Keys follow [`ExactVisibility::build`](super::ExactVisibility::build): a
+//! per-model table `face_keys[model][mesh_face]`, by default the mesh face index. Each
+//! internal cluster stores the smallest and largest key of its faces, [k_min, k_max]. A
+//! cluster is skipped when [k_min, k_max] lies inside one excluded range (then every face
+//! of it is excluded); a leaf when its key is excluded. A cluster whose [k_min, k_max]
+//! meets an excluded range is descended into and never used as an opaque stop: so the
+//! ancestors of the receiver's and the emitter's clusters (the model root included) still
+//! shadow, and a statue shadows itself. With the depth-first keys of
+//! [`ClusterHierarchy::faces`] the span is the cluster's exact key range; with other keys
+//! the overlap test is conservative (it may descend a cluster that holds no excluded face,
+//! which only costs time and moves the answer towards exact visibility).
+//!
+//! κ → 0 never stops above the leaves, so the answer tends to exact visibility.
+
+use super::exact::{Stack, check_face_keys, intersect, scene_guard, segment_range};
+use super::{Exclusion, RayCounters, Visibility};
+use crate::cluster::{ClusterHierarchy, ClusterId, Obb};
+use crate::error::{Error, Result};
+use crate::mesh::Scene;
+use glam::{Quat, Vec3};
+
+/// Boxes are grown by this fraction of their diagonal (plus the scene guard) so that f32
+/// rounding never lets a ray slip past a box that holds the triangle it crosses.
+const BOX_SLACK: f32 = 1e-5;
+
+/// The default receiver node spacing h = [`DEFAULT_RELATIVE_SPACING`] · |x − y|.
+pub const DEFAULT_RELATIVE_SPACING: f32 = 0.05;
+
+/// The spacing h of the receiver's cubature nodes in the shadow-size rule
+/// diam(box) · |x − y| / |c − y| < κ · h.
+///
+/// [`Visibility::transmittance`] knows nothing of the receiver, so the multiresolution
+/// visibility holds one spacing rule for all its queries; a caller that knows its nodes
+/// passes h to [`MultiresVisibility::transmittance_with_spacing`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NodeSpacing {
+    /// h = σ · |x − y|: the rule becomes diam(box) / |c − y| < κ σ, a bound on the angle
+    /// the cluster subtends seen from the emitter end (scale-invariant).
+    Relative(f32),
+    /// A fixed h in world units.
+    Absolute(f32),
+}
+
+impl Default for NodeSpacing {
+    /// [`NodeSpacing::Relative`]`(`[`DEFAULT_RELATIVE_SPACING`]`)`.
+    fn default() -> Self {
+        NodeSpacing::Relative(DEFAULT_RELATIVE_SPACING)
+    }
+}
+
+/// One model's tree with its key table.
+#[derive(Clone, Debug)]
+struct ModelTree {
+    hierarchy: ClusterHierarchy,
+    /// The key of the face at each depth-first position.
+    key_of_pos: Vec<u32>,
+    /// [k_min, k_max] of each internal cluster.
+    key_span: Vec<[u32; 2]>,
+}
+
+/// One instance: its model, the world → model map and its root box in world space.
+#[derive(Clone, Debug)]
+struct Placed {
+    model: u32,
+    /// R⁻¹.
+    inverse_rotation: Quat,
+    /// 1 / s.
+    inverse_scale: f32,
+    /// t.
+    translation: Vec3,
+    /// The root's box in world space.
+    root_box: Obb,
+}
+
+impl Placed {
+    #[inline]
+    fn to_model(&self, p: Vec3) -> Vec3 {
+        self.inverse_rotation * (p - self.translation) * self.inverse_scale
+    }
+}
+
+/// Multiresolution visibility over the face cluster hierarchies of a scene (module
+/// documentation above). Deterministic and `Sync`; a query allocates nothing unless a
+/// cluster tree is deeper than 64 levels.
+#[derive(Clone, Debug)]
+pub struct MultiresVisibility {
+    models: Vec<ModelTree>,
+    instances: Vec<Placed>,
+    kappa: f32,
+    spacing: NodeSpacing,
+    /// The scene's absolute guard (see [`super::ExactVisibility::origin_guard`]).
+    guard: f32,
+}
+
+/// The excluded key ranges of one instance, at most two.
+#[derive(Clone, Copy)]
+struct Ranges {
+    items: [(u32, u32); 2],
+    len: usize,
+}
+
+impl Ranges {
+    fn of(exclude: &Exclusion, instance: u32) -> Ranges {
+        let mut r = Ranges {
+            items: [(0, 0); 2],
+            len: 0,
+        };
+        for item in exclude.items() {
+            if item.instance == instance && item.keys.start < item.keys.end && r.len < 2 {
+                r.items[r.len] = (item.keys.start, item.keys.end);
+                r.len += 1;
+            }
+        }
+        r
+    }
+    #[inline]
+    fn contains_key(&self, k: u32) -> bool {
+        self.items[..self.len].iter().any(|&(s, e)| k >= s && k < e)
+    }
+    /// Every key of [lo, hi] lies in one range.
+    #[inline]
+    fn covers(&self, [lo, hi]: [u32; 2]) -> bool {
+        self.items[..self.len]
+            .iter()
+            .any(|&(s, e)| lo >= s && hi < e)
+    }
+    /// Some key of [lo, hi] may lie in a range.
+    #[inline]
+    fn meets(&self, [lo, hi]: [u32; 2]) -> bool {
+        self.items[..self.len]
+            .iter()
+            .any(|&(s, e)| lo < e && hi >= s)
+    }
+}
+
+/// True when the ray o + t d, t in [t0, t1], meets the box grown by `grow` (slabs along the
+/// box axes; a ray parallel to a slab is inside it or misses).
+#[inline]
+fn ray_obb(b: &Obb, o: Vec3, d: Vec3, t0: f32, t1: f32, grow: f32) -> bool {
+    let p = o - b.centre;
+    let (mut lo, mut hi) = (t0, t1);
+    for k in 0..3 {
+        let a = b.axes[k];
+        let (ok, dk, h) = (p.dot(a), d.dot(a), b.half[k] + grow);
+        if dk == 0.0 {
+            if ok.abs() > h {
+                return false;
+            }
+            continue;
+        }
+        let inv = 1.0 / dk;
+        let (ta, tb) = ((-h - ok) * inv, (h - ok) * inv);
+        lo = lo.max(ta.min(tb));
+        hi = hi.min(ta.max(tb));
+        // f32::max and min drop a NaN operand, so lo and hi stay numbers.
+        if lo > hi {
+            return false;
+        }
+    }
+    true
+}
+
+/// True when `p` lies within distance `r` of the box.
+#[inline]
+fn near_box(b: &Obb, p: Vec3, r: f32) -> bool {
+    let q = p - b.centre;
+    let d2: f32 = (0..3)
+        .map(|k| (q.dot(b.axes[k]).abs() - b.half[k]).max(0.0).powi(2))
+        .sum();
+    d2 <= r * r
+}
+
+impl MultiresVisibility {
+    /// Builds the structure from the scene and one hierarchy per model
+    /// ([`crate::cluster::build_scene`]), with shadow-size factor `kappa` (κ ≥ 0; DESIGN §3
+    /// default 1) and the default [`NodeSpacing`]. `face_keys` as in
+    /// [`ExactVisibility::build`](super::ExactVisibility::build) (`None`: key = mesh face
+    /// index).
+    ///
+    /// Errors: a hierarchy count or triangle count that does not match the scene's models;
+    /// face keys of the wrong shape; κ negative or not finite.
+    pub fn new(
+        scene: &Scene,
+        hierarchies: Vec<ClusterHierarchy>,
+        face_keys: Option<&[Vec<u32>]>,
+        kappa: f32,
+    ) -> Result<MultiresVisibility> {
+        if !(kappa.is_finite() && kappa >= 0.0) {
+            return Err(Error::Option(format!(
+                "kappa = {kappa} must be finite and ≥ 0"
+            )));
+        }
+        check_face_keys(scene, face_keys)?;
+        if hierarchies.len() != scene.models.len() {
+            return Err(Error::Option(format!(
+                "{} cluster hierarchies for {} models",
+                hierarchies.len(),
+                scene.models.len()
+            )));
+        }
+        let mut models = Vec::with_capacity(hierarchies.len());
+        for (m, hierarchy) in hierarchies.into_iter().enumerate() {
+            let tris = scene.models[m].mesh.triangle_count();
+            if hierarchy.triangle_count() != tris {
+                return Err(Error::Option(format!(
+                    "the hierarchy of model {m} has {} triangles, the mesh {tris}",
+                    hierarchy.triangle_count()
+                )));
+            }
+            let key_of_pos: Vec<u32> = match face_keys {
+                Some(k) => hierarchy
+                    .faces()
+                    .iter()
+                    .map(|&f| k[m][f as usize])
+                    .collect(),
+                None => hierarchy.faces().to_vec(),
+            };
+            let key_span = key_spans(&hierarchy, &key_of_pos);
+            models.push(ModelTree {
+                hierarchy,
+                key_of_pos,
+                key_span,
+            });
+        }
+        let instances = scene
+            .instances
+            .iter()
+            .map(|inst| {
+                let h = &models[inst.model as usize].hierarchy;
+                let t = inst.transform;
+                Placed {
+                    model: inst.model,
+                    inverse_rotation: t.rotation().inverse(),
+                    inverse_scale: 1.0 / t.scale(),
+                    translation: t.translation(),
+                    root_box: h.obb(h.root()).transformed(&t),
+                }
+            })
+            .collect();
+        Ok(MultiresVisibility {
+            models,
+            instances,
+            kappa,
+            spacing: NodeSpacing::default(),
+            guard: scene_guard(scene),
+        })
+    }
+
+    /// The same structure with another receiver node spacing rule.
+    pub fn with_spacing(mut self, spacing: NodeSpacing) -> MultiresVisibility {
+        self.spacing = spacing;
+        self
+    }
+
+    /// κ of the shadow-size rule.
+    pub fn kappa(&self) -> f32 {
+        self.kappa
+    }
+
+    /// The node spacing rule of [`Visibility::transmittance`].
+    pub fn spacing(&self) -> NodeSpacing {
+        self.spacing
+    }
+
+    /// The hierarchy of model `m`.
+    pub fn hierarchy(&self, m: usize) -> Option<&ClusterHierarchy> {
+        self.models.get(m).map(|t| &t.hierarchy)
+    }
+
+    /// Memory held, in bytes: the hierarchies' tables plus the key tables.
+    pub fn bytes(&self) -> usize {
+        self.models
+            .iter()
+            .map(|t| t.hierarchy.model_bytes() + t.key_of_pos.len() * 4 + t.key_span.len() * 8)
+            .sum::<usize>()
+            + self.instances.len() * std::mem::size_of::<Placed>()
+    }
+
+    /// The two-sided opacity of a stop: clamp(max(Â(r̂), Â(−r̂)) / A_box(r̂), 0, 1) for the
+    /// unit direction `dir` in model space (0 for a box seen exactly edge-on).
+    pub fn opacity(hierarchy: &ClusterHierarchy, id: ClusterId, dir: Vec3) -> f32 {
+        let w = dir.as_dvec3();
+        let pa = hierarchy.projected(id);
+        let a = pa.estimate(w).max(pa.estimate(-w));
+        let b = hierarchy.obb(id).projected_area(w);
+        let alpha = a / b;
+        if alpha.is_finite() {
+            alpha.clamp(0.0, 1.0) as f32
+        } else {
+            0.0
+        }
+    }
+
+    /// τ(x, y) with an explicit receiver node spacing `spacing` (world units) in the
+    /// shadow-size rule; x is the receiver end, y the emitter end.
+    pub fn transmittance_with_spacing(
+        &self,
+        x: Vec3,
+        y: Vec3,
+        spacing: f32,
+        exclude: &Exclusion,
+        counters: &mut RayCounters,
+    ) -> f32 {
+        counters.rays += 1;
+        let d = y - x;
+        let len = d.length();
+        if !(len > 0.0 && len.is_finite()) {
+            return 1.0;
+        }
+        let Some((t_min, t_max)) = segment_range(x, y, len, self.guard) else {
+            return 1.0;
+        };
+        // The shadow-size rule as diam · |x − y| < κ h · |c − y| (no division).
+        let kh = self.kappa * spacing;
+        let mut tau = 1.0f32;
+        for (i, placed) in self.instances.iter().enumerate() {
+            counters.node_tests += 1;
+            let grow = BOX_SLACK * placed.root_box.half.length() * 2.0 + self.guard;
+            if !ray_obb(&placed.root_box, x, d, t_min, t_max, grow) {
+                continue;
+            }
+            let ranges = Ranges::of(exclude, i as u32);
+            tau *= self.trace_instance(placed, x, y, (t_min, t_max), kh, ranges, counters);
+            if tau <= 0.0 {
+                return 0.0;
+            }
+        }
+        tau
+    }
+
+    /// The transmittance through one instance whose root box the segment crosses.
+    #[allow(clippy::too_many_arguments)]
+    fn trace_instance(
+        &self,
+        placed: &Placed,
+        xw: Vec3,
+        yw: Vec3,
+        (t_min, t_max): (f32, f32),
+        kh_world: f32,
+        ranges: Ranges,
+        counters: &mut RayCounters,
+    ) -> f32 {
+        let tree = &self.models[placed.model as usize];
+        let h = &tree.hierarchy;
+        let x = placed.to_model(xw);
+        let y = placed.to_model(yw);
+        let d = y - x;
+        let len = d.length();
+        if !(len > 0.0 && len.is_finite()) {
+            return 1.0;
+        }
+        let dir = d / len;
+        let kh = kh_world * placed.inverse_scale;
+        let guard = self.guard * placed.inverse_scale;
+        let verts = h.vertices();
+        let mut tau = 1.0f32;
+        let mut stack = Stack::new();
+        let root = h.root();
+        stack.push(root.0, 0.0);
+        while let Some((raw, _)) = stack.pop() {
+            let id = ClusterId(raw);
+            if h.is_leaf(id) {
+                // A leaf's face range is its one position.
+                let pos = h.face_range(id).start;
+                if ranges.contains_key(tree.key_of_pos[pos]) {
+                    continue;
+                }
+                counters.triangle_tests += 1;
+                let [a, b, c] = h.triangles()[pos].map(|v| verts[v as usize]);
+                if intersect(&[a, b - a, c - a], x, d, t_min, t_max).is_some() {
+                    return 0.0;
+                }
+                continue;
+            }
+            let span = tree.key_span[raw as usize];
+            if ranges.covers(span) {
+                continue;
+            }
+            let obb = h.obb(id);
+            let diam = 2.0 * obb.half.length();
+            let grow = BOX_SLACK * diam + guard;
+            // The root box was tested in world space.
+            if id != root {
+                counters.node_tests += 1;
+                if !ray_obb(&obb, x, d, t_min, t_max, grow) {
+                    continue;
+                }
+            }
+            if !ranges.meets(span)
+                && diam * len < kh * (obb.centre - y).length()
+                && !near_box(&obb, x, diam + grow)
+                && !near_box(&obb, y, diam + grow)
+            {
+                tau *= 1.0 - Self::opacity(h, id, dir);
+                if tau <= 0.0 {
+                    return 0.0;
+                }
+                continue;
+            }
+            // An internal cluster has two children.
+            if let Some([a, b]) = h.children(id) {
+                stack.push(b.0, 0.0);
+                stack.push(a.0, 0.0);
+            }
+        }
+        tau
+    }
+}
+
+/// [k_min, k_max] of every internal cluster, by a post-order walk.
+fn key_spans(h: &ClusterHierarchy, key_of_pos: &[u32]) -> Vec<[u32; 2]> {
+    let mut span = vec![[u32::MAX, 0u32]; h.internal_count()];
+    let of = |span: &[[u32; 2]], c: ClusterId| -> [u32; 2] {
+        if h.is_leaf(c) {
+            let k = key_of_pos[h.face_range(c).start];
+            [k, k]
+        } else {
+            span[c.0 as usize]
+        }
+    };
+    let mut stack = vec![(h.root(), false)];
+    while let Some((id, done)) = stack.pop() {
+        let Some([a, b]) = h.children(id) else {
+            continue;
+        };
+        if done {
+            let (sa, sb) = (of(&span, a), of(&span, b));
+            span[id.0 as usize] = [sa[0].min(sb[0]), sa[1].max(sb[1])];
+        } else {
+            stack.push((id, true));
+            stack.push((a, false));
+            stack.push((b, false));
+        }
+    }
+    span
+}
+
+impl Visibility for MultiresVisibility {
+    /// τ = Π (1 − α) over the stops of the descent (module documentation), with the
+    /// receiver node spacing of [`MultiresVisibility::spacing`]; x is the receiver end.
+    fn transmittance(
+        &self,
+        x: Vec3,
+        y: Vec3,
+        exclude: &Exclusion,
+        counters: &mut RayCounters,
+    ) -> f32 {
+        let spacing = match self.spacing {
+            NodeSpacing::Relative(s) => s * (y - x).length(),
+            NodeSpacing::Absolute(h) => h,
+        };
+        self.transmittance_with_spacing(x, y, spacing, exclude, counters)
+    }
+}
