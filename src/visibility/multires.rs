@@ -48,9 +48,16 @@ use crate::error::{Error, Result};
 use crate::mesh::Scene;
 use glam::{Quat, Vec3};
 
-/// Boxes are grown by this fraction of their diagonal (plus the scene guard) so that f32
-/// rounding never lets a ray slip past a box that holds the triangle it crosses.
-const BOX_SLACK: f32 = 1e-5;
+/// Boxes are grown by a few ulps of their size, 2 ε_f32 (‖c‖_∞ + diam), plus the
+/// scene guard, so that the f32 rounding of a box fitted in f64 never lets a ray slip past
+/// a triangle it holds. The growth must stay below the segment's own opening
+/// ([`super::SEGMENT_EPSILON`] of its length): a larger one puts the start of every ray
+/// that leaves a flat surface inside the flat boxes around its start, and the descent
+/// then visits them all (measured: 78 node tests instead of 26 on `builtin:plates`).
+#[inline]
+fn box_slack(b: &Box3, diam: f32, guard: f32) -> f32 {
+    2.0 * f32::EPSILON * (b.centre.abs().max_element() + diam) + guard
+}
 
 /// The default receiver node spacing h = [`DEFAULT_RELATIVE_SPACING`] · |x − y|.
 pub const DEFAULT_RELATIVE_SPACING: f32 = 0.05;
@@ -83,8 +90,39 @@ struct ModelTree {
     hierarchy: ClusterHierarchy,
     /// The key of the face at each depth-first position.
     key_of_pos: Vec<u32>,
-    /// [k_min, k_max] of each internal cluster.
-    key_span: Vec<[u32; 2]>,
+    /// What a query reads of each internal cluster, in one record (one or two cache lines
+    /// per node visited instead of a miss in each of the hierarchy's tables).
+    nodes: Vec<PackedNode>,
+}
+
+/// An internal cluster as a query reads it: its box unpacked from the hierarchy's
+/// quaternion frame, its children and [k_min, k_max] of its face keys.
+#[derive(Clone, Copy, Debug)]
+struct PackedNode {
+    /// The box.
+    obb: Box3,
+    /// Its diagonal.
+    diam: f32,
+    children: [u32; 2],
+    span: [u32; 2],
+}
+
+/// An oriented box as the ray tests read it: centre, unit axes, half-extents.
+#[derive(Clone, Copy, Debug)]
+struct Box3 {
+    centre: Vec3,
+    axes: [Vec3; 3],
+    half: Vec3,
+}
+
+impl From<Obb> for Box3 {
+    fn from(b: Obb) -> Box3 {
+        Box3 {
+            centre: b.centre,
+            axes: b.axes,
+            half: b.half,
+        }
+    }
 }
 
 /// One instance: its model, the world → model map and its root box in world space.
@@ -98,7 +136,9 @@ struct Placed {
     /// t.
     translation: Vec3,
     /// The root's box in world space.
-    root_box: Obb,
+    root_box: Box3,
+    /// Its diagonal.
+    root_diam: f32,
 }
 
 impl Placed {
@@ -165,7 +205,7 @@ impl Ranges {
 /// True when the ray o + t d, t in [t0, t1], meets the box grown by `grow` (slabs along the
 /// box axes; a ray parallel to a slab is inside it or misses).
 #[inline]
-fn ray_obb(b: &Obb, o: Vec3, d: Vec3, t0: f32, t1: f32, grow: f32) -> bool {
+fn ray_obb(b: &Box3, o: Vec3, d: Vec3, t0: f32, t1: f32, grow: f32) -> bool {
     let p = o - b.centre;
     let (mut lo, mut hi) = (t0, t1);
     for k in 0..3 {
@@ -191,7 +231,7 @@ fn ray_obb(b: &Obb, o: Vec3, d: Vec3, t0: f32, t1: f32, grow: f32) -> bool {
 
 /// True when `p` lies within distance `r` of the box.
 #[inline]
-fn near_box(b: &Obb, p: Vec3, r: f32) -> bool {
+fn near_box(b: &Box3, p: Vec3, r: f32) -> bool {
     let q = p - b.centre;
     let d2: f32 = (0..3)
         .map(|k| (q.dot(b.axes[k]).abs() - b.half[k]).max(0.0).powi(2))
@@ -244,11 +284,25 @@ impl MultiresVisibility {
                     .collect(),
                 None => hierarchy.faces().to_vec(),
             };
-            let key_span = key_spans(&hierarchy, &key_of_pos);
+            let nodes = key_spans(&hierarchy, &key_of_pos)
+                .into_iter()
+                .enumerate()
+                .map(|(id, span)| {
+                    let id = ClusterId(id as u32);
+                    let obb = hierarchy.obb(id);
+                    PackedNode {
+                        obb: obb.into(),
+                        diam: 2.0 * obb.half.length(),
+                        // Internal clusters have two children.
+                        children: hierarchy.children(id).map_or([0, 0], |c| c.map(|c| c.0)),
+                        span,
+                    }
+                })
+                .collect();
             models.push(ModelTree {
                 hierarchy,
                 key_of_pos,
-                key_span,
+                nodes,
             });
         }
         let instances = scene
@@ -257,12 +311,14 @@ impl MultiresVisibility {
             .map(|inst| {
                 let h = &models[inst.model as usize].hierarchy;
                 let t = inst.transform;
+                let root_box = h.obb(h.root()).transformed(&t);
                 Placed {
                     model: inst.model,
                     inverse_rotation: t.rotation().inverse(),
                     inverse_scale: 1.0 / t.scale(),
                     translation: t.translation(),
-                    root_box: h.obb(h.root()).transformed(&t),
+                    root_box: root_box.into(),
+                    root_diam: 2.0 * root_box.half.length(),
                 }
             })
             .collect();
@@ -296,11 +352,16 @@ impl MultiresVisibility {
         self.models.get(m).map(|t| &t.hierarchy)
     }
 
-    /// Memory held, in bytes: the hierarchies' tables plus the key tables.
+    /// Memory held, in bytes: the hierarchies' tables plus the key table and one packed
+    /// record (box, diagonal, children, key span: 80 bytes) per internal cluster.
     pub fn bytes(&self) -> usize {
         self.models
             .iter()
-            .map(|t| t.hierarchy.model_bytes() + t.key_of_pos.len() * 4 + t.key_span.len() * 8)
+            .map(|t| {
+                t.hierarchy.model_bytes()
+                    + t.key_of_pos.len() * 4
+                    + t.nodes.len() * std::mem::size_of::<PackedNode>()
+            })
             .sum::<usize>()
             + self.instances.len() * std::mem::size_of::<Placed>()
     }
@@ -339,17 +400,29 @@ impl MultiresVisibility {
         let Some((t_min, t_max)) = segment_range(x, y, len, self.guard) else {
             return 1.0;
         };
-        // The shadow-size rule as diam · |x − y| < κ h · |c − y| (no division).
+        // The shadow-size rule as (diam · |x − y|)² < (κ h)² |c − y|² (no division, no root).
         let kh = self.kappa * spacing;
         let mut tau = 1.0f32;
+        // One stack for all instances: a trace leaves it empty unless it returns τ = 0,
+        // which ends the query.
+        let mut stack = Stack::new();
         for (i, placed) in self.instances.iter().enumerate() {
             counters.node_tests += 1;
-            let grow = BOX_SLACK * placed.root_box.half.length() * 2.0 + self.guard;
+            let grow = box_slack(&placed.root_box, placed.root_diam, self.guard);
             if !ray_obb(&placed.root_box, x, d, t_min, t_max, grow) {
                 continue;
             }
             let ranges = Ranges::of(exclude, i as u32);
-            tau *= self.trace_instance(placed, x, y, (t_min, t_max), kh, ranges, counters);
+            tau *= self.trace_instance(
+                placed,
+                x,
+                y,
+                (t_min, t_max),
+                kh,
+                ranges,
+                &mut stack,
+                counters,
+            );
             if tau <= 0.0 {
                 return 0.0;
             }
@@ -367,6 +440,7 @@ impl MultiresVisibility {
         (t_min, t_max): (f32, f32),
         kh_world: f32,
         ranges: Ranges,
+        stack: &mut Stack,
         counters: &mut RayCounters,
     ) -> f32 {
         let tree = &self.models[placed.model as usize];
@@ -383,14 +457,13 @@ impl MultiresVisibility {
         let guard = self.guard * placed.inverse_scale;
         let verts = h.vertices();
         let mut tau = 1.0f32;
-        let mut stack = Stack::new();
         let root = h.root();
         stack.push(root.0, 0.0);
+        let internal = tree.nodes.len() as u32;
         while let Some((raw, _)) = stack.pop() {
-            let id = ClusterId(raw);
-            if h.is_leaf(id) {
-                // A leaf's face range is its one position.
-                let pos = h.face_range(id).start;
+            if raw >= internal {
+                // A leaf: ids after the internal clusters, in face-position order.
+                let pos = (raw - internal) as usize;
                 if ranges.contains_key(tree.key_of_pos[pos]) {
                     continue;
                 }
@@ -401,36 +474,33 @@ impl MultiresVisibility {
                 }
                 continue;
             }
-            let span = tree.key_span[raw as usize];
-            if ranges.covers(span) {
+            let node = &tree.nodes[raw as usize];
+            if ranges.covers(node.span) {
                 continue;
             }
-            let obb = h.obb(id);
-            let diam = 2.0 * obb.half.length();
-            let grow = BOX_SLACK * diam + guard;
+            let obb = &node.obb;
+            let diam = node.diam;
+            let grow = box_slack(obb, diam, guard);
             // The root box was tested in world space.
-            if id != root {
+            if raw != root.0 {
                 counters.node_tests += 1;
-                if !ray_obb(&obb, x, d, t_min, t_max, grow) {
+                if !ray_obb(obb, x, d, t_min, t_max, grow) {
                     continue;
                 }
             }
-            if !ranges.meets(span)
-                && diam * len < kh * (obb.centre - y).length()
-                && !near_box(&obb, x, diam + grow)
-                && !near_box(&obb, y, diam + grow)
+            if !ranges.meets(node.span)
+                && (diam * len).powi(2) < kh * kh * (obb.centre - y).length_squared()
+                && !near_box(obb, x, diam + grow)
+                && !near_box(obb, y, diam + grow)
             {
-                tau *= 1.0 - Self::opacity(h, id, dir);
+                tau *= 1.0 - Self::opacity(h, ClusterId(raw), dir);
                 if tau <= 0.0 {
                     return 0.0;
                 }
                 continue;
             }
-            // An internal cluster has two children.
-            if let Some([a, b]) = h.children(id) {
-                stack.push(b.0, 0.0);
-                stack.push(a.0, 0.0);
-            }
+            stack.push(node.children[1], 0.0);
+            stack.push(node.children[0], 0.0);
         }
         tau
     }
