@@ -157,8 +157,6 @@ fn check_convergence(name: &str, scene: &Scene) {
 
 #[test]
 fn plate_between_two_plates_converges_to_exact() {
-    let (r, rt) = plate(4, 0.0, true);
-    let (e, et) = plate(4, 1.0, false);
     // A disc of diameter 0.6 cut from a 32 × 32 grid at mid-height, off centre (a
     // rectangular plate fills its cluster boxes exactly and would be exact at any κ).
     let g = grid(32, 0.0);
@@ -169,34 +167,26 @@ fn plate_between_two_plates_converges_to_exact() {
     let disc_tris = g.triangles().iter().copied().filter(inside).collect();
     let disc = mesh("disc", g.positions().to_vec(), disc_tris);
     let occ = sim(Quat::IDENTITY, 0.6 / 32.0, Vec3::new(0.1, 0.3, 0.5));
-    let scene = scene_of(vec![(r, rt, None), (e, et, None), (disc, occ, None)]);
-    check_convergence("plate", &scene);
+    check_convergence("plate", &between_plates(disc, occ));
+}
+
+/// The occluder placed by `t` between a receiver plate at z = 0 and an emitter at z = 1.
+fn between_plates(occluder: Mesh, t: Similarity) -> Scene {
+    let (r, rt) = plate(4, 0.0, true);
+    let (e, et) = plate(4, 1.0, false);
+    scene_of(vec![(r, rt, None), (e, et, None), (occluder, t, None)])
 }
 
 #[test]
 fn perforated_plate_converges_to_exact() {
-    let (r, rt) = plate(4, 0.0, true);
-    let (e, et) = plate(4, 1.0, false);
     let occ = sim(Quat::IDENTITY, 1.0, Vec3::new(0.0, 0.0, 0.5));
-    let scene = scene_of(vec![
-        (r, rt, None),
-        (e, et, None),
-        (perforated(24), occ, None),
-    ]);
-    check_convergence("perforated", &scene);
+    check_convergence("perforated", &between_plates(perforated(24), occ));
 }
 
 #[test]
 fn sphere_between_two_plates_converges_to_exact() {
-    let (r, rt) = plate(4, 0.0, true);
-    let (e, et) = plate(4, 1.0, false);
     let occ = sim(Quat::IDENTITY, 0.3, Vec3::new(0.5, 0.5, 0.5));
-    let scene = scene_of(vec![
-        (r, rt, None),
-        (e, et, None),
-        (sphere(30, 60), occ, None),
-    ]);
-    check_convergence("sphere", &scene);
+    check_convergence("sphere", &between_plates(sphere(30, 60), occ));
 }
 
 #[test]
@@ -206,13 +196,16 @@ fn a_spheres_cluster_is_pi_over_six_opaque_from_both_sides() {
     let h = ClusterHierarchy::build(&m, &ClusterWeights::default()).unwrap();
     let mut r = Rng::new(5);
     let target = std::f32::consts::PI / 6.0;
+    let (mut lo, mut hi) = (1.0f32, 0.0f32);
     for _ in 0..200 {
         let d = Vec3::new(r.f32() - 0.5, r.f32() - 0.5, r.f32() - 0.5).normalize();
         let a = MultiresVisibility::opacity(&h, h.root(), d);
         let b = MultiresVisibility::opacity(&h, h.root(), -d);
         assert_eq!(a, b, "two-sided");
         assert!((a - target).abs() < 0.02 * target, "{a} vs π/6 along {d}");
+        (lo, hi) = (lo.min(a), hi.max(a));
     }
+    eprintln!("sphere root opacity over 200 directions: {lo:.4} to {hi:.4} (π/6 = {target:.4})");
     // The same through a query: with a huge κ the root is the stop, from either end.
     let scene = scene_of(vec![(
         m,

@@ -441,12 +441,10 @@ impl ExactVisibility {
         counters: &mut RayCounters,
     ) -> bool {
         counters.rays += 1;
-        let d = y - x;
-        let len = d.length();
-        if self.nodes.is_empty() || !(len > 0.0 && len.is_finite()) {
+        if self.nodes.is_empty() {
             return false;
         }
-        let Some((t_min, t_max)) = segment_range(x, y, len, self.guard) else {
+        let Some((d, t_min, t_max)) = open_segment(x, y, self.guard) else {
             return false;
         };
         let inv = d.recip().to_array();
@@ -580,14 +578,19 @@ pub(super) fn origin_guard(origin: Vec3, guard: f32) -> f32 {
     4.0 * f32::EPSILON * origin.abs().max_element() + guard
 }
 
-/// The open parameter range (t_min, t_max) of the segment x + t (y − x) of length `len`
-/// that a query tests: shortened at both ends by [`SEGMENT_EPSILON`] and by the guards of
-/// the end points; `None` when nothing is left.
+/// The segment x + t d, d = y − x, that a query tests, as (d, t_min, t_max): the open range
+/// shortened at both ends by [`SEGMENT_EPSILON`] and by the guards of the end points;
+/// `None` for a zero or non-finite segment or when nothing is left.
 #[inline]
-pub(super) fn segment_range(x: Vec3, y: Vec3, len: f32, guard: f32) -> Option<(f32, f32)> {
+pub(super) fn open_segment(x: Vec3, y: Vec3, guard: f32) -> Option<(Vec3, f32, f32)> {
+    let d = y - x;
+    let len = d.length();
+    if !(len > 0.0 && len.is_finite()) {
+        return None;
+    }
     let t_min = SEGMENT_EPSILON.max(origin_guard(x, guard) / len);
     let t_max = 1.0 - SEGMENT_EPSILON.max(origin_guard(y, guard) / len);
-    (t_min < t_max).then_some((t_min, t_max))
+    (t_min < t_max).then_some((d, t_min, t_max))
 }
 
 /// Checks per-model face keys (see [`ExactVisibility::build`]): one table per model, one

@@ -41,7 +41,7 @@
 //!
 //! κ → 0 never stops above the leaves, so the answer tends to exact visibility.
 
-use super::exact::{Stack, check_face_keys, intersect, scene_guard, segment_range};
+use super::exact::{Stack, check_face_keys, intersect, open_segment, scene_guard};
 use super::{Exclusion, RayCounters, Visibility};
 use crate::cluster::{ClusterHierarchy, ClusterId, Obb};
 use crate::error::{Error, Result};
@@ -392,12 +392,7 @@ impl MultiresVisibility {
         counters: &mut RayCounters,
     ) -> f32 {
         counters.rays += 1;
-        let d = y - x;
-        let len = d.length();
-        if !(len > 0.0 && len.is_finite()) {
-            return 1.0;
-        }
-        let Some((t_min, t_max)) = segment_range(x, y, len, self.guard) else {
+        let Some((d, t_min, t_max)) = open_segment(x, y, self.guard) else {
             return 1.0;
         };
         // The shadow-size rule as (diam · |x − y|)² < (κ h)² |c − y|² (no division, no root).
