@@ -296,3 +296,30 @@ fn cluster_reports_its_statistics() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("--cluster-weights"), "{}", stderr(&o));
 }
+
+#[test]
+fn dense_bake_with_multires_visibility_matches_exact_on_the_plates() {
+    // Nothing but the two plates: every ray is open under either mode, so the CSVs agree
+    // byte for byte, and multires no longer warns that it is not built.
+    let dir = tempfile::tempdir().unwrap();
+    let mut texts = Vec::new();
+    for vis in ["multires", "exact"] {
+        let csv = dir.path().join(format!("{vis}.csv"));
+        let o = hofcr(&[
+            "bake",
+            "builtin:plates",
+            "--solver",
+            "dense",
+            "--visibility",
+            vis,
+            "--kappa",
+            "0.5",
+            "--out",
+            csv.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{vis}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("not built yet"), "{}", stderr(&o));
+        texts.push(std::fs::read_to_string(&csv).unwrap());
+    }
+    assert_eq!(texts[0], texts[1]);
+}

@@ -387,3 +387,85 @@ fn dense_solver_with_multires_is_within_two_percent_of_exact() {
         assert!(err < 0.02, "surface error {err}");
     }
 }
+
+#[test]
+fn placed_instances_at_kappa_zero_agree_with_exact() {
+    // A rotated, scaled and moved torus: at κ = 0 every stop is a leaf triangle, tested in
+    // model space against exact visibility's world-space triangles.
+    let t = sim(
+        Quat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 2.0),
+        3.5,
+        Vec3::new(10.0, -4.0, 2.0),
+    );
+    let scene = scene_of(vec![(torus(48, 24, 0.1), t, None)]);
+    let exact = ExactVisibility::build(&scene, None).unwrap();
+    let mv = MultiresVisibility::new(&scene, hierarchies(&scene), None, 0.0).unwrap();
+    let mut r = Rng::new(21);
+    let mut pt = || Vec3::new(r.f32() - 0.5, r.f32() - 0.5, r.f32() - 0.5) * 12.0 + t.translation();
+    let mut rc = RayCounters::default();
+    let (mut blocked, mut differ) = (0, 0);
+    for _ in 0..5000 {
+        let (x, y) = (pt(), pt());
+        let e = exact.transmittance(x, y, &Exclusion::NONE, &mut rc);
+        let m = mv.transmittance(x, y, &Exclusion::NONE, &mut rc);
+        blocked += usize::from(e == 0.0);
+        differ += usize::from(e != m);
+    }
+    assert!(blocked > 500, "{blocked}");
+    assert!(differ <= 2, "{differ} of 5000 differ");
+}
+
+#[test]
+fn bad_inputs_are_refused() {
+    let scene = between_plates(sphere(6, 8), Similarity::IDENTITY);
+    let h = hierarchies(&scene);
+    for k in [-1.0, f32::NAN, f32::INFINITY] {
+        assert!(MultiresVisibility::new(&scene, h.clone(), None, k).is_err());
+    }
+    assert!(MultiresVisibility::new(&scene, h[..2].to_vec(), None, 1.0).is_err());
+    let swapped = vec![h[2].clone(), h[1].clone(), h[0].clone()];
+    assert!(MultiresVisibility::new(&scene, swapped, None, 1.0).is_err());
+    let keys: Vec<Vec<u32>> = vec![vec![0; 3]; 3];
+    assert!(MultiresVisibility::new(&scene, h, Some(&keys), 1.0).is_err());
+}
+
+#[test]
+fn depth_first_keys_exclude_a_whole_cluster() {
+    // Keys = depth-first face positions, as the hierarchical solvers will pass them: one key
+    // range excludes exactly a cluster's faces in both modes.
+    let scene = scene_of(vec![(torus(48, 24, 0.1), Similarity::IDENTITY, None)]);
+    let h = hierarchies(&scene);
+    let mut keys = vec![0u32; h[0].triangle_count()];
+    for (pos, &f) in h[0].faces().iter().enumerate() {
+        keys[f as usize] = pos as u32;
+    }
+    let keys = vec![keys];
+    let exact = ExactVisibility::build(&scene, Some(&keys)).unwrap();
+    // A cluster of a few hundred faces: the root's larger child, then its larger child.
+    let mut c = h[0].root();
+    while h[0].face_range(c).len() > 600 {
+        let [a, b] = h[0].children(c).unwrap();
+        c = if h[0].face_range(a).len() >= h[0].face_range(b).len() {
+            a
+        } else {
+            b
+        };
+    }
+    let range = h[0].face_range(c);
+    let ex = Exclusion::one(0, range.start as u32..range.end as u32);
+    let mv = MultiresVisibility::new(&scene, h, Some(&keys), 0.0).unwrap();
+    let mut r = Rng::new(4);
+    let mut pt = || Vec3::new(r.f32() - 0.5, r.f32() - 0.5, r.f32() - 0.5) * 3.0;
+    let mut rc = RayCounters::default();
+    let (mut opened, mut differ) = (0, 0);
+    for _ in 0..5000 {
+        let (x, y) = (pt(), pt());
+        let e = exact.transmittance(x, y, &ex, &mut rc);
+        let m = mv.transmittance(x, y, &ex, &mut rc);
+        opened +=
+            usize::from(e == 1.0 && exact.transmittance(x, y, &Exclusion::NONE, &mut rc) == 0.0);
+        differ += usize::from(e != m);
+    }
+    assert!(opened > 20, "the exclusion opened only {opened} segments");
+    assert!(differ <= 2, "{differ} of 5000 differ");
+}
