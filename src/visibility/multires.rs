@@ -93,6 +93,55 @@ struct ModelTree {
     /// What a query reads of each internal cluster, in one record (one or two cache lines
     /// per node visited instead of a miss in each of the hierarchy's tables).
     nodes: Vec<PackedNode>,
+    /// The projected-area summary of each internal cluster, read only at a stop.
+    stops: Vec<StopData>,
+}
+
+/// What a stop needs beyond the box (f32): Σ A_k n_k, D^±_j along the box axes, the blend c
+/// of Â and the box's face areas (4 h_{j+1} h_{j+2}).
+#[derive(Clone, Copy, Debug)]
+struct StopData {
+    area_normal: Vec3,
+    d_plus: Vec3,
+    d_minus: Vec3,
+    blend: f32,
+    faces: Vec3,
+}
+
+impl StopData {
+    fn new(h: &ClusterHierarchy, id: ClusterId) -> StopData {
+        let p = h.projected(id);
+        let half = h.obb(id).half;
+        StopData {
+            area_normal: p.area_normal.as_vec3(),
+            d_plus: Vec3::from_array(p.d_plus.map(|d| d as f32)),
+            d_minus: Vec3::from_array(p.d_minus.map(|d| d as f32)),
+            blend: p.blend() as f32,
+            faces: 4.0 * Vec3::new(half.y * half.z, half.z * half.x, half.x * half.y),
+        }
+    }
+
+    /// clamp(max(Â(w), Â(−w)) / A_box(w), 0, 1) in f32 with s_j = u_j·w computed once:
+    /// ⌈A⌉(±w) = Σ_j (±s_j)⁺ D⁺_j + (∓s_j)⁺ D⁻_j, ⌊A⌋(±w) = max(0, ±(Σ A_k n_k)·w), each
+    /// upper bound at least its lower bound, A_box = Σ_j |s_j| · face_j.
+    #[inline]
+    fn opacity(&self, axes: &[Vec3; 3], w: Vec3) -> f32 {
+        let s = Vec3::new(axes[0].dot(w), axes[1].dot(w), axes[2].dot(w));
+        let pos = s.max(Vec3::ZERO);
+        let neg = (-s).max(Vec3::ZERO);
+        let up_fwd = pos.dot(self.d_plus) + neg.dot(self.d_minus);
+        let up_back = neg.dot(self.d_plus) + pos.dot(self.d_minus);
+        let an = self.area_normal.dot(w);
+        let (lo_fwd, lo_back) = (an.max(0.0), (-an).max(0.0));
+        let est = |lo: f32, up: f32| lo + self.blend * (up.max(lo) - lo);
+        let a = est(lo_fwd, up_fwd).max(est(lo_back, up_back));
+        let alpha = a / s.abs().dot(self.faces);
+        if alpha.is_finite() {
+            alpha.clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
 }
 
 /// An internal cluster as a query reads it: its box unpacked from the hierarchy's
@@ -299,10 +348,14 @@ impl MultiresVisibility {
                     }
                 })
                 .collect();
+            let stops = (0..hierarchy.internal_count() as u32)
+                .map(|id| StopData::new(&hierarchy, ClusterId(id)))
+                .collect();
             models.push(ModelTree {
                 hierarchy,
                 key_of_pos,
                 nodes,
+                stops,
             });
         }
         let instances = scene
@@ -352,8 +405,9 @@ impl MultiresVisibility {
         self.models.get(m).map(|t| &t.hierarchy)
     }
 
-    /// Memory held, in bytes: the hierarchies' tables plus the key table and one packed
-    /// record (box, diagonal, children, key span: 80 bytes) per internal cluster.
+    /// Memory held, in bytes: the hierarchies' tables plus the key table, one packed record
+    /// (box, diagonal, children, key span: 80 bytes) and one stop record (projected-area
+    /// summary, 52 bytes) per internal cluster.
     pub fn bytes(&self) -> usize {
         self.models
             .iter()
@@ -361,13 +415,16 @@ impl MultiresVisibility {
                 t.hierarchy.model_bytes()
                     + t.key_of_pos.len() * 4
                     + t.nodes.len() * std::mem::size_of::<PackedNode>()
+                    + t.stops.len() * std::mem::size_of::<StopData>()
             })
             .sum::<usize>()
             + self.instances.len() * std::mem::size_of::<Placed>()
     }
 
     /// The two-sided opacity of a stop: clamp(max(Â(r̂), Â(−r̂)) / A_box(r̂), 0, 1) for the
-    /// unit direction `dir` in model space (0 for a box seen exactly edge-on).
+    /// unit direction `dir` in model space (0 for a box seen exactly edge-on), in f64 from
+    /// the hierarchy. Queries use the same formula in f32 from a packed copy of the
+    /// summary; the two agree to f32 rounding (tested).
     pub fn opacity(hierarchy: &ClusterHierarchy, id: ClusterId, dir: Vec3) -> f32 {
         let w = dir.as_dvec3();
         let pa = hierarchy.projected(id);
@@ -488,7 +545,7 @@ impl MultiresVisibility {
                 && !near_box(obb, x, diam + grow)
                 && !near_box(obb, y, diam + grow)
             {
-                tau *= 1.0 - Self::opacity(h, ClusterId(raw), dir);
+                tau *= 1.0 - tree.stops[raw as usize].opacity(&obb.axes, dir);
                 if tau <= 0.0 {
                     return 0.0;
                 }
@@ -544,5 +601,44 @@ impl Visibility for MultiresVisibility {
             NodeSpacing::Absolute(h) => h,
         };
         self.transmittance_with_spacing(x, y, spacing, exclude, counters)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cluster::ClusterWeights;
+    use crate::error::Source;
+    use crate::mesh::{Material, Mesh, MeshParts};
+    use crate::reference::SplitMix64;
+
+    #[test]
+    fn packed_opacity_matches_the_hierarchys() {
+        let mut r = SplitMix64::for_point(3, 0, 0);
+        let mut f = || r.next_f64() as f32;
+        let positions: Vec<Vec3> = (0..300).map(|_| Vec3::new(f(), f(), f())).collect();
+        let triangles: Vec<[u32; 3]> = (0..100u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+        let parts = MeshParts {
+            name: "soup".into(),
+            triangle_materials: vec![0; triangles.len()],
+            positions,
+            triangles,
+            materials: vec![Material::default_grey()],
+            vertex_reflectance: None,
+        };
+        let mesh = Mesh::new(&Source("soup".into()), parts).unwrap();
+        let h = ClusterHierarchy::build(&mesh, &ClusterWeights::default()).unwrap();
+        let mut worst = 0.0f32;
+        for id in 0..h.internal_count() as u32 {
+            let id = ClusterId(id);
+            let stop = StopData::new(&h, id);
+            let axes = h.obb(id).axes;
+            for _ in 0..20 {
+                let w = Vec3::new(f() - 0.5, f() - 0.5, f() - 0.5).normalize();
+                let d = (stop.opacity(&axes, w) - MultiresVisibility::opacity(&h, id, w)).abs();
+                worst = worst.max(d);
+            }
+        }
+        assert!(worst < 1e-5, "worst difference {worst}");
     }
 }
