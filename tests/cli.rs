@@ -305,18 +305,16 @@ fn dense_bake_with_multires_visibility_matches_exact_on_the_plates() {
     let mut texts = Vec::new();
     for vis in ["multires", "exact"] {
         let csv = dir.path().join(format!("{vis}.csv"));
-        let o = hofcr(&[
+        let base = [
             "bake",
             "builtin:plates",
             "--solver",
             "dense",
-            "--visibility",
-            vis,
             "--kappa",
             "0.5",
-            "--out",
-            csv.to_str().unwrap(),
-        ]);
+        ];
+        let rest = ["--visibility", vis, "--out", csv.to_str().unwrap()];
+        let o = hofcr(&[&base[..], &rest[..]].concat());
         assert!(o.status.success(), "{vis}: {}", stderr(&o));
         assert!(!stderr(&o).contains("not built yet"), "{}", stderr(&o));
         texts.push(std::fs::read_to_string(&csv).unwrap());
