@@ -21,11 +21,15 @@
 //! areas, so they are the same in model and in world space. The transmittance is
 //! τ = Π (1 − α) over the stops; a one-triangle leaf is tested exactly (τ = 0 on a hit).
 //!
-//! **End points.** A cluster whose box (grown by the rounding slack) holds x or y is
-//! descended into, never an opaque stop: the boxes of a surface's clusters overlap their
-//! neighbours, so a stop there would shade a receiver point by the clusters around it
-//! (measured: 44% surface error on two plates with a sphere between them when coarse stops
-//! were allowed next to the receiver). The leaves' exact triangle tests decide there.
+//! **End points.** A cluster whose box lies within one box diagonal of x or y
+//! (dist(p, box) ≤ diam(box), plus the rounding slack) is descended into, never an opaque
+//! stop: the boxes of a surface's clusters overlap their neighbours and bulge out of a
+//! curved surface, so a stop there would shade a receiver point by the clusters around it.
+//! Measured on two plates with a 400-triangle sphere between them (dense solver, surface
+//! error against exact visibility): with stops allowed everywhere 44% at h = 0.3 |x − y|;
+//! with only the boxes holding x or y descended 40% at 0.3, 34% at 0.2; with this rule
+//! 1.0% at 0.2 and 2.3% at 0.5. Near the ends the descent
+//! thus refines geometrically down to the leaves, whose exact triangle tests decide.
 //!
 //! **Exclusions.** Keys follow [`ExactVisibility::build`](super::ExactVisibility::build): a
 //! per-model table `face_keys[model][mesh_face]`, by default the mesh face index. Each
@@ -53,7 +57,8 @@ use glam::{Quat, Vec3};
 /// a triangle it holds. The growth must stay below the segment's own opening
 /// ([`super::SEGMENT_EPSILON`] of its length): a larger one puts the start of every ray
 /// that leaves a flat surface inside the flat boxes around its start, and the descent
-/// then visits them all (measured: 78 node tests instead of 26 on `builtin:plates`).
+/// then visits them all (measured: 26 box tests for one ray of `builtin:plates` with a slack of 10⁻⁵ of the
+/// diagonal, 10 with this one).
 #[inline]
 fn box_slack(b: &Box3, diam: f32, guard: f32) -> f32 {
     2.0 * f32::EPSILON * (b.centre.abs().max_element() + diam) + guard
