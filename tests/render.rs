@@ -118,9 +118,13 @@ fn ply_export_carries_radiosity_and_colours() {
 
 #[test]
 fn glb_reads_back_with_the_same_vertex_colours() {
-    use hofcr::display::{write_glb, VertexTable};
+    use hofcr::display::{VertexTable, write_glb};
     let dir = tempfile::tempdir().unwrap();
-    let scene = load_scene(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/small-room.toml")).unwrap();
+    let scene = load_scene(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/small-room.toml"
+    ))
+    .unwrap();
     // Any per-row values will do: the test is about the file, not the solution.
     let table = VertexTable::new(&scene);
     let irr: Vec<hofcr::mesh::Rgb> = (0..table.len())
@@ -137,7 +141,11 @@ fn glb_reads_back_with_the_same_vertex_colours() {
     let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
     let colours: Vec<[f32; 3]> = reader.read_colors(0).unwrap().into_rgb_f32().collect();
     let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
-    let n: usize = scene.instances.iter().map(|i| scene.model_of(i).mesh.vertex_count()).sum();
+    let n: usize = scene
+        .instances
+        .iter()
+        .map(|i| scene.model_of(i).mesh.vertex_count())
+        .sum();
     assert_eq!(positions.len(), n);
     assert_eq!(indices.len(), 3 * scene.triangle_count());
     // Vertex k of the first instance is row k of the first block.
