@@ -9,8 +9,8 @@ use hofcr::mesh::load_scene;
 use hofcr::solver::{SolveOptions, solve_dense};
 use hofcr::visibility::ExactVisibility;
 
-#[test]
-fn furnace_from_inside_is_b_equal_two_at_every_pixel() {
+/// The furnace solved by the dense solver at one element per triangle.
+fn furnace() -> (hofcr::mesh::Scene, hofcr::display::IrradianceMap) {
     let scene = load_scene("builtin:furnace").unwrap();
     let vis = ExactVisibility::build(&scene, None).unwrap();
     let opts = SolveOptions {
@@ -18,6 +18,12 @@ fn furnace_from_inside_is_b_equal_two_at_every_pixel() {
         ..SolveOptions::default()
     };
     let (map, _) = solve_dense(&scene, BasisPair::default(), &opts, &vis).unwrap();
+    (scene, map)
+}
+
+#[test]
+fn furnace_from_inside_is_b_equal_two_at_every_pixel() {
+    let (scene, map) = furnace();
     // The scene's camera is inside the box: every pixel sees a wall, across the near plane.
     let cam = scene.camera.unwrap();
     let img = render(&scene, &map, &cam, 96, 64).unwrap();
@@ -72,13 +78,7 @@ fn the_nearest_surface_wins_and_backs_are_black() {
 #[test]
 fn ply_export_carries_radiosity_and_colours() {
     use hofcr::display::{VertexTable, vertex_exposure, write_radiosity_ply};
-    let scene = load_scene("builtin:furnace").unwrap();
-    let vis = ExactVisibility::build(&scene, None).unwrap();
-    let opts = SolveOptions {
-        max_elements: Some(192),
-        ..SolveOptions::default()
-    };
-    let (map, _) = solve_dense(&scene, BasisPair::default(), &opts, &vis).unwrap();
+    let (scene, map) = furnace();
     let table = VertexTable::new(&scene);
     let irr = map.vertex_irradiance(&table);
     let rad: Vec<_> = table

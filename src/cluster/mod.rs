@@ -17,11 +17,12 @@
 //!     materials: vec![Material::default_grey()],
 //!     ..MeshParts::default()
 //! };
-//! let mesh = Mesh::new(&hofcr::error::Source("square".into()), parts).unwrap();
-//! let h = ClusterHierarchy::build(&mesh, &ClusterWeights::default()).unwrap();
+//! let mesh = Mesh::new(&hofcr::error::Source("square".into()), parts)?;
+//! let h = ClusterHierarchy::build(&mesh, &ClusterWeights::default())?;
 //! let root = h.root();
 //! assert_eq!(h.face_range(root).len(), 2);
 //! assert!((h.area(root) - 1.0).abs() < 1e-6);
+//! # Ok::<(), hofcr::Error>(())
 //! ```
 
 mod build;

@@ -58,14 +58,7 @@ pub fn write_radiosity_ply(
     irradiance: &[Rgb],
     exposure: f32,
 ) -> Result<()> {
-    if irradiance.len() != table.len() {
-        return Err(Error::Option(format!(
-            "ply export: {} values for {} vertex rows",
-            irradiance.len(),
-            table.len()
-        )));
-    }
-    let (pos, rad, idx) = placed(scene, table, irradiance);
+    let (pos, rad, idx) = placed(scene, table, irradiance)?;
     write_atomic(path, |w| {
         let err = io_err(path);
         write!(
@@ -96,12 +89,18 @@ pub fn write_radiosity_ply(
     })
 }
 
-/// The placed scene as flat arrays: world positions, vertex radiosity, triangles.
-fn placed(
-    scene: &Scene,
-    table: &VertexTable,
-    irradiance: &[Rgb],
-) -> (Vec<[f32; 3]>, Vec<Rgb>, Vec<u32>) {
+/// World positions, vertex radiosity and triangle indices of every placed instance.
+type Placed = (Vec<[f32; 3]>, Vec<Rgb>, Vec<u32>);
+
+/// The placed scene as flat arrays; `irradiance` holds one value per row of `table`.
+fn placed(scene: &Scene, table: &VertexTable, irradiance: &[Rgb]) -> Result<Placed> {
+    if irradiance.len() != table.len() {
+        return Err(Error::Option(format!(
+            "export: {} values for {} vertex rows",
+            irradiance.len(),
+            table.len()
+        )));
+    }
     let starts = block_starts(scene);
     let (mut pos, mut rad, mut idx) = (Vec::new(), Vec::new(), Vec::new());
     for inst in &scene.instances {
@@ -118,7 +117,7 @@ fn placed(
         }
         idx.extend(model.mesh.triangles().iter().flatten().map(|&v| v + offset));
     }
-    (pos, rad, idx)
+    Ok((pos, rad, idx))
 }
 
 /// Writes the placed scene as binary glTF 2.0: one mesh primitive with POSITION, COLOR_0
@@ -130,14 +129,7 @@ pub fn write_glb(
     irradiance: &[Rgb],
     exposure: f32,
 ) -> Result<()> {
-    if irradiance.len() != table.len() {
-        return Err(Error::Option(format!(
-            "glb export: {} values for {} vertex rows",
-            irradiance.len(),
-            table.len()
-        )));
-    }
-    let (pos, rad, idx) = placed(scene, table, irradiance);
+    let (pos, rad, idx) = placed(scene, table, irradiance)?;
     let mut bin: Vec<u8> = Vec::with_capacity(pos.len() * 24 + idx.len() * 4);
     let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
     for p in &pos {
