@@ -216,6 +216,8 @@ fn venus_room_scene_references_the_shared_scan() {
         .fold(f32::INFINITY, f32::min);
     assert!(zmin > -0.55 && zmin < -0.54, "{zmin}");
     assert!((s.emitted_power()[0] - 14.4).abs() < 1e-4);
+    // The override makes the PLY's "no material" warning moot: none is raised.
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
 }
 
 #[test]

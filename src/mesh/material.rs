@@ -79,6 +79,10 @@ pub fn srgb_to_linear(v: f32) -> f32 {
 /// radiosity iteration diverge in a closed scene.
 pub const MAX_VERTEX_REFLECTANCE: f32 = 0.95;
 
+/// The ending of every warning about a default material: an instance's material override
+/// makes such a warning moot, so scene loaders drop it then.
+pub(crate) const OVERRIDABLE: &str = " (a material override replaces it)";
+
 /// The reflectance given to meshes that come without a material (DESIGN §4).
 pub const DEFAULT_REFLECTANCE: f32 = 0.5;
 

@@ -5,7 +5,7 @@
 //! CSV contract of DESIGN §4), and let `tobj` parse the MTL files. Each `o` or `g` object is
 //! one model. Polygons are fan-triangulated.
 
-use super::material::{MAX_VERTEX_REFLECTANCE, Material, Rgb, srgb_to_linear};
+use super::material::{MAX_VERTEX_REFLECTANCE, Material, OVERRIDABLE, Rgb, srgb_to_linear};
 use super::trimesh::{Mesh, MeshParts};
 use crate::error::{Error, Result, Source};
 use crate::output::{io_err, write_atomic};
@@ -226,12 +226,12 @@ pub fn parse_obj(
     let mut warnings = Vec::new();
     if !saw_mtllib {
         warnings.push(format!(
-            "{source}: no material library: using grey reflectance {}",
+            "{source}: no material library: using grey reflectance {}{OVERRIDABLE}",
             super::DEFAULT_REFLECTANCE
         ));
     } else if default_material_used {
         warnings.push(format!(
-            "{source}: faces before the first usemtl get grey reflectance {}",
+            "{source}: faces before the first usemtl get grey reflectance {}{OVERRIDABLE}",
             super::DEFAULT_REFLECTANCE
         ));
     }

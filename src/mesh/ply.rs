@@ -6,7 +6,7 @@
 //! is `vertex_indices` or `vertex_index`. Polygons are fan-triangulated; other elements are
 //! skipped.
 
-use super::material::{Material, Rgb};
+use super::material::{Material, OVERRIDABLE, Rgb};
 use super::obj::{clamp_warning, colours_to_reflectance};
 use super::trimesh::{Mesh, MeshParts};
 use crate::error::{Error, Result, Source};
@@ -147,7 +147,7 @@ pub fn parse_ply(source: &Source, reader: impl BufRead) -> Result<(Mesh, Vec<Str
     }
 
     let mut warnings = vec![format!(
-        "{source}: PLY carries no material: reflectance {}",
+        "{source}: PLY carries no material: reflectance {}{OVERRIDABLE}",
         if vertices.first().is_some_and(|v| v.red.is_some()) {
             "from the vertex colours".to_string()
         } else {

@@ -31,7 +31,7 @@
 //! Objects and lights form the output blocks in file order.
 
 use super::builtin::rectangle_grid;
-use super::material::{Material, Rgb};
+use super::material::{Material, OVERRIDABLE, Rgb};
 use super::scene::{Camera, Model, Scene, Similarity};
 use super::trimesh::Mesh;
 use super::{LoadedFile, ModelFile, add_file_models, extension, place_file, read_obj, read_ply};
@@ -281,7 +281,14 @@ fn add_object(
                         ));
                     }
                 };
+                let before = scene.warnings.len();
                 let loaded = add_file_models(scene, &path, file);
+                if over.is_some() {
+                    let added = scene.warnings.split_off(before);
+                    scene
+                        .warnings
+                        .extend(added.into_iter().filter(|w| !w.ends_with(OVERRIDABLE)));
+                }
                 cache.insert(key.clone(), loaded);
             }
             let name = obj.name.clone().unwrap_or_else(|| {
