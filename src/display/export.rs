@@ -4,7 +4,7 @@
 
 use super::vertex_table::VertexTable;
 use crate::error::{Error, Result};
-use crate::mesh::{Rgb, Scene};
+use crate::mesh::{Rgb, Scene, linear_to_srgb8};
 use crate::output::{io_err, write_atomic};
 use std::path::Path;
 
@@ -19,25 +19,15 @@ fn block_starts(scene: &Scene) -> Vec<usize> {
     starts
 }
 
-/// Linear [0, 1] to an 8-bit sRGB value.
-pub(crate) fn srgb8(v: f32) -> u8 {
-    let v = if v.is_finite() {
-        v.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let s = if v <= 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0).round() as u8
-}
-
 /// The exposure mapping the 99th percentile of vertex radiosity luminance to 0.9.
 pub fn vertex_exposure(radiosity: &[Rgb]) -> f32 {
-    let mut l: Vec<f32> = radiosity
-        .iter()
+    exposure_for(radiosity.iter())
+}
+
+/// The exposure that maps the 99th percentile of the positive finite luminances of `values`
+/// to 0.9 (1 when there are none): the automatic exposure of images and vertex colours.
+pub(crate) fn exposure_for<'a>(values: impl Iterator<Item = &'a Rgb>) -> f32 {
+    let mut l: Vec<f32> = values
         .map(|r| r.luminance())
         .filter(|v| v.is_finite() && *v > 0.0)
         .collect();
@@ -76,7 +66,7 @@ pub fn write_radiosity_ply(
             for c in p.iter().chain(&r.0) {
                 w.write_all(&c.to_le_bytes()).map_err(&err)?;
             }
-            w.write_all(&r.0.map(|c| srgb8(c * exposure)))
+            w.write_all(&r.0.map(|c| linear_to_srgb8(c * exposure)))
                 .map_err(&err)?;
         }
         for t in idx.chunks_exact(3) {

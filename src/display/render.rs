@@ -5,9 +5,9 @@
 //! sub-face shadows. Exposure and sRGB tone mapping; PNG and Radiance HDR output.
 
 use super::IrradianceMap;
-use super::export::srgb8;
+use super::export::exposure_for;
 use crate::error::{Error, Result};
-use crate::mesh::{Camera, Rgb, Scene};
+use crate::mesh::{Camera, Rgb, Scene, linear_to_srgb8};
 use crate::output::write_atomic;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
@@ -313,20 +313,14 @@ fn clip_near(poly: &[ClipVertex], near: f64) -> Vec<ClipVertex> {
 
 /// The exposure that maps the 99th percentile of covered pixels' luminance to 0.9.
 pub fn automatic_exposure(image: &Image) -> f32 {
-    let mut l: Vec<f32> = image
-        .pixels
-        .iter()
-        .zip(&image.covered)
-        .filter(|(_, c)| **c)
-        .map(|(p, _)| p.luminance())
-        .filter(|v| v.is_finite() && *v > 0.0)
-        .collect();
-    if l.is_empty() {
-        return 1.0;
-    }
-    l.sort_by(f32::total_cmp);
-    let p99 = l[((l.len() - 1) as f64 * 0.99) as usize];
-    0.9 / p99
+    exposure_for(
+        image
+            .pixels
+            .iter()
+            .zip(&image.covered)
+            .filter(|(_, c)| **c)
+            .map(|(p, _)| p),
+    )
 }
 
 /// Writes an image by extension: `.png` (exposure × b, sRGB, 8 bit) or `.hdr` (Radiance RGBE
@@ -345,7 +339,7 @@ pub fn write_image(path: &Path, image: &Image, exposure: f32) -> Result<()> {
             let bytes: Vec<u8> = image
                 .pixels
                 .iter()
-                .flat_map(|p| p.0.map(|c| srgb8(c * exposure)))
+                .flat_map(|p| p.0.map(|c| linear_to_srgb8(c * exposure)))
                 .collect();
             let buf = image::RgbImage::from_raw(w, h, bytes)
                 .ok_or_else(|| Error::Option("image buffer size mismatch".into()))?;

@@ -75,6 +75,22 @@ pub fn srgb_to_linear(v: f32) -> f32 {
     }
 }
 
+/// Linear [0, 1] (clamped; non-finite → 0) to an 8-bit sRGB value: the inverse of
+/// [`srgb_to_linear`], for vertex colours and images.
+pub fn linear_to_srgb8(v: f32) -> u8 {
+    let v = if v.is_finite() {
+        v.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let s = if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0).round() as u8
+}
+
 /// The largest reflectance a PLY vertex colour is clamped to (DESIGN §4): ρ = 1 makes the
 /// radiosity iteration diverge in a closed scene.
 pub const MAX_VERTEX_REFLECTANCE: f32 = 0.95;

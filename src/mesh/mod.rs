@@ -13,7 +13,9 @@ mod toml_scene;
 mod trimesh;
 
 pub use builtin::{BUILTIN_NAMES, builtin_scene, sculpture_surface};
-pub use material::{DEFAULT_REFLECTANCE, MAX_VERTEX_REFLECTANCE, Material, Rgb, srgb_to_linear};
+pub use material::{
+    DEFAULT_REFLECTANCE, MAX_VERTEX_REFLECTANCE, Material, Rgb, linear_to_srgb8, srgb_to_linear,
+};
 pub use obj::{ObjFile, read_obj, write_obj};
 pub use ply::{PlyEncoding, read_ply, write_ply};
 pub use scene::{Camera, Instance, Model, Scene, Similarity, VertexBlock};

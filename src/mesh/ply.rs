@@ -6,7 +6,7 @@
 //! is `vertex_indices` or `vertex_index`. Polygons are fan-triangulated; other elements are
 //! skipped.
 
-use super::material::{Material, OVERRIDABLE, Rgb};
+use super::material::{Material, OVERRIDABLE, Rgb, linear_to_srgb8};
 use super::obj::{clamp_warning, colours_to_reflectance};
 use super::trimesh::{Mesh, MeshParts};
 use crate::error::{Error, Result, Source};
@@ -222,9 +222,7 @@ pub fn write_ply(path: &Path, mesh: &Mesh, encoding: PlyEncoding) -> Result<()> 
             mesh.triangle_count()
         )
         .map_err(&err)?;
-        let bytes = |c: &Rgb| {
-            c.0.map(|v| (linear_to_srgb(v) * 255.0).round().clamp(0.0, 255.0) as u8)
-        };
+        let bytes = |c: &Rgb| c.0.map(linear_to_srgb8);
         for (i, p) in mesh.positions().iter().enumerate() {
             let col = colours.map(|c| bytes(&c[i]));
             match encoding {
@@ -268,16 +266,6 @@ pub fn write_ply(path: &Path, mesh: &Mesh, encoding: PlyEncoding) -> Result<()> 
         }
         Ok(())
     })
-}
-
-/// Linear [0, 1] to the sRGB transfer curve (the inverse of
-/// [`super::material::srgb_to_linear`]).
-pub(crate) fn linear_to_srgb(v: f32) -> f32 {
-    if v <= 0.003_130_8 {
-        v * 12.92
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    }
 }
 
 #[cfg(test)]
