@@ -74,9 +74,10 @@ fn unbuilt_machinery_exits_2_with_not_implemented() {
             "builtin:plates",
             "--out",
             "i.png",
+            "--renderer",
+            "gpu",
         ],
         vec!["chart", "--anything"],
-        vec!["info", "map.irrmap"],
     ] {
         let o = hofcr(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
@@ -320,4 +321,136 @@ fn dense_bake_with_multires_visibility_matches_exact_on_the_plates() {
         texts.push(std::fs::read_to_string(&csv).unwrap());
     }
     assert_eq!(texts[0], texts[1]);
+}
+
+/// `builtin:plates` solved by the dense solver and written as a `.irrmap` by the library.
+fn plates_map(dir: &std::path::Path) -> std::path::PathBuf {
+    use hofcr::basis::BasisPair;
+    use hofcr::solver::{SolveOptions, solve_dense};
+    let scene = hofcr::mesh::load_scene("builtin:plates").unwrap();
+    let vis = hofcr::visibility::ExactVisibility::build(&scene, None).unwrap();
+    let (map, _) =
+        solve_dense(&scene, BasisPair::default(), &SolveOptions::default(), &vis).unwrap();
+    let p = dir.join("plates.irrmap");
+    hofcr::display::write_irrmap(&p, &map, &scene, "builtin:plates").unwrap();
+    p
+}
+
+#[test]
+fn render_rerenders_a_map_against_its_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = plates_map(dir.path());
+    for name in ["plates.png", "plates.exr", "plates.hdr"] {
+        let img = dir.path().join(name);
+        let o = hofcr(&[
+            "render",
+            map.to_str().unwrap(),
+            "--scene",
+            "builtin:plates",
+            "--out",
+            img.to_str().unwrap(),
+            "--width",
+            "64",
+            "--height",
+            "48",
+        ]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let back = image::open(&img).unwrap();
+        assert_eq!((back.width(), back.height()), (64, 48), "{name}");
+    }
+    // An explicit camera.
+    let img = dir.path().join("cam.png");
+    let o = hofcr(&[
+        "render",
+        map.to_str().unwrap(),
+        "--scene",
+        "builtin:plates",
+        "--out",
+        img.to_str().unwrap(),
+        "--camera",
+        "0.5,-2,0.5,0.5,0.5,0.3,40",
+        "--width",
+        "32",
+        "--height",
+        "24",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(img.exists());
+}
+
+#[test]
+fn render_refuses_a_scene_with_other_geometry_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = plates_map(dir.path());
+    let img = dir.path().join("wrong.png");
+    let o = hofcr(&[
+        "render",
+        map.to_str().unwrap(),
+        "--scene",
+        "builtin:furnace",
+        "--out",
+        img.to_str().unwrap(),
+        "--width",
+        "32",
+        "--height",
+        "24",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.starts_with("error: ") && e.contains("plates.irrmap") && e.contains("geometry"),
+        "{e}"
+    );
+    assert!(!img.exists(), "no image written");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only the map"
+    );
+
+    // A corrupt or missing map: one line naming it, status 1.
+    let bad = dir.path().join("bad.irrmap");
+    std::fs::write(&bad, b"HOFCRIRR\x01\0\0\0").unwrap();
+    for m in [bad.clone(), dir.path().join("absent.irrmap")] {
+        let o = hofcr(&[
+            "render",
+            m.to_str().unwrap(),
+            "--scene",
+            "builtin:plates",
+            "--out",
+            img.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(1));
+        let e = stderr(&o);
+        assert!(
+            e.lines().count() == 1 && e.contains(m.to_str().unwrap()),
+            "{e}"
+        );
+        assert!(!img.exists());
+    }
+}
+
+#[test]
+fn info_describes_an_irrmap() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = plates_map(dir.path());
+    let o = hofcr(&["info", map.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let hash =
+        hofcr::display::scene_geometry_hash(&hofcr::mesh::load_scene("builtin:plates").unwrap());
+    for key in [
+        "format version: 1".to_string(),
+        "basis pair: constant/linear".to_string(),
+        "scene: builtin:plates".to_string(),
+        format!("geometry hash: {hash:016x}"),
+        "instances: 2".to_string(),
+        "faces per instance: 512, 32".to_string(),
+        "leaf elements:".to_string(),
+        "absorbed power:".to_string(),
+        format!("bytes: {}", std::fs::metadata(&map).unwrap().len()),
+    ] {
+        assert!(out.contains(&key), "missing '{key}' in:\n{out}");
+    }
 }

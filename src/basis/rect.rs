@@ -112,6 +112,26 @@ impl RectFrame {
         })
     }
 
+    /// A frame from axes that are already orthonormal, kept bit for bit (a frame read back
+    /// from a file must equal the one written; [`RectFrame::new`] would renormalise them).
+    /// Refused like `new`, and also when the axes are not unit length and orthogonal to
+    /// within 1e-9.
+    pub(crate) fn from_stored(
+        center: DVec3,
+        axes: [DVec3; 2],
+        half_extents: [f64; 2],
+    ) -> Result<RectFrame, FrameError> {
+        let frame = RectFrame::new(center, axes[0], axes[1], half_extents)?;
+        let [x, y] = axes;
+        let orthonormal = (x.length() - 1.0).abs() <= 1e-9
+            && (y.length() - 1.0).abs() <= 1e-9
+            && x.dot(y).abs() <= 1e-9;
+        if !orthonormal {
+            return Err(FrameError::DegenerateAxes);
+        }
+        Ok(RectFrame { axes, ..frame })
+    }
+
     /// The centre c.
     pub fn center(&self) -> DVec3 {
         self.center

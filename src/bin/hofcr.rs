@@ -10,6 +10,8 @@ mod info;
 mod progress;
 #[path = "hofcr/reference_cmd.rs"]
 mod reference_cmd;
+#[path = "hofcr/render_cmd.rs"]
+mod render_cmd;
 
 use clap::{Args, Parser, Subcommand};
 use hofcr::basis::{BasisKind, HalfSpaceRule};
@@ -334,10 +336,7 @@ fn run(cli: Cli) -> hofcr::Result<Outcome> {
         }
         Command::Render(args) => {
             check_out_extensions(std::slice::from_ref(&args.out), &["png", "exr", "hdr"])?;
-            Ok(Outcome::NotImplemented(format!(
-                "rendering {} (the .irrmap format comes with the issue on the vector irradiance map)",
-                args.map.display()
-            )))
+            render_cmd::run(&args)
         }
         Command::Chart { .. } => Ok(Outcome::NotImplemented(
             "the speed/accuracy charts (issue on speed against accuracy)".into(),

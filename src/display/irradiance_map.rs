@@ -55,6 +55,24 @@ impl MapElement {
     pub fn is_leaf(&self) -> bool {
         self.children == NONE
     }
+
+    /// The index of the first of an internal element's four consecutive children (in
+    /// [`TriangleChild::ALL`] order), or `None` for a leaf.
+    pub fn first_child(&self) -> Option<u32> {
+        (self.children != NONE).then_some(self.children)
+    }
+
+    /// An element with its raw child and coefficient indices (`u32::MAX` for none), for
+    /// the `.irrmap` reader; [`IrradianceMap::from_parts`] checks them.
+    pub(crate) fn from_raw(data: LeafData, children: u32, coeffs: u32) -> MapElement {
+        data.into_element(children, coeffs)
+    }
+
+    /// The raw child and coefficient indices (`u32::MAX` for none), for the `.irrmap`
+    /// writer.
+    pub(crate) fn raw_links(&self) -> (u32, u32) {
+        (self.children, self.coeffs)
+    }
 }
 
 /// The vector irradiance map: leaf elements with E coefficients in the irradiance basis of
@@ -88,6 +106,131 @@ impl IrradianceMap {
     /// The basis pair of the solution.
     pub fn pair(&self) -> BasisPair {
         self.pair
+    }
+
+    /// A map from its stored parts (the `.irrmap` reader), with every structural invariant
+    /// that [`IrradianceMap::add_leaf`], [`IrradianceMap::add_split`] and
+    /// [`IrradianceMap::set_face_element`] maintain checked: a leaf has no children and
+    /// N_e coefficients inside `coefficients`; an internal element is a triangle with no
+    /// coefficients whose four consecutive children come before it (so the tree has no
+    /// cycles); face entries name an element or none (`u32::MAX`); every number is finite,
+    /// areas are ≥ 0 and reflectances in [0, 1]. The error says what is wrong, naming the
+    /// element or face; the caller adds the file.
+    pub(crate) fn from_parts(
+        pair: BasisPair,
+        elements: Vec<MapElement>,
+        coefficients: Vec<RgbVector>,
+        face_elements: Vec<Vec<u32>>,
+    ) -> std::result::Result<IrradianceMap, String> {
+        let n_e = pair.irradiance().coefficient_count();
+        let n_el = elements.len();
+        for (i, el) in elements.iter().enumerate() {
+            if !(el.area.is_finite() && el.area >= 0.0) {
+                return Err(format!(
+                    "element {i}: area {} is not finite and >= 0",
+                    el.area
+                ));
+            }
+            if !el.area_normal.is_finite() {
+                return Err(format!("element {i}: non-finite area normal"));
+            }
+            if !el.reflectance.0.iter().all(|r| (0.0..=1.0).contains(r)) {
+                return Err(format!(
+                    "element {i}: reflectance {:?} outside [0, 1]",
+                    el.reflectance.0
+                ));
+            }
+            if el.children == NONE {
+                if el.coeffs == NONE || el.coeffs as usize + n_e > coefficients.len() {
+                    return Err(format!(
+                        "element {i}: leaf coefficients at {} out of range ({} coefficient vectors, {n_e} per leaf)",
+                        el.coeffs as i64,
+                        coefficients.len()
+                    ));
+                }
+            } else {
+                if el.coeffs != NONE {
+                    return Err(format!(
+                        "element {i}: an internal element holds coefficients"
+                    ));
+                }
+                if !matches!(el.shape, ElementShape::Triangle(_)) {
+                    return Err(format!(
+                        "element {i}: an internal element must be a triangle"
+                    ));
+                }
+                if el.children as usize + 4 > i {
+                    return Err(format!(
+                        "element {i}: children {}..{} must be four existing elements before it",
+                        el.children,
+                        el.children as u64 + 4
+                    ));
+                }
+            }
+        }
+        if let Some(k) = coefficients
+            .iter()
+            .position(|c| !c.0.iter().all(|v| v.is_finite()))
+        {
+            return Err(format!("coefficient vector {k} is not finite"));
+        }
+        for (inst, faces) in face_elements.iter().enumerate() {
+            if let Some(f) = faces.iter().position(|&e| e != NONE && e as usize >= n_el) {
+                return Err(format!(
+                    "face {f} of instance {inst}: element {} out of range ({n_el} elements)",
+                    faces[f]
+                ));
+            }
+        }
+        Ok(IrradianceMap {
+            pair,
+            n_e,
+            elements,
+            coefficients,
+            face_elements,
+        })
+    }
+
+    /// The stored coefficient vectors of all leaves (the `.irrmap` writer).
+    pub(crate) fn raw_coefficients(&self) -> &[RgbVector] {
+        &self.coefficients
+    }
+
+    /// The per-instance face → element tables, `u32::MAX` where a face has none (the
+    /// `.irrmap` writer).
+    pub(crate) fn raw_face_elements(&self) -> &[Vec<u32>] {
+        &self.face_elements
+    }
+
+    /// N_e, the number of E coefficients per leaf.
+    pub fn irradiance_count(&self) -> usize {
+        self.n_e
+    }
+
+    /// One element (leaf or internal), by index.
+    pub fn element(&self, element: u32) -> Option<&MapElement> {
+        self.elements.get(element as usize)
+    }
+
+    /// Number of instances the map covers (those of the scene it was built for).
+    pub fn instance_count(&self) -> usize {
+        self.face_elements.len()
+    }
+
+    /// Number of faces of `instance` the map has entries for (0 for no such instance).
+    pub fn face_count(&self, instance: u32) -> usize {
+        self.face_elements
+            .get(instance as usize)
+            .map_or(0, Vec::len)
+    }
+
+    /// The total surface area of the leaves (m²): the scene's area for a complete map.
+    pub fn leaf_area(&self) -> f64 {
+        self.elements
+            .iter()
+            .filter(|e| e.is_leaf())
+            .map(|e| e.area)
+            .sum()
     }
 
     /// Adds a leaf with its E coefficients (exactly N_e of them); returns its index.

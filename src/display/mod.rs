@@ -1,10 +1,11 @@
-//! Display (report §3.5; DESIGN §3 "Vertex radiosity"): the vector irradiance map, the
-//! per-vertex output table and the CSV files of DESIGN §4. Software rendering and the other
-//! exports (PNG/EXR/HDR images, PLY/glTF meshes) come with the irradiance-map issue.
+//! Display (report §3.5; DESIGN §3 "Vertex radiosity"): the vector irradiance map and its
+//! `.irrmap` file, the per-vertex output table, the CSV files of DESIGN §4, the software
+//! renderer with its images (PNG, OpenEXR, Radiance HDR) and the PLY/glTF mesh exports.
 
 mod csv;
 mod export;
 mod irradiance_map;
+mod irrmap;
 mod render;
 mod vertex_table;
 
@@ -14,5 +15,8 @@ pub use csv::{
 };
 pub use export::{vertex_exposure, write_glb, write_radiosity_ply};
 pub use irradiance_map::{IrradianceMap, LeafData, MapElement};
+pub use irrmap::{
+    IRRMAP_MAGIC, IRRMAP_VERSION, IrrmapFile, read_irrmap, scene_geometry_hash, write_irrmap,
+};
 pub use render::{CREASE_COS, Image, automatic_camera, automatic_exposure, render, write_image};
 pub use vertex_table::{FaceRef, VertexRow, VertexTable};

@@ -2,7 +2,7 @@
 //! interpolation, parallel over horizontal bands) that evaluates b = e + ρ max(0, n·E(x))
 //! **per pixel** from the vector irradiance map (report §3.5 does this with textures), with
 //! the interpolated vertex normal split at creases, so a wall of two triangles still shows its
-//! sub-face shadows. Exposure and sRGB tone mapping; PNG and Radiance HDR output.
+//! sub-face shadows. Exposure and sRGB tone mapping; PNG, OpenEXR and Radiance HDR output.
 
 use super::IrradianceMap;
 use super::export::exposure_for;
@@ -323,8 +323,9 @@ pub fn automatic_exposure(image: &Image) -> f32 {
     )
 }
 
-/// Writes an image by extension: `.png` (exposure × b, sRGB, 8 bit) or `.hdr` (Radiance RGBE
-/// of the radiance b/π, no exposure). Atomic.
+/// Writes an image by extension: `.png` (exposure × b, sRGB, 8 bit), `.exr` (OpenEXR, linear
+/// 32-bit float RGB of the radiance b/π, no exposure) or `.hdr` (Radiance RGBE of the
+/// radiance b/π, no exposure). Atomic.
 pub fn write_image(path: &Path, image: &Image, exposure: f32) -> Result<()> {
     let ext = path
         .extension()
@@ -363,8 +364,25 @@ pub fn write_image(path: &Path, image: &Image, exposure: f32) -> Result<()> {
                     .map_err(encode_err)
             })
         }
+        "exr" => {
+            let floats: Vec<f32> = image
+                .pixels
+                .iter()
+                .flat_map(|p| p.0.map(|c| c / std::f32::consts::PI))
+                .collect();
+            let buf = image::Rgb32FImage::from_raw(w, h, floats)
+                .ok_or_else(|| Error::Option("image buffer size mismatch".into()))?;
+            // The EXR encoder seeks: encode in memory, then write the bytes atomically.
+            let mut cursor = std::io::Cursor::new(Vec::new());
+            buf.write_to(&mut cursor, image::ImageFormat::OpenExr)
+                .map_err(encode_err)?;
+            write_atomic(path, |out| {
+                out.write_all(cursor.get_ref())
+                    .map_err(crate::output::io_err(path))
+            })
+        }
         other => Err(Error::Option(format!(
-            "{}: unknown image type .{other} (expected .png or .hdr; .exr comes with the irradiance-map issue)",
+            "{}: unknown image type .{other} (expected .png, .exr or .hdr)",
             path.display()
         ))),
     }

@@ -1,0 +1,606 @@
+//! The `.irrmap` file: a vector irradiance map ([`IrradianceMap`]) on disk, with the
+//! identity of the scene it was baked from, so that `hofcr render` can re-render it later
+//! and refuse a scene whose geometry differs (DESIGN §4).
+//!
+//! # Layout (version 1)
+//!
+//! Every number is little-endian; `f64`/`f32` are IEEE 754 bit patterns; "none" is
+//! `u32::MAX` (0xFFFF_FFFF). Offsets are in bytes; S, I, ΣF, E and C are the counts of the
+//! header.
+//!
+//! | offset              | size     | field                                                        |
+//! |---------------------|----------|--------------------------------------------------------------|
+//! | 0                   | 8        | magic `HOFCRIRR`                                             |
+//! | 8                   | 4        | `u32` format version (1)                                     |
+//! | 12                  | 1        | `u8` radiosity basis (0 constant, 1 linear, 2 bilinear, 3 quadratic, 4 cubic) |
+//! | 13                  | 1        | `u8` irradiance basis (same numbering; the pair must be valid) |
+//! | 14                  | 2        | `u16` reserved, 0                                            |
+//! | 16                  | 8        | `u64` geometry hash of the scene ([`scene_geometry_hash`])   |
+//! | 24                  | 4        | `u32` N_e, E coefficients per leaf (must match the pair)     |
+//! | 28                  | 4        | `u32` E, element count (leaves and internal sub-face elements) |
+//! | 32                  | 4        | `u32` C, coefficient vector count                            |
+//! | 36                  | 4        | `u32` I, instance count                                      |
+//! | 40                  | 4        | `u32` S, length of the scene path                            |
+//! | 44                  | S        | the scene path as given to `bake` (UTF-8, no terminator)     |
+//! | 44 + S              | 4 I      | `u32` face count F_i of each instance                        |
+//! | 44 + S + 4 I        | 148 E    | element records (below)                                      |
+//! | … + 148 E           | 36 C     | coefficient vectors: per vector, RGB × (x, y, z) as 9 `f32` (r.x, r.y, r.z, g.x, …) |
+//! | … + 36 C            | 4 ΣF     | per instance in order, per face: `u32` covering element or none |
+//! | end − 8             | 8        | `u64` FNV-1a 64 checksum of every byte before it             |
+//!
+//! An element record (148 bytes):
+//!
+//! | offset | size | field                                                                       |
+//! |--------|------|-----------------------------------------------------------------------------|
+//! | 0      | 1    | `u8` shape: 0 rectangle frame (cluster element), 1 triangle (sub-face element) |
+//! | 1      | 3    | reserved, 0                                                                 |
+//! | 4      | 4    | `u32` depth in the solution hierarchy                                       |
+//! | 8      | 4    | `u32` first of four consecutive children, or none for a leaf                |
+//! | 12     | 4    | `u32` first coefficient vector (N_e of them) of a leaf, or none             |
+//! | 16     | 88   | 11 `f64`: rectangle: centre, x axis, y axis (unit, orthogonal), half-extents a, b; triangle: corners p0, p1, p2, then two zeros |
+//! | 104    | 8    | `f64` surface area covered (m²)                                             |
+//! | 112    | 24   | 3 `f64`: Σ A_k n_k                                                          |
+//! | 136    | 12   | 3 `f32`: reflectance RGB                                                    |
+//!
+//! The reader ([`read_irrmap`]) checks, in order: the magic, the version, the header's
+//! length, the basis pair and N_e, that the file is exactly as long as its counts say
+//! (before allocating anything for them), the checksum, and then every record: shapes
+//! (finite, frames orthonormal with positive extents), indices in range, children in blocks
+//! of four before their parent, finite coefficients. Any failure is an
+//! [`Error::Invalid`] naming the file and what is wrong.
+
+use super::IrradianceMap;
+use super::irradiance_map::{LeafData, MapElement};
+use crate::basis::{BasisKind, BasisPair, RectFrame, RgbVector};
+use crate::error::{Error, Result, Source};
+use crate::mesh::{Rgb, Scene};
+use crate::output::{io_err, write_atomic};
+use crate::transport::ElementShape;
+use glam::{DVec3, Vec3};
+use std::path::{Path, PathBuf};
+
+/// The first eight bytes of every `.irrmap` file.
+pub const IRRMAP_MAGIC: [u8; 8] = *b"HOFCRIRR";
+
+/// The format version this build writes and reads.
+pub const IRRMAP_VERSION: u32 = 1;
+
+/// Bytes of the fixed part of the header (before the scene path).
+const HEADER_BYTES: usize = 44;
+/// Bytes of one element record.
+const ELEMENT_BYTES: usize = 148;
+/// Bytes of one coefficient vector (9 f32).
+const COEFF_BYTES: usize = 36;
+/// Bytes of the trailing checksum.
+const CHECKSUM_BYTES: usize = 8;
+
+/// FNV-1a 64-bit offset basis.
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+/// FNV-1a 64-bit prime.
+const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
+
+/// FNV-1a 64 (Fowler–Noll–Vo, variant 1a) of a byte stream, fed in pieces.
+#[derive(Clone, Copy, Debug)]
+struct Fnv64(u64);
+
+impl Fnv64 {
+    fn new() -> Self {
+        Fnv64(FNV_OFFSET)
+    }
+
+    fn bytes(&mut self, data: &[u8]) {
+        for &b in data {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(FNV_PRIME);
+        }
+    }
+
+    fn u32(&mut self, v: u32) {
+        self.bytes(&v.to_le_bytes());
+    }
+
+    fn u64(&mut self, v: u64) {
+        self.bytes(&v.to_le_bytes());
+    }
+
+    fn f32(&mut self, v: f32) {
+        self.u32(v.to_bits());
+    }
+}
+
+/// FNV-1a 64 of `data`: the `.irrmap` checksum.
+fn fnv1a64(data: &[u8]) -> u64 {
+    let mut h = Fnv64::new();
+    h.bytes(data);
+    h.0
+}
+
+/// The identity of a scene's placed geometry, a 64-bit FNV-1a hash, stable across runs,
+/// builds and platforms (it depends only on the bit patterns below, little-endian).
+///
+/// Per model, in order: a hash of the ASCII tag `hofcr-model-v1`, the vertex count (`u64`),
+/// every position's x, y, z (`f32` bits), the triangle count (`u64`) and every triangle's
+/// three vertex indices (`u32`). The scene's hash covers the tag `hofcr-scene-v1`, the
+/// instance count (`u64`), and per instance in order its model's hash (`u64`), its triangle
+/// count (`u64`) and its transform: rotation quaternion x, y, z, w, scale, translation x, y,
+/// z (`f32` bits). Materials, names, the camera and the warnings are **not** included: the
+/// map's element domains and face tables depend only on the geometry, and `render` is
+/// refused only when that differs (DESIGN §4); a map re-rendered with changed materials
+/// shows b = e + ρ·E with the new e and ρ.
+pub fn scene_geometry_hash(scene: &Scene) -> u64 {
+    let model_hashes: Vec<u64> = scene
+        .models
+        .iter()
+        .map(|m| {
+            let mut h = Fnv64::new();
+            h.bytes(b"hofcr-model-v1");
+            let mesh = &m.mesh;
+            h.u64(mesh.positions().len() as u64);
+            for p in mesh.positions() {
+                for c in p.to_array() {
+                    h.f32(c);
+                }
+            }
+            h.u64(mesh.triangles().len() as u64);
+            for t in mesh.triangles() {
+                for &v in t {
+                    h.u32(v);
+                }
+            }
+            h.0
+        })
+        .collect();
+    let mut h = Fnv64::new();
+    h.bytes(b"hofcr-scene-v1");
+    h.u64(scene.instances.len() as u64);
+    for inst in &scene.instances {
+        let model = model_hashes.get(inst.model as usize).copied().unwrap_or(0);
+        h.u64(model);
+        h.u64(scene.model_of(inst).mesh.triangle_count() as u64);
+        let t = &inst.transform;
+        for c in t.rotation().to_array() {
+            h.f32(c);
+        }
+        h.f32(t.scale());
+        for c in t.translation().to_array() {
+            h.f32(c);
+        }
+    }
+    h.0
+}
+
+/// A `.irrmap` file read back: the map and the identity of the scene it was baked from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IrrmapFile {
+    /// The file it was read from.
+    pub path: PathBuf,
+    /// The format version of the file.
+    pub version: u32,
+    /// The vector irradiance map.
+    pub map: IrradianceMap,
+    /// The scene as it was named to `bake` (a path or `builtin:NAME[:TRIANGLES]`).
+    pub scene_spec: String,
+    /// [`scene_geometry_hash`] of the scene it was baked from.
+    pub geometry_hash: u64,
+    /// The file's size in bytes.
+    pub bytes: u64,
+}
+
+impl IrrmapFile {
+    /// Fails, naming the map file, unless `scene` has the geometry the map was baked from
+    /// (same [`scene_geometry_hash`], and the same instances and face counts).
+    pub fn check_scene(&self, scene: &Scene) -> Result<()> {
+        let source = Source::path(&self.path);
+        let hash = scene_geometry_hash(scene);
+        if hash != self.geometry_hash {
+            return Err(Error::invalid(
+                &source,
+                format!(
+                    "baked from {} (geometry hash {:016x}), but the scene {} has geometry hash {hash:016x}: its geometry differs",
+                    self.scene_spec, self.geometry_hash, scene.name
+                ),
+            ));
+        }
+        let counts_match = scene.instances.len() == self.map.instance_count()
+            && scene.instances.iter().enumerate().all(|(i, inst)| {
+                scene.model_of(inst).mesh.triangle_count() == self.map.face_count(i as u32)
+            });
+        if !counts_match {
+            return Err(Error::invalid(
+                &source,
+                format!(
+                    "the map's instances and face counts do not match the scene {}",
+                    scene.name
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Appends little-endian values to a byte buffer.
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    fn u16(&mut self, v: u16) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f32(&mut self, v: f32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn dvec3(&mut self, v: DVec3) {
+        for c in v.to_array() {
+            self.f64(c);
+        }
+    }
+}
+
+/// The index of a basis in the file's numbering ([`BasisKind::ALL`] order).
+fn basis_index(kind: BasisKind) -> u8 {
+    // BasisKind::ALL lists every variant, so the search always succeeds; 0 is unreachable.
+    BasisKind::ALL.iter().position(|k| *k == kind).unwrap_or(0) as u8
+}
+
+/// A count as the file's `u32`, or an error naming what is too large.
+fn count_u32(path: &Path, what: &str, n: usize) -> Result<u32> {
+    u32::try_from(n).map_err(|_| {
+        Error::Option(format!(
+            "{}: {n} {what} do not fit the .irrmap format (at most {})",
+            path.display(),
+            u32::MAX - 1
+        ))
+    })
+}
+
+/// The file's bytes for `map` of the scene `scene` named `scene_spec`.
+fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> Result<Vec<u8>> {
+    let elements = map.elements();
+    let coeffs = map.raw_coefficients();
+    let faces = map.raw_face_elements();
+    let n_el = count_u32(path, "elements", elements.len())?;
+    let n_c = count_u32(path, "coefficient vectors", coeffs.len())?;
+    let n_i = count_u32(path, "instances", faces.len())?;
+    let n_s = count_u32(path, "bytes of scene path", scene_spec.len())?;
+    let total_faces: usize = faces.iter().map(Vec::len).sum();
+    let size = HEADER_BYTES
+        + scene_spec.len()
+        + 4 * faces.len()
+        + ELEMENT_BYTES * elements.len()
+        + COEFF_BYTES * coeffs.len()
+        + 4 * total_faces
+        + CHECKSUM_BYTES;
+    let mut w = Writer(Vec::with_capacity(size));
+    w.0.extend_from_slice(&IRRMAP_MAGIC);
+    w.u32(IRRMAP_VERSION);
+    let pair = map.pair();
+    w.u8(basis_index(pair.radiosity()));
+    w.u8(basis_index(pair.irradiance()));
+    w.u16(0);
+    w.u64(scene_geometry_hash(scene));
+    w.u32(map.irradiance_count() as u32);
+    w.u32(n_el);
+    w.u32(n_c);
+    w.u32(n_i);
+    w.u32(n_s);
+    w.0.extend_from_slice(scene_spec.as_bytes());
+    for f in faces {
+        w.u32(count_u32(path, "faces", f.len())?);
+    }
+    for el in elements {
+        let (children, first) = el.raw_links();
+        w.u8(match el.shape {
+            ElementShape::Rectangle(_) => 0,
+            ElementShape::Triangle(_) => 1,
+        });
+        w.0.extend_from_slice(&[0; 3]);
+        w.u32(el.depth);
+        w.u32(children);
+        w.u32(first);
+        match &el.shape {
+            ElementShape::Rectangle(f) => {
+                w.dvec3(f.center());
+                for a in f.axes() {
+                    w.dvec3(a);
+                }
+                for h in f.half_extents() {
+                    w.f64(h);
+                }
+            }
+            ElementShape::Triangle(c) => {
+                for p in c {
+                    w.dvec3(*p);
+                }
+                w.f64(0.0);
+                w.f64(0.0);
+            }
+        }
+        w.f64(el.area);
+        w.dvec3(el.area_normal);
+        for c in el.reflectance.0 {
+            w.f32(c);
+        }
+    }
+    for c in coeffs {
+        for v in c.0 {
+            for x in v.to_array() {
+                w.f32(x);
+            }
+        }
+    }
+    for f in faces {
+        for &e in f {
+            w.u32(e);
+        }
+    }
+    let sum = fnv1a64(&w.0);
+    w.u64(sum);
+    debug_assert_eq!(w.0.len(), size);
+    Ok(w.0)
+}
+
+/// Writes `map`, baked from `scene` (named `scene_spec` on the command line), as a `.irrmap`
+/// file (layout in the module documentation). Atomic: on failure no file is left behind.
+pub fn write_irrmap(
+    path: &Path,
+    map: &IrradianceMap,
+    scene: &Scene,
+    scene_spec: &str,
+) -> Result<()> {
+    let bytes = encode(path, map, scene, scene_spec)?;
+    write_atomic(path, |out| out.write_all(&bytes).map_err(io_err(path)))
+}
+
+/// Reads little-endian values from a byte slice whose length has been checked.
+struct Reader<'a> {
+    data: &'a [u8],
+    pos: usize,
+}
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> [u8; N] {
+        let mut b = [0u8; N];
+        // Callers check the file's length against its counts before reading, so the slice
+        // is in range; a short read would leave zeros, never panic.
+        if let Some(s) = self.data.get(self.pos..self.pos + N) {
+            b.copy_from_slice(s);
+        }
+        self.pos += N;
+        b
+    }
+    fn u8(&mut self) -> u8 {
+        self.take::<1>()[0]
+    }
+    fn u16(&mut self) -> u16 {
+        u16::from_le_bytes(self.take())
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes(self.take())
+    }
+    fn u64(&mut self) -> u64 {
+        u64::from_le_bytes(self.take())
+    }
+    fn f32(&mut self) -> f32 {
+        f32::from_le_bytes(self.take())
+    }
+    fn f64(&mut self) -> f64 {
+        f64::from_le_bytes(self.take())
+    }
+    fn dvec3(&mut self) -> DVec3 {
+        DVec3::new(self.f64(), self.f64(), self.f64())
+    }
+}
+
+/// Reads a `.irrmap` file, checking everything listed in the module documentation. Every
+/// error names `path`.
+pub fn read_irrmap(path: &Path) -> Result<IrrmapFile> {
+    let data = std::fs::read(path).map_err(|e| Error::read(path, e))?;
+    decode(path, &data)
+}
+
+/// Decodes the bytes of a `.irrmap` file read from `path`.
+fn decode(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
+    let source = Source::path(path);
+    let bad = |m: String| Error::invalid(&source, m);
+    if data.len() < IRRMAP_MAGIC.len() && IRRMAP_MAGIC.starts_with(data) {
+        return Err(bad(format!(
+            "truncated: {} bytes, the header needs {HEADER_BYTES}",
+            data.len()
+        )));
+    }
+    if data.len() < IRRMAP_MAGIC.len() || data[..IRRMAP_MAGIC.len()] != IRRMAP_MAGIC {
+        return Err(bad(
+            "not a .irrmap file (bad magic: expected HOFCRIRR)".to_string()
+        ));
+    }
+    if data.len() < 12 {
+        return Err(bad(format!(
+            "truncated: {} bytes, the header needs {HEADER_BYTES}",
+            data.len()
+        )));
+    }
+    let mut r = Reader { data, pos: 8 };
+    let version = r.u32();
+    if version != IRRMAP_VERSION {
+        return Err(bad(format!(
+            "unknown .irrmap version {version} (this build reads version {IRRMAP_VERSION})"
+        )));
+    }
+    if data.len() < HEADER_BYTES {
+        return Err(bad(format!(
+            "truncated: {} bytes, the header needs {HEADER_BYTES}",
+            data.len()
+        )));
+    }
+    let (rb, eb) = (r.u8(), r.u8());
+    let reserved = r.u16();
+    let geometry_hash = r.u64();
+    let n_e = r.u32();
+    let n_el = r.u32();
+    let n_c = r.u32();
+    let n_i = r.u32();
+    let n_s = r.u32();
+    let kind = |b: u8| {
+        BasisKind::ALL
+            .get(b as usize)
+            .copied()
+            .ok_or_else(|| bad(format!("unknown basis number {b} (0..=4 are defined)")))
+    };
+    let (rk, ek) = (kind(rb)?, kind(eb)?);
+    let pair = BasisPair::new(rk, ek).map_err(|e| bad(e.to_string()))?;
+    if reserved != 0 {
+        return Err(bad(format!(
+            "reserved header field is {reserved}, must be 0"
+        )));
+    }
+    if n_e as usize != pair.irradiance_count() {
+        return Err(bad(format!(
+            "N_e = {n_e} does not match the basis pair {pair} (N_e = {})",
+            pair.irradiance_count()
+        )));
+    }
+    // Every size in u64: the counts are u32, so nothing below can overflow.
+    let prefix = HEADER_BYTES as u64 + u64::from(n_s) + 4 * u64::from(n_i);
+    let len = data.len() as u64;
+    if len < prefix {
+        return Err(bad(format!(
+            "truncated: {len} bytes, the header with its scene path and face counts needs {prefix}"
+        )));
+    }
+    let path_bytes = &data[HEADER_BYTES..HEADER_BYTES + n_s as usize];
+    let scene_spec = std::str::from_utf8(path_bytes)
+        .map_err(|_| bad("the scene path is not UTF-8".to_string()))?
+        .to_string();
+    r.pos = HEADER_BYTES + n_s as usize;
+    let face_counts: Vec<u32> = (0..n_i).map(|_| r.u32()).collect();
+    let total_faces: u64 = face_counts.iter().map(|&f| u64::from(f)).sum();
+    let expected = prefix
+        + ELEMENT_BYTES as u64 * u64::from(n_el)
+        + COEFF_BYTES as u64 * u64::from(n_c)
+        + 4 * total_faces
+        + CHECKSUM_BYTES as u64;
+    if len < expected {
+        return Err(bad(format!(
+            "truncated: {len} bytes, its counts ({n_el} elements, {n_c} coefficient vectors, {total_faces} faces) need {expected}"
+        )));
+    }
+    if len > expected {
+        return Err(bad(format!(
+            "{} unexpected bytes after the end ({expected} bytes expected)",
+            len - expected
+        )));
+    }
+    let body = &data[..data.len() - CHECKSUM_BYTES];
+    let stored = {
+        let mut t = Reader {
+            data,
+            pos: body.len(),
+        };
+        t.u64()
+    };
+    let computed = fnv1a64(body);
+    if stored != computed {
+        return Err(bad(format!(
+            "checksum mismatch (stored {stored:016x}, computed {computed:016x}): the file is corrupt"
+        )));
+    }
+
+    let mut elements = Vec::with_capacity(n_el as usize);
+    for i in 0..n_el {
+        let tag = r.u8();
+        let pad = r.take::<3>();
+        let depth = r.u32();
+        let children = r.u32();
+        let first = r.u32();
+        let v: [f64; 11] = std::array::from_fn(|_| r.f64());
+        let area = r.f64();
+        let area_normal = r.dvec3();
+        let reflectance = Rgb([r.f32(), r.f32(), r.f32()]);
+        if pad != [0; 3] {
+            return Err(bad(format!("element {i}: reserved bytes are not zero")));
+        }
+        let p = |k: usize| DVec3::new(v[k], v[k + 1], v[k + 2]);
+        let shape = match tag {
+            0 => ElementShape::Rectangle(
+                RectFrame::from_stored(p(0), [p(3), p(6)], [v[9], v[10]])
+                    .map_err(|e| bad(format!("element {i}: {e}")))?,
+            ),
+            1 => {
+                if !v.iter().all(|x| x.is_finite()) || v[9] != 0.0 || v[10] != 0.0 {
+                    return Err(bad(format!(
+                        "element {i}: triangle corners are not finite (or padding is not zero)"
+                    )));
+                }
+                ElementShape::Triangle([p(0), p(3), p(6)])
+            }
+            t => return Err(bad(format!("element {i}: unknown shape tag {t}"))),
+        };
+        let data = LeafData {
+            shape,
+            area,
+            area_normal,
+            reflectance,
+            depth,
+        };
+        elements.push(MapElement::from_raw(data, children, first));
+    }
+    let coefficients: Vec<RgbVector> = (0..n_c)
+        .map(|_| {
+            RgbVector(std::array::from_fn(|_| {
+                Vec3::new(r.f32(), r.f32(), r.f32())
+            }))
+        })
+        .collect();
+    let face_elements: Vec<Vec<u32>> = face_counts
+        .iter()
+        .map(|&n| (0..n).map(|_| r.u32()).collect())
+        .collect();
+    debug_assert_eq!(r.pos, body.len());
+    let map =
+        IrradianceMap::from_parts(pair, elements, coefficients, face_elements).map_err(bad)?;
+    Ok(IrrmapFile {
+        path: path.to_path_buf(),
+        version,
+        map,
+        scene_spec,
+        geometry_hash,
+        bytes: len,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fnv1a64_matches_the_published_test_vectors() {
+        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn geometry_hash_ignores_materials_but_not_geometry() {
+        let a = crate::mesh::load_scene("builtin:plates").unwrap();
+        let mut b = a.clone();
+        b.instances[0].material_override = Some(crate::mesh::Material::default_grey());
+        assert_eq!(scene_geometry_hash(&a), scene_geometry_hash(&b));
+        let c = crate::mesh::load_scene("builtin:furnace").unwrap();
+        assert_ne!(scene_geometry_hash(&a), scene_geometry_hash(&c));
+        let mut d = a.clone();
+        d.instances[0].transform =
+            crate::mesh::Similarity::new(glam::Quat::IDENTITY, 2.0, glam::Vec3::ZERO).unwrap();
+        assert_ne!(scene_geometry_hash(&a), scene_geometry_hash(&d));
+    }
+}

@@ -1,0 +1,349 @@
+//! The `.irrmap` file: round trips (identical map, identical rendered image) and every
+//! corrupt-file case refused with an error naming the file.
+
+use glam::{DVec3, Vec3};
+use hofcr::basis::{BasisPair, RectFrame, RgbVector};
+use hofcr::display::{
+    IRRMAP_MAGIC, IrradianceMap, LeafData, read_irrmap, render, scene_geometry_hash, write_image,
+    write_irrmap,
+};
+use hofcr::mesh::{Rgb, Scene, load_scene};
+use hofcr::solver::{SolveOptions, solve_dense};
+use hofcr::transport::{ElementShape, triangle_children};
+use hofcr::visibility::ExactVisibility;
+use std::path::{Path, PathBuf};
+
+/// Deterministic pseudo-random numbers in [0, 1).
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f32 {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+    }
+
+    /// Coefficients whose z components are positive (light arriving at the receiver).
+    fn coeffs(&mut self, n: usize) -> Vec<RgbVector> {
+        (0..n)
+            .map(|_| {
+                RgbVector(std::array::from_fn(|_| {
+                    Vec3::new(self.next() - 0.5, self.next() - 0.5, 0.2 + self.next())
+                }))
+            })
+            .collect()
+    }
+}
+
+/// A map of `builtin:plates` built by hand, with both element shapes and a sub-face split:
+/// face 0 of the receiver is split into four leaves, the rest of the receiver and the
+/// emitter are one rectangle leaf each. Pair linear/quadratic (N_e = 6).
+fn hand_map(scene: &Scene) -> IrradianceMap {
+    let pair = BasisPair::LinearQuadratic;
+    let n_e = pair.irradiance_count();
+    let mut map = IrradianceMap::new(pair, scene);
+    let mut rng = Lcg(7);
+    let leaf = |shape, area, n: DVec3, depth| LeafData {
+        shape,
+        area,
+        area_normal: n * area,
+        reflectance: Rgb([0.5, 0.4, 0.3]),
+        depth,
+    };
+    let inst0 = &scene.instances[0];
+    let mesh0 = &scene.model_of(inst0).mesh;
+    let corners = mesh0
+        .corners(0)
+        .map(|p| inst0.transform.point(p).as_dvec3());
+    let face_area = mesh0.area(0);
+    let children = triangle_children(&corners);
+    let mut first = None;
+    for c in children {
+        let i = map
+            .add_leaf(
+                leaf(ElementShape::Triangle(c), face_area / 4.0, DVec3::Z, 2),
+                &rng.coeffs(n_e),
+            )
+            .unwrap();
+        first.get_or_insert(i);
+    }
+    let split = map
+        .add_split(
+            leaf(ElementShape::Triangle(corners), face_area, DVec3::Z, 1),
+            first.unwrap(),
+        )
+        .unwrap();
+    let frame = RectFrame::new(
+        DVec3::new(0.5, 0.5, 0.0),
+        DVec3::new(1.0, 0.1, 0.0),
+        DVec3::Y,
+        [0.55, 0.52],
+    )
+    .unwrap();
+    let receiver = map
+        .add_leaf(
+            leaf(ElementShape::Rectangle(frame), 1.0, DVec3::Z, 0),
+            &rng.coeffs(n_e),
+        )
+        .unwrap();
+    let frame = RectFrame::new(DVec3::new(0.5, 0.5, 1.0), DVec3::Y, DVec3::X, [0.5, 0.5]).unwrap();
+    let emitter = map
+        .add_leaf(
+            leaf(ElementShape::Rectangle(frame), 1.0, -DVec3::Z, 0),
+            &rng.coeffs(n_e),
+        )
+        .unwrap();
+    map.set_face_element(0, 0, split).unwrap();
+    for f in 1..mesh0.triangle_count() as u32 {
+        map.set_face_element(0, f, receiver).unwrap();
+    }
+    for f in 0..scene.model_of(&scene.instances[1]).mesh.triangle_count() as u32 {
+        map.set_face_element(1, f, emitter).unwrap();
+    }
+    map.check_complete().unwrap();
+    map
+}
+
+/// `builtin:plates` solved by the dense solver.
+fn dense_plates(scene: &Scene) -> IrradianceMap {
+    let vis = ExactVisibility::build(scene, None).unwrap();
+    solve_dense(scene, BasisPair::default(), &SolveOptions::default(), &vis)
+        .unwrap()
+        .0
+}
+
+fn assert_round_trip(scene: &Scene, map: &IrradianceMap, path: &Path) {
+    write_irrmap(path, map, scene, "builtin:plates").unwrap();
+    let file = read_irrmap(path).unwrap();
+    assert_eq!(&file.map, map, "the map read back differs");
+    assert_eq!(file.scene_spec, "builtin:plates");
+    assert_eq!(file.geometry_hash, scene_geometry_hash(scene));
+    assert_eq!(file.version, 1);
+    assert_eq!(file.bytes, std::fs::metadata(path).unwrap().len());
+    file.check_scene(scene).unwrap();
+    let cam = scene.camera.unwrap();
+    let a = render(scene, map, &cam, 80, 60).unwrap();
+    let b = render(scene, &file.map, &cam, 80, 60).unwrap();
+    assert!(a.covered.iter().any(|&c| c));
+    assert_eq!(a, b, "the images differ");
+    // Writing the map read back gives the same bytes.
+    let again = path.with_extension("again.irrmap");
+    write_irrmap(&again, &file.map, scene, "builtin:plates").unwrap();
+    assert_eq!(std::fs::read(path).unwrap(), std::fs::read(&again).unwrap());
+}
+
+#[test]
+fn a_hand_built_map_round_trips() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let map = hand_map(&scene);
+    let dir = tempfile::tempdir().unwrap();
+    assert_round_trip(&scene, &map, &dir.path().join("hand.irrmap"));
+    // Per-element access on the map read back.
+    let file = read_irrmap(&dir.path().join("hand.irrmap")).unwrap();
+    let m = &file.map;
+    assert_eq!(m.elements().len(), 7);
+    assert_eq!(m.leaf_count(), 6);
+    let split = m.face_element(0, 0).unwrap();
+    let el = m.element(split).unwrap();
+    assert!(!el.is_leaf() && el.depth == 1);
+    assert_eq!(el.first_child(), Some(0));
+    assert!(m.coefficients(split).is_empty());
+    assert_eq!(m.coefficients(0).len(), 6);
+    assert!(matches!(
+        m.element(m.face_element(0, 5).unwrap()).unwrap().shape,
+        ElementShape::Rectangle(_)
+    ));
+    assert!((m.leaf_area() - 2.0 - m.element(split).unwrap().area).abs() < 1e-12);
+}
+
+#[test]
+fn a_solved_map_round_trips_with_identical_queries() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let map = dense_plates(&scene);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("plates.irrmap");
+    assert_round_trip(&scene, &map, &path);
+    let back = read_irrmap(&path).unwrap().map;
+    let table = hofcr::display::VertexTable::new(&scene);
+    assert_eq!(
+        map.vertex_irradiance(&table),
+        back.vertex_irradiance(&table)
+    );
+    let x = DVec3::new(0.3, 0.6, 0.0);
+    for f in [0u32, 100, 311] {
+        assert_eq!(
+            map.irradiance_vector(0, f, x),
+            back.irradiance_vector(0, f, x)
+        );
+        assert_eq!(
+            map.radiosity(&scene, 0, f, x, Vec3::Z),
+            back.radiosity(&scene, 0, f, x, Vec3::Z)
+        );
+    }
+    assert_eq!(map.absorbed_power(), back.absorbed_power());
+}
+
+#[test]
+fn exr_images_hold_linear_radiance() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let map = hand_map(&scene);
+    let img = render(&scene, &map, &scene.camera.unwrap(), 40, 30).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("i.exr");
+    write_image(&p, &img, 1.0).unwrap();
+    let back = image::open(&p).unwrap().to_rgb32f();
+    assert_eq!(back.dimensions(), (40, 30));
+    for (k, px) in back.pixels().enumerate() {
+        for c in 0..3 {
+            let want = img.pixels[k].0[c] / std::f32::consts::PI;
+            assert!((px.0[c] - want).abs() <= 1e-6 * want.abs().max(1.0), "{k}");
+        }
+    }
+}
+
+/// FNV-1a 64, to re-seal a file after editing a field past the checksum test.
+fn fnv1a64(data: &[u8]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for &b in data {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+fn reseal(bytes: &mut [u8]) {
+    let n = bytes.len() - 8;
+    let sum = fnv1a64(&bytes[..n]);
+    bytes[n..].copy_from_slice(&sum.to_le_bytes());
+}
+
+/// Writes `bytes` to `name` in `dir`, reads it back and returns the error message, which
+/// must name the file.
+fn refused(dir: &Path, name: &str, bytes: &[u8]) -> String {
+    let p: PathBuf = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    let e = read_irrmap(&p).expect_err(name).to_string();
+    assert!(e.contains(&p.display().to_string()), "{name}: {e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    e
+}
+
+#[test]
+fn corrupt_files_are_refused_naming_the_file() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let map = hand_map(&scene);
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.irrmap");
+    write_irrmap(&good, &map, &scene, "builtin:plates").unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+    assert_eq!(&bytes[..8], &IRRMAP_MAGIC);
+    let d = dir.path();
+
+    let mut b = bytes.clone();
+    b[0] = b'X';
+    assert!(refused(d, "magic.irrmap", &b).contains("bad magic"));
+    assert!(refused(d, "text.irrmap", b"hello, world, this is not a map").contains("bad magic"));
+
+    let mut b = bytes.clone();
+    b[8..12].copy_from_slice(&2u32.to_le_bytes());
+    let e = refused(d, "version.irrmap", &b);
+    assert!(e.contains("unknown .irrmap version 2"), "{e}");
+
+    let n = bytes.len();
+    for cut in [0, 5, 8, 11, 20, 43, 44, 60, n / 3, n / 2, n - 9, n - 1] {
+        let e = refused(d, &format!("cut{cut}.irrmap"), &bytes[..cut]);
+        assert!(e.contains("truncated"), "cut at {cut}: {e}");
+    }
+    let mut b = bytes.clone();
+    b.push(0);
+    assert!(refused(d, "long.irrmap", &b).contains("unexpected bytes"));
+
+    for at in [n / 2, 100, n - 20] {
+        let mut b = bytes.clone();
+        b[at] ^= 0x10;
+        let e = refused(d, &format!("flip{at}.irrmap"), &b);
+        assert!(e.contains("checksum"), "flip at {at}: {e}");
+    }
+
+    // N_e that does not match the pair (with or without a valid checksum).
+    let mut b = bytes.clone();
+    b[24..28].copy_from_slice(&3u32.to_le_bytes());
+    assert!(refused(d, "ne.irrmap", &b).contains("N_e = 3"));
+    reseal(&mut b);
+    assert!(refused(d, "ne_sealed.irrmap", &b).contains("N_e = 3"));
+
+    // An invalid basis pair (quadratic radiosity, linear irradiance).
+    let mut b = bytes.clone();
+    b[12] = 3;
+    b[13] = 1;
+    reseal(&mut b);
+    refused(d, "pair.irrmap", &b);
+
+    // Structural checks behind a valid checksum: a face pointing past the elements, a
+    // non-finite coefficient, a bad shape tag.
+    let mut b = bytes.clone();
+    let last_face = n - 8 - 4;
+    b[last_face..last_face + 4].copy_from_slice(&1000u32.to_le_bytes());
+    reseal(&mut b);
+    assert!(refused(d, "face.irrmap", &b).contains("out of range"));
+
+    let spec_len = "builtin:plates".len();
+    let elements_at = 44 + spec_len + 4 * 2;
+    let coeffs_at = elements_at + 148 * map.elements().len();
+    let mut b = bytes.clone();
+    b[coeffs_at..coeffs_at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+    reseal(&mut b);
+    assert!(refused(d, "nan.irrmap", &b).contains("not finite"));
+
+    let mut b = bytes.clone();
+    b[elements_at] = 9;
+    reseal(&mut b);
+    assert!(refused(d, "tag.irrmap", &b).contains("shape tag 9"));
+
+    // A split element (index 4) whose children would start after it.
+    let mut b = bytes.clone();
+    let split_children = elements_at + 148 * 4 + 8;
+    b[split_children..split_children + 4].copy_from_slice(&2u32.to_le_bytes());
+    reseal(&mut b);
+    assert!(refused(d, "children.irrmap", &b).contains("children"));
+
+    // The good file still reads.
+    read_irrmap(&good).unwrap();
+}
+
+#[test]
+fn a_different_scene_is_refused() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let map = hand_map(&scene);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("m.irrmap");
+    write_irrmap(&p, &map, &scene, "builtin:plates").unwrap();
+    let file = read_irrmap(&p).unwrap();
+    let furnace = load_scene("builtin:furnace").unwrap();
+    let e = file.check_scene(&furnace).unwrap_err().to_string();
+    assert!(
+        e.contains(&p.display().to_string()) && e.contains("geometry"),
+        "{e}"
+    );
+    // A moved instance is a different geometry too; a changed material is not.
+    let mut moved = scene.clone();
+    moved.instances[1].transform =
+        hofcr::mesh::Similarity::new(glam::Quat::IDENTITY, 1.0, Vec3::new(0.0, 0.0, 0.5)).unwrap();
+    assert!(file.check_scene(&moved).is_err());
+    let mut recoloured = scene.clone();
+    recoloured.instances[0].material_override = Some(hofcr::mesh::Material::default_grey());
+    file.check_scene(&recoloured).unwrap();
+}
+
+#[test]
+fn a_missing_file_is_an_io_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("absent.irrmap");
+    let e = read_irrmap(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("absent.irrmap") && e.contains("cannot read"),
+        "{e}"
+    );
+}
