@@ -1,7 +1,8 @@
 //! Independent references (DESIGN §6): closed-form form factors ([`form_factors`]) and a
 //! brute-force Monte Carlo irradiance estimator with exact visibility ([`monte_carlo`]),
 //! with the surface error measure that compares any solution against it
-//! ([`surface_error`]). The per-vertex rows and the CSV files are
+//! ([`surface_error`]), and the cached Monte Carlo probes of `tests/data/` it is measured
+//! at ([`probe_data`]). The per-vertex rows and the CSV files are
 //! [`display`](crate::display)'s, shared with every solver.
 
 pub mod form_factors;
@@ -16,3 +17,9 @@ pub use monte_carlo::{McOptions, MonteCarlo, PointEstimate, SplitMix64};
 pub mod surface_error;
 
 pub use surface_error::{luminance, relative_surface_error, surface_probes};
+pub mod probe_data;
+
+pub use probe_data::{
+    ReferenceProbe, StdErrorSummary, parse_reference_probes, read_reference_probes,
+    std_error_summary,
+};

@@ -1,0 +1,83 @@
+//! The cached Monte Carlo reference probes of tests/data/ (see tests/data/README.md): each
+//! file must still match its scene (the probes are `surface_probes(scene, N, SEED)` of the
+//! current scene definition, bit for bit) and meet the precision the accuracy tests rely
+//! on (RMS luminance standard error ≤ 0.5% of the mean luminance).
+
+use hofcr::mesh::load_scene;
+use hofcr::reference::{ReferenceProbe, read_reference_probes, std_error_summary, surface_probes};
+use std::path::{Path, PathBuf};
+
+/// The probe count and seed every file of tests/data/ was generated with.
+const PROBES: usize = 2000;
+const SEED: u64 = 1;
+/// The bound on the RMS over probes of the luminance standard error / mean luminance.
+const MAX_RMS_RELATIVE_SE: f64 = 0.005;
+
+fn manifest() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Reads `file` and checks it against `scene`: the probes, finite non-negative values, the
+/// standard-error criterion. Returns the probes read.
+fn check(scene_spec: &str, file: &Path) -> Vec<ReferenceProbe> {
+    let scene = load_scene(scene_spec).unwrap();
+    let data = read_reference_probes(file).unwrap();
+    assert_eq!(data.len(), PROBES, "{}", file.display());
+    let expected = surface_probes(&scene, PROBES, SEED);
+    for (i, (d, p)) in data.iter().zip(&expected).enumerate() {
+        assert_eq!(
+            d.probe,
+            *p,
+            "{}: probe {i} differs from surface_probes({scene_spec}, {PROBES}, {SEED}): \
+             the scene changed, regenerate the file (tests/data/README.md)",
+            file.display()
+        );
+        assert!(
+            d.irradiance.iter().chain(&d.std_error).all(|&v| v >= 0.0),
+            "{}: probe {i}: negative irradiance or standard error",
+            file.display()
+        );
+    }
+    let s = std_error_summary(&data).unwrap();
+    println!(
+        "{}: {} probes, mean luminance {:.6}, luminance SE / mean: RMS {:.4}%, max {:.4}%",
+        file.display(),
+        data.len(),
+        s.mean_luminance,
+        100.0 * s.rms_relative,
+        100.0 * s.max_relative
+    );
+    assert!(
+        s.rms_relative <= MAX_RMS_RELATIVE_SE,
+        "{}: RMS relative standard error {} > {MAX_RMS_RELATIVE_SE}",
+        file.display(),
+        s.rms_relative
+    );
+    data
+}
+
+#[test]
+fn cornell_reference_probes_match_the_scene() {
+    check(
+        "builtin:cornell",
+        &manifest().join("tests/data/cornell-probes.csv"),
+    );
+}
+
+#[test]
+fn venus_room_reference_probes_match_the_scene() {
+    let root = manifest();
+    let venus = root.join("../shared/data/venus.ply");
+    if !venus.exists() {
+        println!(
+            "skipped: {} is absent (the Venus mesh is not part of the repository)",
+            venus.display()
+        );
+        return;
+    }
+    let scene = root.join("scenes/venus-room.toml");
+    check(
+        &scene.to_string_lossy(),
+        &root.join("tests/data/venus-room-probes.csv"),
+    );
+}
