@@ -62,6 +62,8 @@ fn unbuilt_machinery_exits_2_with_not_implemented() {
         vec![
             "bake",
             "builtin:plates",
+            "--solver",
+            "gather",
             "--out",
             out.to_str().unwrap(),
             "--stats",
@@ -151,7 +153,7 @@ fn every_bake_option_parses() {
         "--probes-out",
         "q.csv",
     ]);
-    // Parsing succeeded: the run reached the solver, which is not built yet.
+    // Parsing succeeded: the run reached the gathering solver, which is not built yet.
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
 

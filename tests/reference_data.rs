@@ -81,3 +81,11 @@ fn venus_room_reference_probes_match_the_scene() {
         &root.join("tests/data/venus-room-probes.csv"),
     );
 }
+
+#[test]
+fn sculpture_reference_probes_match_the_scene() {
+    check(
+        "builtin:sculpture",
+        &manifest().join("tests/data/sculpture-probes.csv"),
+    );
+}

@@ -32,6 +32,7 @@ fn rect(center: DVec3, x: DVec3, y: DVec3, half: [f64; 2]) -> Patch<'static> {
         projection: Projection::Planar {
             normal: frame.normal(),
         },
+        front: Some(frame.normal()),
     }
 }
 

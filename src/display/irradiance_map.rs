@@ -481,6 +481,24 @@ impl LeafData {
     }
 }
 
+/// The irradiance max(0, n_probe · E) at each probe (DESIGN §4 `--probes`): E at the nearest
+/// surface point (ties: the lowest instance and triangle), with the probe's own normal.
+/// `nearest` is any exact visibility structure of the map's scene.
+pub fn probe_irradiance(
+    map: &IrradianceMap,
+    nearest: &crate::visibility::ExactVisibility,
+    probes: &[super::Probe],
+) -> Vec<Rgb> {
+    let mut counters = crate::visibility::RayCounters::default();
+    probes
+        .iter()
+        .map(|p| match nearest.nearest_point(p.position, &mut counters) {
+            Some(n) => map.irradiance(n.instance, n.face, n.point.as_dvec3(), p.normal),
+            None => Rgb::ZERO,
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

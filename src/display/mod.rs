@@ -14,7 +14,7 @@ pub use csv::{
     default_probes_out, parse_probes, read_probes, write_probe_csv, write_vertex_csv,
 };
 pub use export::{vertex_exposure, write_glb, write_radiosity_ply};
-pub use irradiance_map::{IrradianceMap, LeafData, MapElement};
+pub use irradiance_map::{IrradianceMap, LeafData, MapElement, probe_irradiance};
 pub use irrmap::{
     IRRMAP_MAGIC, IRRMAP_VERSION, IrrmapFile, read_irrmap, scene_geometry_hash, write_irrmap,
 };

@@ -301,6 +301,7 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
         solution_bytes: matrix_bytes
             + (n * (R::N * 24 + E::N * std::mem::size_of::<RgbVector>())) as u64,
         peak_heap_bytes: 0,
+        ..SolveStats::default()
     };
     Ok((map, stats))
 }

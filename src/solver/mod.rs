@@ -2,16 +2,23 @@
 //! hierarchy over the face clusters, the linkless shooting solver, the Jacobi gathering
 //! solver, the dense Galerkin reference solver, convergence and statistics.
 //!
-//! So far: the options ([`SolveOptions`]), the statistics ([`SolveStats`]) and the dense
-//! Galerkin ground truth ([`solve_dense`]); the issues on hierarchical vector radiosity and
-//! Jacobi gathering build the hierarchical solvers.
+//! Built: the options ([`SolveOptions`]), the statistics ([`SolveStats`]), the element
+//! hierarchy ([`ElementTree`]), the linkless shooting solver ([`solve_shooting`]) and the
+//! dense Galerkin ground truth ([`solve_dense`]); Jacobi gathering is its own issue.
 
 mod dense;
+mod elements;
 mod options;
+mod shoot;
 mod stats;
 
 pub use dense::{DEFAULT_DENSE_ELEMENTS, DENSE_TOLERANCE, MAX_DENSE_MATRIX_BYTES, solve_dense};
+pub use elements::{ElementGeometry, ElementMemory, ElementTree, push_radiosity};
 pub use options::{
     ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
+};
+pub use shoot::{
+    DEFAULT_MAX_ITERATIONS, IterationReport, MIN_LINK_ORDER, SHOOTING_NEAR_FIELD, ShootingResult,
+    face_keys, largest_emittance, largest_object_power, shoot_scene, solve_shooting,
 };
 pub use stats::SolveStats;

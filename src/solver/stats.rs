@@ -44,4 +44,11 @@ pub struct SolveStats {
     pub solution_bytes: u64,
     /// Peak heap bytes of the process, when a counting allocator measured it (0 otherwise).
     pub peak_heap_bytes: u64,
+    /// Links (and self-links) whose error stayed above the threshold but whose elements
+    /// were all at a floor (minimum area, sub-face depth, element budget): accepted anyway.
+    pub accepted_at_floor: u64,
+    /// True when `--max-elements` stopped refinement (the documented stop).
+    pub element_budget_reached: bool,
+    /// The solution bytes the report's formula (§4) gives for the same elements.
+    pub formula_bytes: u64,
 }

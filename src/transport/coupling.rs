@@ -35,6 +35,24 @@ pub const EMITTER_NEAR_SPLITS: u32 = 1;
 /// element diameters.
 pub const NEAR_FACTOR: f64 = 1.0;
 
+/// How hard a coupling works on near pairs: the receiver sub-cell levels and the emitter
+/// sub-cell levels for the higher terms (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NearField {
+    /// Receiver sub-cell levels near the emitter.
+    pub receiver_splits: u32,
+    /// Emitter sub-cell levels for the higher radiosity terms of near pairs.
+    pub emitter_splits: u32,
+}
+
+impl NearField {
+    /// The dense solver's treatment: [`MAX_RECEIVER_SPLITS`] and [`EMITTER_NEAR_SPLITS`].
+    pub const DENSE: NearField = NearField {
+        receiver_splits: MAX_RECEIVER_SPLITS,
+        emitter_splits: EMITTER_NEAR_SPLITS,
+    };
+}
+
 /// How an element's surface projects towards a direction: the factor max(0, ±r·n) dA
 /// integrated over the element (DESIGN §3).
 pub enum Projection<'a> {
@@ -55,6 +73,11 @@ pub struct Patch<'a> {
     pub area: f64,
     /// Its projected area.
     pub projection: Projection<'a>,
+    /// As a receiver, the unit normal of the half-space it takes light from: emitter
+    /// points behind it are skipped. A planar element's normal, a planar cluster's
+    /// Σ A_k n_k direction; `None` for a cluster that is not planar (its vector irradiance
+    /// takes light from every direction).
+    pub front: Option<DVec3>,
 }
 
 impl Patch<'static> {
@@ -67,6 +90,7 @@ impl Patch<'static> {
             projection: Projection::Planar {
                 normal: a.normalize_or_zero(),
             },
+            front: Some(a.normalize_or_zero()),
         }
     }
 
@@ -78,6 +102,7 @@ impl Patch<'static> {
             projection: Projection::Planar {
                 normal: frame.normal(),
             },
+            front: Some(frame.normal()),
         }
     }
 }
@@ -163,14 +188,14 @@ fn cell_ball(shape: &ElementShape, cell: &Affine2) -> (DVec3, f64) {
 }
 
 /// The receiver cells: the whole domain, split recursively where it is near the emitter.
-fn receiver_cells(receiver: &Patch, emitter_ball: (DVec3, f64)) -> Vec<Affine2> {
+fn receiver_cells(receiver: &Patch, emitter_ball: (DVec3, f64), splits: u32) -> Vec<Affine2> {
     let mut out = Vec::new();
     let mut stack = vec![(Affine2::IDENTITY, 0u32)];
     while let Some((cell, depth)) = stack.pop() {
         let (c, r) = cell_ball(&receiver.shape, &cell);
         let gap = (c - emitter_ball.0).length() - emitter_ball.1 - r;
         // Split a cell only while it is large against its distance to the emitter.
-        if depth < MAX_RECEIVER_SPLITS && gap < NEAR_FACTOR * 2.0 * r {
+        if depth < splits && gap < NEAR_FACTOR * 2.0 * r {
             stack.extend(split(receiver.shape.domain(), &cell).map(|c| (c, depth + 1)));
         } else {
             out.push(cell);
@@ -236,6 +261,27 @@ impl<R: Basis> EmitterNodes<R> {
     }
 }
 
+/// Sees every node pair a coupling evaluates, so that the refinement oracle can bound the
+/// transfer at the receiver's nodes with the coupling's own rays (DESIGN §3 "Oracle":
+/// "reusing the coupling rays").
+pub trait PairObserver {
+    /// A receiver node x (world point) with the irradiance basis values Φ_α(x) there; the
+    /// emitter nodes seen from it follow.
+    fn receiver_node(&mut self, x: DVec3, phi: &[f64]);
+    /// An emitter node y seen from the last receiver node, with the visibility
+    /// τ(x, y) ∈ [0, 1]; `traced` is false (and τ = 0) when y lies behind the receiver's
+    /// front and no ray was cast.
+    fn emitter_node(&mut self, y: DVec3, visibility: f64, traced: bool);
+}
+
+/// An observer that ignores everything.
+pub struct NoObserver;
+
+impl PairObserver for NoObserver {
+    fn receiver_node(&mut self, _: DVec3, _: &[f64]) {}
+    fn emitter_node(&mut self, _: DVec3, _: f64, _: bool) {}
+}
+
 /// The context of one coupling computation: the emitter's nodes (plain and near), the
 /// visibility oracle and exclusion, the counters.
 pub struct InnerIntegral<'a, R: Basis> {
@@ -247,20 +293,33 @@ pub struct InnerIntegral<'a, R: Basis> {
     polygon: Option<Vec<DVec3>>,
     visibility: &'a dyn Visibility,
     exclude: &'a Exclusion,
+    near_field: NearField,
 }
 
 impl<'a, R: Basis> InnerIntegral<'a, R> {
-    /// Prepares the inner integral over `emitter` with `order` Gauss points per axis.
+    /// Prepares the inner integral over `emitter` with `order` Gauss points per axis and
+    /// the dense solver's near-field treatment ([`NearField::DENSE`]).
     pub fn new(
         emitter: &'a Patch<'a>,
         order: usize,
         visibility: &'a dyn Visibility,
         exclude: &'a Exclusion,
     ) -> Self {
+        Self::with_near_field(emitter, order, visibility, exclude, NearField::DENSE)
+    }
+
+    /// [`InnerIntegral::new`] with another near-field treatment.
+    pub fn with_near_field(
+        emitter: &'a Patch<'a>,
+        order: usize,
+        visibility: &'a dyn Visibility,
+        exclude: &'a Exclusion,
+        near_field: NearField,
+    ) -> Self {
         InnerIntegral {
             emitter,
             far: EmitterNodes::new(emitter, order, 0),
-            near: EmitterNodes::new(emitter, order, EMITTER_NEAR_SPLITS),
+            near: EmitterNodes::new(emitter, order, near_field.emitter_splits),
             ball: emitter.bounding_ball(),
             polygon: emitter.planar_normal().map(|_| {
                 cell_corners(emitter.shape.domain())
@@ -270,6 +329,7 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
             }),
             visibility,
             exclude,
+            near_field,
         }
     }
 
@@ -277,6 +337,17 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
     /// radiosity basis function of the emitter (W/m² per unit coefficient). With a planar
     /// receiver normal `n_x`, only emitter points in front of x count.
     pub fn at(&self, x: DVec3, n_x: Option<DVec3>, counters: &mut RayCounters) -> R::Array<DVec3> {
+        self.at_observed(x, n_x, counters, &mut NoObserver)
+    }
+
+    /// [`InnerIntegral::at`], reporting every emitter node to `observer`.
+    pub fn at_observed(
+        &self,
+        x: DVec3,
+        n_x: Option<DVec3>,
+        counters: &mut RayCounters,
+        observer: &mut dyn PairObserver,
+    ) -> R::Array<DVec3> {
         let mut inner = R::Array::<DVec3>::default();
         let gap = (x - self.ball.0).length() - self.ball.1;
         let near = gap < NEAR_FACTOR * 2.0 * self.ball.1;
@@ -289,6 +360,7 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
         for EmitterNode { w, y, phi } in &nodes.nodes {
             let r = *y - x;
             if n_x.is_some_and(|n| r.dot(n) <= 0.0) {
+                observer.emitter_node(*y, 0.0, false);
                 continue;
             }
             let len = r.length();
@@ -301,6 +373,7 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
                     self.visibility
                         .transmittance(xf, y.as_vec3(), self.exclude, counters),
                 );
+            observer.emitter_node(*y, vis, true);
             vis_sum += w * vis;
             w_sum += w;
             if p <= 0.0 || vis <= 0.0 {
@@ -335,19 +408,32 @@ pub fn coupling<R: SubBasis<E>, E: Basis>(
     counters: &mut RayCounters,
     out: &mut [DVec3],
 ) {
+    coupling_observed::<R, E>(receiver, inner, order, counters, out, &mut NoObserver);
+}
+
+/// [`coupling`], reporting every receiver node and every node pair to `observer`.
+pub fn coupling_observed<R: SubBasis<E>, E: Basis>(
+    receiver: &Patch,
+    inner: &InnerIntegral<'_, R>,
+    order: usize,
+    counters: &mut RayCounters,
+    out: &mut [DVec3],
+    observer: &mut dyn PairObserver,
+) {
     debug_assert_eq!(out.len(), E::N * R::N);
     out.iter_mut().for_each(|k| *k = DVec3::ZERO);
     let domain = receiver.shape.domain();
     let base = rule(domain, order);
-    let n_x = receiver.planar_normal();
-    for cell in receiver_cells(receiver, inner.ball) {
+    let n_x = receiver.front;
+    for cell in receiver_cells(receiver, inner.ball, inner.near_field.receiver_splits) {
         let ratio = cell.area_ratio();
         for n in &base {
             let p = cell.apply([n.a, n.b]);
             let w = n.w * ratio;
             let x = receiver.shape.world(p);
             let phi = E::eval(domain, p);
-            let v = inner.at(x, n_x, counters);
+            observer.receiver_node(x, phi.as_ref());
+            let v = inner.at_observed(x, n_x, counters, observer);
             for (a, fa) in phi.as_ref().iter().enumerate() {
                 for (b, vb) in v.as_ref().iter().enumerate() {
                     out[a * R::N + b] += *vb * (w * fa);

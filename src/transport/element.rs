@@ -32,6 +32,31 @@ impl ElementShape {
         }
     }
 
+    /// The corners of the domain in world space (a triangle's first corner repeated as the
+    /// fourth).
+    pub fn corners(&self) -> [DVec3; 4] {
+        match self {
+            ElementShape::Rectangle(f) => {
+                [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]].map(|p| f.to_world(p))
+            }
+            ElementShape::Triangle([a, b, c]) => [*a, *b, *c, *a],
+        }
+    }
+
+    /// The point of the domain closest to `x` (a rectangle's by clamping the projection
+    /// of x to [−1, 1]², a triangle's exactly).
+    pub fn closest_point(&self, x: DVec3) -> DVec3 {
+        match self {
+            ElementShape::Rectangle(f) => {
+                let [s, t] = f.to_local(x);
+                f.to_world([s.clamp(-1.0, 1.0), t.clamp(-1.0, 1.0)])
+            }
+            ElementShape::Triangle([a, b, c]) => {
+                crate::visibility::closest_point_on_triangle(x, *a, *b, *c).0
+            }
+        }
+    }
+
     /// The world point at domain coordinates `p`.
     pub fn world(&self, p: [f64; 2]) -> DVec3 {
         match self {

@@ -8,8 +8,8 @@ mod element;
 mod kernel;
 
 pub use coupling::{
-    EMITTER_NEAR_SPLITS, InnerIntegral, MAX_RECEIVER_SPLITS, NEAR_FACTOR, Patch, Projection,
-    coupling,
+    EMITTER_NEAR_SPLITS, InnerIntegral, MAX_RECEIVER_SPLITS, NEAR_FACTOR, NearField, NoObserver,
+    PairObserver, Patch, Projection, coupling, coupling_observed,
 };
 pub use cubature::{MAX_ORDER, Node, RectangleRule, TriangleRule, gauss_legendre};
 pub use element::{ElementShape, barycentric, triangle_children};

@@ -24,6 +24,7 @@ mod multires;
 mod wide;
 
 pub use counters::RayCounters;
+pub(crate) use exact::closest_point_on_triangle;
 pub use exact::{
     ExactVisibility, Hit, NearestPoint, SEGMENT_EPSILON, WorldTriangle, nearest_tie_slack,
 };

@@ -1,28 +1,37 @@
 //! `hofcr bake`: solve a scene and write its outputs.
 
-use crate::progress::peak_heap_bytes;
+use crate::progress::{peak_heap_bytes, progress};
 use crate::{BakeArgs, Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
+use hofcr::cluster::ClusterWeights;
+use hofcr::display::IrradianceMap;
 use hofcr::display::{
-    VertexTable, automatic_camera, automatic_exposure, default_probes_out, read_probes, render,
-    vertex_exposure, write_glb, write_image, write_probe_csv, write_radiosity_ply,
-    write_vertex_csv,
+    VertexTable, automatic_camera, automatic_exposure, default_probes_out, probe_irradiance,
+    read_probes, render, vertex_exposure, write_glb, write_image, write_irrmap, write_probe_csv,
+    write_radiosity_ply, write_vertex_csv,
 };
 use hofcr::mesh::{Camera, Rgb, Scene};
 use hofcr::output::write_json;
-use hofcr::solver::{SolverKind, VisibilityKind, solve_dense};
-use hofcr::visibility::{ExactVisibility, MultiresVisibility, RayCounters};
+use hofcr::solver::{
+    SolveOptions, SolveStats, SolverKind, VisibilityKind, shoot_scene, solve_dense,
+};
+use hofcr::visibility::{ExactVisibility, MultiresVisibility};
 use std::time::Instant;
 
-/// The output types `bake` writes today; the others come with the irradiance-map issue.
-const WRITTEN_NOW: [&str; 5] = ["csv", "ply", "glb", "png", "hdr"];
+/// The output types `bake` writes, by extension (DESIGN §4).
+const OUTPUT_TYPES: [&str; 7] = ["csv", "ply", "glb", "png", "exr", "hdr", "irrmap"];
 
 /// Runs `hofcr bake`.
 pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     let options = args.solve_options()?;
+    if options.solver == SolverKind::Gather {
+        return Ok(Outcome::NotImplemented(
+            "bake with --solver gather (issue on Jacobi gathering); shoot and dense work".into(),
+        ));
+    }
     let weights = match &args.cluster_weights {
-        Some(w) => w.parse::<hofcr::cluster::ClusterWeights>()?,
-        None => hofcr::cluster::ClusterWeights::default(),
+        Some(w) => w.parse::<ClusterWeights>()?,
+        None => ClusterWeights::default(),
     };
     let pair = BasisPair::new(args.radiosity_basis, args.irradiance_basis)
         .map_err(|e| hofcr::Error::Option(e.to_string()))?;
@@ -31,9 +40,11 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase())
             .unwrap_or_default();
-        if !WRITTEN_NOW.contains(&ext.as_str()) {
-            return Ok(Outcome::NotImplemented(format!(
-                "writing .{ext} from bake (issue on the vector irradiance map); .csv, .ply, .glb, .png and .hdr work"
+        if !OUTPUT_TYPES.contains(&ext.as_str()) {
+            return Err(hofcr::Error::Option(format!(
+                "--out {}: unknown output type '.{ext}' (expected .{})",
+                o.display(),
+                OUTPUT_TYPES.join(", .")
             )));
         }
     }
@@ -44,32 +55,34 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     let start = Instant::now();
     let scene = load_scene_reporting(&args.scene)?;
     let load_seconds = start.elapsed().as_secs_f64();
-    if options.solver != SolverKind::Dense {
-        return Ok(Outcome::NotImplemented(format!(
-            "bake with --solver {} (issues on hierarchical radiosity and on gathering); \
-             --solver dense works",
-            options.solver
-        )));
-    }
     let t = Instant::now();
     // Nearest-point queries for the probes use the exact structure in either mode.
-    let vis = ExactVisibility::build(&scene, None)?;
-    let (map, mut stats) = if options.visibility == VisibilityKind::Multires {
-        // The dense solver's exclusions use keys = mesh face index: `None` face keys.
-        let (hierarchies, _) = hofcr::cluster::build_scene(&scene, &weights, &mut |_, _| {})?;
-        let multires = MultiresVisibility::new(&scene, hierarchies, None, options.kappa as f32)?;
-        let build_seconds = t.elapsed().as_secs_f64();
-        let (map, mut stats) = solve_dense(&scene, pair, &options, &multires)?;
-        stats.preprocess_seconds += build_seconds;
-        stats.model_bytes += multires.bytes() as u64;
-        (map, stats)
-    } else {
-        let bvh_seconds = t.elapsed().as_secs_f64();
-        let (map, mut stats) = solve_dense(&scene, pair, &options, &vis)?;
-        stats.preprocess_seconds += bvh_seconds;
-        stats.model_bytes += vis.bytes() as u64;
-        (map, stats)
+    let (map, mut stats) = match options.solver {
+        SolverKind::Dense => {
+            let vis = ExactVisibility::build(&scene, None)?;
+            if options.visibility == VisibilityKind::Multires {
+                // The dense solver's exclusions use keys = mesh face index: `None` face keys.
+                let (hierarchies, _) =
+                    hofcr::cluster::build_scene(&scene, &weights, &mut |_, _| {})?;
+                let multires =
+                    MultiresVisibility::new(&scene, hierarchies, None, options.kappa as f32)?;
+                let build_seconds = t.elapsed().as_secs_f64();
+                let (map, mut stats) = solve_dense(&scene, pair, &options, &multires)?;
+                stats.preprocess_seconds += build_seconds;
+                stats.model_bytes += multires.bytes() as u64;
+                (map, stats)
+            } else {
+                let bvh_seconds = t.elapsed().as_secs_f64();
+                let (map, mut stats) = solve_dense(&scene, pair, &options, &vis)?;
+                stats.preprocess_seconds += bvh_seconds;
+                stats.model_bytes += vis.bytes() as u64;
+                (map, stats)
+            }
+        }
+        // Gathering was refused above, before anything was loaded.
+        SolverKind::Shoot | SolverKind::Gather => shoot(&scene, pair, &options, &weights)?,
     };
+    let vis = ExactVisibility::build(&scene, None)?;
 
     let table = VertexTable::new(&scene);
     let irr = map.vertex_irradiance(&table);
@@ -81,6 +94,10 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
             .unwrap_or_default();
         if ext == "csv" {
             write_vertex_csv(o, &table, &irr, None)?;
+            continue;
+        }
+        if ext == "irrmap" {
+            write_irrmap(o, &map, &scene, &args.scene)?;
             continue;
         }
         if ext == "ply" || ext == "glb" {
@@ -115,14 +132,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         }
     }
     if let (Some(path), Some(probes)) = (&args.probes, &probes) {
-        let mut counters = RayCounters::default();
-        let values: Vec<Rgb> = probes
-            .iter()
-            .map(|p| match vis.nearest_point(p.position, &mut counters) {
-                Some(n) => map.irradiance(n.instance, n.face, n.point.as_dvec3(), p.normal),
-                None => Rgb::ZERO,
-            })
-            .collect();
+        let values = probe_irradiance(&map, &vis, probes);
         let out = args
             .probes_out
             .clone()
@@ -163,4 +173,68 @@ pub fn camera_for(scene: &Scene, given: Option<[f32; 7]>) -> Camera {
         },
         None => scene.camera.unwrap_or_else(|| automatic_camera(scene)),
     }
+}
+
+/// Builds the cluster hierarchies and the visibility structure, then runs the shooting
+/// solver with a progress bar and a log line per iteration.
+fn shoot(
+    scene: &Scene,
+    pair: BasisPair,
+    options: &SolveOptions,
+    weights: &ClusterWeights,
+) -> hofcr::Result<(IrradianceMap, SolveStats)> {
+    let bar = progress(scene.triangle_count() as u64, "clusters");
+    let mut bar_iterations = None;
+    let result = shoot_scene(
+        scene,
+        pair,
+        options,
+        weights,
+        &mut |d, _| bar.set_position(d as u64),
+        &mut |r| {
+            let spinner = bar_iterations.get_or_insert_with(|| {
+                bar.finish_and_clear();
+                progress(
+                    u64::from(
+                        options
+                            .max_iterations
+                            .unwrap_or(hofcr::solver::DEFAULT_MAX_ITERATIONS),
+                    ),
+                    "iterations",
+                )
+            });
+            spinner.suspend(|| {
+                println!(
+                    "iteration {:>3}: unshot power {:.4e} W, residual {:.2e}, {} elements, \
+                     {} leaves, {} links, {} rays, {:.3} s",
+                    r.iteration,
+                    r.unshot_power,
+                    r.residual,
+                    r.elements,
+                    r.leaves,
+                    r.links,
+                    r.rays,
+                    r.seconds
+                )
+            });
+            spinner.inc(1);
+        },
+    )?;
+    bar.finish_and_clear();
+    if let Some(s) = bar_iterations {
+        s.finish_and_clear();
+    }
+    let stats = result.stats;
+    println!(
+        "preprocess: {} clusters and {} visibility in {:.3} s",
+        stats.clusters, options.visibility, stats.preprocess_seconds
+    );
+    if stats.element_budget_reached {
+        eprintln!(
+            "warning: --max-elements {} stopped refinement; the solution is coarser than \
+             --link-error asks",
+            options.max_elements.unwrap_or(0)
+        );
+    }
+    Ok((result.map, stats))
 }

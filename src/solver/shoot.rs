@@ -1,0 +1,608 @@
+//! The linkless hierarchical shooting solver (report §3.4.1, Algorithm 1) with the
+//! corrections of DESIGN §3:
+//!
+//! * ASSIGN-SHOOTER(i, j) tests the **shooter** j (ΔB_j ≠ 0, j faces i, and i faces j): the
+//!   printed algorithm tests ΔB_i, a typo the prose of §3.4.1 contradicts;
+//! * the cluster normal of (3.11) and ΔB′ is Σ A_k n_k / A ([`ClusterNormal::Sum`]);
+//! * the emitter's projected area is the energy-preserving estimate
+//!   ([`EmitterEstimate::Energy`]);
+//! * ΔB′ = (1 − F_ii) ρ n·ΔE at leaves with F_ii the midpoint of the corrected bounds
+//!   ([`SelfTransfer::Midpoint`]); self-link refinement keeps their spread below the
+//!   threshold where it matters;
+//! * b_0 < 0 is clamped to 0 (and the higher coefficients of that channel zeroed), counted.
+//!
+//! Each iteration every top-level element gets the other top-level elements that can shoot
+//! to it, then its hierarchy is traversed top-down: the unshot irradiance ΔE of an element is
+//! the push of its parent's plus what its own shooter list brings; a shooter list is
+//! consumed link by link, the oracle deciding to accept (ΔE += K ΔB_j), to hand j to the
+//! receiver's children, or to put j's children into the list. At a leaf E += ΔE and
+//! ΔB′ = (1 − F_ii) ρ n·ΔE; an internal element pulls ΔB′ from its children. The iteration
+//! ends with ΔB ← ΔB′, and the solve when ‖ΔB‖∞ < tolerance × the largest emittance or at
+//! the iteration cap.
+//!
+//! Single-threaded and deterministic (the issue on performance parallelises it).
+
+use super::elements::{ElementGeometry, ElementMemory, ElementTree};
+use super::options::{ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions};
+use super::stats::SolveStats;
+use crate::basis::{Basis, BasisPair, PairVisitor, RgbVector, SubBasis};
+use crate::cluster::ClusterHierarchy;
+use crate::display::IrradianceMap;
+use crate::error::Result;
+use crate::mesh::{Rgb, Scene};
+use crate::oracle::{
+    AreaBounds, BfaOracle, ControlPoints, Decision, Link, LinkSide, Oracle, SelfLink,
+    self_transfer_bounds,
+};
+use crate::transport::{InnerIntegral, NearField, coupling_observed};
+use crate::visibility::{Exclusion, RayCounters, Visibility};
+use glam::DVec3;
+use std::time::Instant;
+
+/// The iteration cap when `--max-iterations` is not given.
+pub const DEFAULT_MAX_ITERATIONS: u32 = 100;
+
+/// Fewest cubature points per axis of a link: one node per element would make the bounds
+/// at the control point coincide with the computed value, so the oracle could never see an
+/// error.
+pub const MIN_LINK_ORDER: usize = 2;
+
+/// The near-field treatment of the shooting solver's couplings: no receiver or emitter
+/// sub-cells (the constant term of a planar emitter is still Lambert's exact integral).
+/// Measured on `builtin:cornell` at link error 1e-4, exact visibility, against the cached
+/// Monte Carlo probes: (receiver, emitter) splits (2, 1) 10.3% surface error in 124 s for
+/// linear/quadratic, (1, 0) 12.1% in 6.8 s, (0, 0) 12.3% in 2.1 s; constant/linear 14.3%,
+/// 17.9%, 18.9% in 18.7, 1.5, 0.3 s. The hierarchy refines near pairs itself, so the
+/// sub-cells buy little accuracy for their cost; a finer link error buys more (the same
+/// scene at 1e-5 with (0, 0): 6.7% in 7.5 s).
+pub const SHOOTING_NEAR_FIELD: NearField = NearField {
+    receiver_splits: 0,
+    emitter_splits: 0,
+};
+
+/// What one iteration did (the log line of `hofcr bake`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IterationReport {
+    /// The iteration, from 1.
+    pub iteration: u32,
+    /// Σ_leaves A ΔB_0 after the iteration (W), the largest channel.
+    pub unshot_power: f64,
+    /// ‖ΔB‖∞ / max emittance after the iteration.
+    pub residual: f64,
+    /// Elements after the iteration.
+    pub elements: usize,
+    /// Leaves after the iteration.
+    pub leaves: usize,
+    /// Links evaluated in this iteration.
+    pub links: u64,
+    /// Rays traced in this iteration.
+    pub rays: u64,
+    /// Seconds this iteration took.
+    pub seconds: f64,
+}
+
+/// What a shooting solve returns besides the map: the statistics and the element memory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShootingResult {
+    /// The vector irradiance map.
+    pub map: IrradianceMap,
+    /// The statistics (DESIGN §4 keys).
+    pub stats: SolveStats,
+    /// The element hierarchy's bytes, formula and rest.
+    pub memory: ElementMemory,
+    /// The reports of every iteration.
+    pub iterations: Vec<IterationReport>,
+}
+
+/// Solves `scene` by hierarchical shooting for `pair`, with one cluster hierarchy per model
+/// (`hierarchies[m]` for `scene.models[m]`) and a visibility oracle whose keys are the
+/// hierarchies' depth-first face positions (see [`face_keys`]). `on_iteration` is called
+/// after every iteration.
+pub fn solve_shooting(
+    scene: &Scene,
+    hierarchies: &[&ClusterHierarchy],
+    pair: BasisPair,
+    options: &SolveOptions,
+    visibility: &dyn Visibility,
+    on_iteration: &mut dyn FnMut(&IterationReport),
+) -> Result<ShootingResult> {
+    struct Visit<'a, 'b> {
+        scene: &'a Scene,
+        hierarchies: &'a [&'a ClusterHierarchy],
+        pair: BasisPair,
+        options: &'a SolveOptions,
+        visibility: &'a dyn Visibility,
+        on_iteration: &'b mut dyn FnMut(&IterationReport),
+    }
+    impl PairVisitor for Visit<'_, '_> {
+        type Output = Result<ShootingResult>;
+        fn visit<R: SubBasis<E>, E: Basis>(self) -> Self::Output {
+            solve_typed::<R, E>(
+                self.scene,
+                self.hierarchies,
+                self.pair,
+                self.options,
+                self.visibility,
+                self.on_iteration,
+            )
+        }
+    }
+    pair.dispatch(Visit {
+        scene,
+        hierarchies,
+        pair,
+        options,
+        visibility,
+        on_iteration,
+    })
+}
+
+/// The visibility keys the shooting solver needs: for each model, mesh face → its position
+/// in the hierarchy's depth-first face order, so that a cluster's faces are one key range
+/// (pass to [`crate::visibility::ExactVisibility::build`] or
+/// [`crate::visibility::MultiresVisibility::new`]).
+pub fn face_keys(hierarchies: &[&ClusterHierarchy]) -> Vec<Vec<u32>> {
+    hierarchies
+        .iter()
+        .map(|h| {
+            let mut keys = vec![0u32; h.triangle_count()];
+            for (pos, &f) in h.faces().iter().enumerate() {
+                keys[f as usize] = pos as u32;
+            }
+            keys
+        })
+        .collect()
+}
+
+/// The largest power ∫ e dA an instance emits (W, the largest channel).
+pub fn largest_object_power(scene: &Scene) -> f64 {
+    scene
+        .instances
+        .iter()
+        .map(|inst| {
+            let mesh = &scene.model_of(inst).mesh;
+            let mut p = [0.0f64; 3];
+            for t in 0..mesh.triangle_count() {
+                let e = scene.material(inst, t).emittance;
+                let a = scene.world_area_vector(inst, t).length();
+                for (pc, ec) in p.iter_mut().zip(e.0) {
+                    *pc += a * f64::from(ec);
+                }
+            }
+            p.into_iter().fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The largest emittance of any placed triangle (W/m², the largest channel).
+pub fn largest_emittance(scene: &Scene) -> f64 {
+    scene
+        .instances
+        .iter()
+        .map(|inst| {
+            let mesh = &scene.model_of(inst).mesh;
+            (0..mesh.triangle_count())
+                .map(|t| f64::from(scene.material(inst, t).emittance.max_channel()))
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+struct Shooter<'a, R: SubBasis<E>, E: Basis> {
+    tree: ElementTree<'a, R, E>,
+    oracle: BfaOracle,
+    visibility: &'a dyn Visibility,
+    options: &'a SolveOptions,
+    order: usize,
+    near_field: NearField,
+    min_area: f64,
+    max_elements: usize,
+    counters: RayCounters,
+    links: u64,
+    clamps: u64,
+    floor_accepts: u64,
+    budget_reached: bool,
+    /// True in the first iteration, while ΔB still holds the emittance.
+    first: bool,
+    points: ControlPoints,
+    k: Vec<DVec3>,
+}
+
+fn solve_typed<R: SubBasis<E>, E: Basis>(
+    scene: &Scene,
+    hierarchies: &[&ClusterHierarchy],
+    pair: BasisPair,
+    options: &SolveOptions,
+    visibility: &dyn Visibility,
+    on_iteration: &mut dyn FnMut(&IterationReport),
+) -> Result<ShootingResult> {
+    options.validate()?;
+    let start = Instant::now();
+    let tree = ElementTree::<R, E>::new(scene, hierarchies, options.half_space_push)?;
+    let threshold = options.link_error * largest_object_power(scene);
+    let e_max = largest_emittance(scene);
+    let emitted = scene.emitted_power().into_iter().fold(0.0, f64::max);
+    let placeholder = AreaBounds::Planar {
+        area: 0.0,
+        normal: DVec3::Z,
+    };
+    let mut s = Shooter {
+        tree,
+        oracle: BfaOracle {
+            threshold,
+            report_self_bound: options.self_transfer == SelfTransfer::Upper,
+        },
+        visibility,
+        options,
+        order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
+        near_field: SHOOTING_NEAR_FIELD,
+        min_area: options.min_area * scene.total_area(),
+        max_elements: options
+            .max_elements
+            .map_or(usize::MAX, |m| usize::try_from(m).unwrap_or(usize::MAX)),
+        counters: RayCounters::default(),
+        links: 0,
+        clamps: 0,
+        floor_accepts: 0,
+        budget_reached: false,
+        first: true,
+        points: ControlPoints::new(placeholder, placeholder),
+        k: vec![DVec3::ZERO; E::N * R::N],
+    };
+    let preprocess_seconds = start.elapsed().as_secs_f64();
+    let solve_start = Instant::now();
+    let max_iterations = options.max_iterations.unwrap_or(DEFAULT_MAX_ITERATIONS);
+    let mut reports = Vec::new();
+    let (mut iterations, mut residual, mut converged) = (0u32, 0.0f64, false);
+    if e_max <= 0.0 {
+        // Nothing emits: the answer is zero everywhere, with nothing to iterate.
+        converged = true;
+    }
+    while !converged && iterations < max_iterations {
+        iterations += 1;
+        let t = Instant::now();
+        let (links0, rays0) = (s.links, s.counters.rays);
+        s.iterate()?;
+        let (max_unshot, power) = s.tree.swap_unshot();
+        s.first = false;
+        residual = max_unshot / e_max;
+        let report = IterationReport {
+            iteration: iterations,
+            unshot_power: power.into_iter().fold(0.0, f64::max),
+            residual,
+            elements: s.tree.len(),
+            leaves: s.tree.leaf_count(),
+            links: s.links - links0,
+            rays: s.counters.rays - rays0,
+            seconds: t.elapsed().as_secs_f64(),
+        };
+        on_iteration(&report);
+        reports.push(report);
+        // The contract's ‖ΔB‖∞ test alone stops early when a small bright light dominates
+        // the largest emittance (measured on builtin:cornell: 5 iterations, 1.4 points of
+        // surface error left unshot), so the unshot power must also have fallen below the
+        // same fraction of the emitted power: a stricter test, never a looser one.
+        converged =
+            residual < options.tolerance && report.unshot_power <= options.tolerance * emitted;
+    }
+    let solve_seconds = solve_start.elapsed().as_secs_f64();
+    let mut map = IrradianceMap::new(pair, scene);
+    s.tree.fill_map(&mut map)?;
+    let memory = s.tree.memory();
+    let stats = SolveStats {
+        solver: "shoot".into(),
+        basis: pair.to_string(),
+        triangles: scene.triangle_count(),
+        clusters: hierarchies.iter().map(|h| h.len()).sum(),
+        vertices: scene.vertex_count(),
+        preprocess_seconds,
+        solve_seconds,
+        iterations,
+        converged,
+        residual,
+        elements: s.tree.len(),
+        leaf_elements: s.tree.leaf_count(),
+        links: s.links,
+        links_stored: 0,
+        rays: s.counters.rays,
+        clamps: s.clamps,
+        model_bytes: hierarchies.iter().map(|h| h.model_bytes() as u64).sum(),
+        solution_bytes: memory.total() as u64,
+        peak_heap_bytes: 0,
+        accepted_at_floor: s.floor_accepts,
+        element_budget_reached: s.budget_reached,
+        formula_bytes: memory.formula_bytes as u64,
+    };
+    Ok(ShootingResult {
+        map,
+        stats,
+        memory,
+        iterations: reports,
+    })
+}
+
+impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
+    /// One iteration of Algorithm 1 over every top-level element.
+    fn iterate(&mut self) -> Result<()> {
+        let top = self.tree.top_level().to_vec();
+        let geos: Vec<ElementGeometry> = top.iter().map(|&t| self.tree.geometry(t)).collect();
+        let mut lists = Vec::with_capacity(top.len());
+        for a in 0..top.len() {
+            let mut list = Vec::new();
+            for (b, &j) in top.iter().enumerate() {
+                if a != b && self.can_shoot(j, &geos[b], &geos[a]) {
+                    list.push(j);
+                }
+            }
+            lists.push(list);
+        }
+        for (&i, list) in top.iter().zip(lists) {
+            self.transport(i, E::Array::<RgbVector>::default(), list)?;
+        }
+        Ok(())
+    }
+
+    /// ASSIGN-SHOOTER with the shooter tested: j has unshot radiosity and the two face
+    /// each other.
+    fn can_shoot(&self, j: u32, gj: &ElementGeometry, gi: &ElementGeometry) -> bool {
+        let unshot = self
+            .tree
+            .unshot_radiosity(j)
+            .as_ref()
+            .iter()
+            .any(|c| c.0.iter().any(|&v| v != 0.0));
+        unshot && gj.faces(gi) && gi.faces(gj)
+    }
+
+    /// Whether `id` may be refined: it has children already, or it is above every floor.
+    fn refinable(&mut self, id: u32) -> bool {
+        if !self.tree.is_leaf(id) {
+            return true;
+        }
+        if !self.tree.can_split(id, self.options.max_depth) || self.tree.area(id) <= self.min_area {
+            return false;
+        }
+        if self.tree.len() + self.tree.split_size(id) > self.max_elements {
+            self.budget_reached = true;
+            return false;
+        }
+        true
+    }
+
+    /// TRANSPORT-LIGHT(i, ΔE): consumes i's shooter list, then updates the leaf or recurses.
+    fn transport(
+        &mut self,
+        i: u32,
+        mut de: E::Array<RgbVector>,
+        mut queue: Vec<u32>,
+    ) -> Result<()> {
+        let gi = self.tree.geometry(i);
+        let mut child_lists: Vec<Vec<u32>> = Vec::new();
+        while let Some(j) = queue.pop() {
+            let gj = self.tree.geometry(j);
+            let decision = self.link(i, &gi, j, &gj);
+            match decision {
+                Decision::Accept => {
+                    let b = *self.tree.unshot_radiosity(j);
+                    for (alpha, d) in de.as_mut().iter_mut().enumerate() {
+                        for (beta, bj) in b.as_ref().iter().enumerate() {
+                            let k = self.k[alpha * R::N + beta];
+                            for ch in 0..3 {
+                                d.0[ch] += (k * f64::from(bj.0[ch])).as_vec3();
+                            }
+                        }
+                    }
+                }
+                Decision::RefineReceiver => {
+                    self.tree.split(i, self.first)?;
+                    let kids: Vec<u32> = self.tree.children(i).collect();
+                    child_lists.resize(kids.len(), Vec::new());
+                    for (n, &c) in kids.iter().enumerate() {
+                        let gc = self.tree.geometry(c);
+                        if self.can_shoot(j, &gj, &gc) {
+                            child_lists[n].push(j);
+                        }
+                    }
+                }
+                Decision::RefineEmitter => {
+                    self.tree.split(j, self.first)?;
+                    for c in self.tree.children(j) {
+                        let gc = self.tree.geometry(c);
+                        if self.can_shoot(c, &gc, &gi) {
+                            queue.push(c);
+                        }
+                    }
+                }
+            }
+        }
+        // SELF-ORACLE(i): sub-face elements are planar and never see themselves.
+        if !self.tree.is_subface(i) {
+            let refinable = self.refinable(i);
+            let verdict = self.oracle.self_link(&SelfLink {
+                area: gi.area,
+                normal_area: gi.normal_area(),
+                box_surface_area: gi.box_surface_area,
+                sample_sum: gi.sample_sum,
+                radiosity: self.tree.unshot_radiosity(i).as_ref()[0],
+                reflectance_max: gi.reflectance_max,
+                refinable,
+                internal: !self.tree.is_leaf(i),
+            });
+            if verdict.at_floor {
+                self.floor_accepts += 1;
+            }
+            if verdict.decision == Decision::RefineReceiver {
+                self.tree.split(i, self.first)?;
+                let kids: Vec<u32> = self.tree.children(i).collect();
+                let kid_geos: Vec<ElementGeometry> =
+                    kids.iter().map(|&c| self.tree.geometry(c)).collect();
+                child_lists.resize(kids.len(), Vec::new());
+                for a in 0..kids.len() {
+                    for b in 0..kids.len() {
+                        if a != b && self.can_shoot(kids[b], &kid_geos[b], &kid_geos[a]) {
+                            child_lists[a].push(kids[b]);
+                        }
+                    }
+                }
+            }
+        }
+        if self.tree.is_leaf(i) {
+            self.update_leaf(i, &gi, &de);
+            return Ok(());
+        }
+        let kids: Vec<u32> = self.tree.children(i).collect();
+        child_lists.resize(kids.len(), Vec::new());
+        for (c, list) in kids.into_iter().zip(child_lists) {
+            let p = *self.tree.push_matrix(c);
+            let normal = self.tree.geometry(c).frame_normal.as_vec3();
+            let pushed = p.push_irradiance(&de, normal, self.options.half_space_push);
+            self.transport(c, pushed.coeffs, list)?;
+        }
+        self.tree.pull_next_unshot(i);
+        Ok(())
+    }
+
+    /// At a leaf: E += ΔE and ΔB′ = (1 − F_ii) ρ n·ΔE on the radiosity block, b_0 ≥ 0.
+    fn update_leaf(&mut self, i: u32, gi: &ElementGeometry, de: &E::Array<RgbVector>) {
+        let n = gi.cluster_normal(self.options.cluster_normal).as_vec3();
+        let (lo, hi) = if self.tree.is_subface(i) {
+            (0.0, 0.0)
+        } else {
+            self_transfer_bounds(gi.area, gi.normal_area(), gi.box_surface_area)
+        };
+        let f = match self.options.self_transfer {
+            SelfTransfer::Midpoint => 0.5 * (lo + hi),
+            SelfTransfer::Upper => hi,
+        };
+        let mut b = R::Array::<Rgb>::default();
+        for (out, e) in b.as_mut().iter_mut().zip(de.as_ref()) {
+            for ch in 0..3 {
+                out.0[ch] = (1.0 - f) as f32 * gi.reflectance.0[ch] * n.dot(e.0[ch]);
+            }
+        }
+        for ch in 0..3 {
+            if b.as_ref()[0].0[ch] < 0.0 {
+                for c in b.as_mut() {
+                    c.0[ch] = 0.0;
+                }
+                self.clamps += 1;
+            }
+        }
+        self.tree.set_next_unshot(i, b);
+        self.tree.add_irradiance(i, de);
+    }
+
+    /// Computes the coupling of receiver i and emitter j into `self.k` and asks the oracle.
+    fn link(&mut self, i: u32, gi: &ElementGeometry, j: u32, gj: &ElementGeometry) -> Decision {
+        let mean = self.options.emitter_estimate == EmitterEstimate::Mean;
+        let estimate = |b: AreaBounds| {
+            move |w: DVec3| {
+                if mean {
+                    0.5 * (b.lower(w) + b.upper(w))
+                } else {
+                    b.estimate(w)
+                }
+            }
+        };
+        let (est_i, est_j) = (estimate(gi.bounds), estimate(gj.bounds));
+        let (patch_i, patch_j) = (gi.patch(&est_i), gj.patch(&est_j));
+        let exclude = Exclusion::two(gi.exclusion.clone(), gj.exclusion.clone());
+        let inner = InnerIntegral::<R>::with_near_field(
+            &patch_j,
+            self.order,
+            self.visibility,
+            &exclude,
+            self.near_field,
+        );
+        self.points.reset(gi.bounds, gj.bounds, gj.shape);
+        coupling_observed::<R, E>(
+            &patch_i,
+            &inner,
+            self.order,
+            &mut self.counters,
+            &mut self.k,
+            &mut self.points,
+        );
+        self.links += 1;
+        let receiver_refinable = self.refinable(i);
+        let emitter_refinable = self.refinable(j);
+        let area_normal = match self.options.cluster_normal {
+            ClusterNormal::Sum => gi.area_normal,
+            ClusterNormal::Unit => gi.cluster_normal(ClusterNormal::Unit) * gi.area,
+        };
+        let verdict = self.oracle.link(&Link {
+            receiver: LinkSide {
+                bounds: gi.bounds,
+                area: gi.area,
+                refinable: receiver_refinable,
+            },
+            emitter: LinkSide {
+                bounds: gj.bounds,
+                area: gj.area,
+                refinable: emitter_refinable,
+            },
+            direction: (gj.centre - gi.centre).try_normalize().unwrap_or(DVec3::Z),
+            points: &self.points,
+            coupling: &self.k,
+            radiosity_count: R::N,
+            receiver_area_normal: area_normal,
+            emitter_radiosity: self.tree.unshot_radiosity(j).as_ref()[0],
+            receiver_reflectance_max: gi.reflectance_max,
+        });
+        if verdict.at_floor {
+            self.floor_accepts += 1;
+        }
+        verdict.decision
+    }
+}
+
+/// Everything `hofcr bake --solver shoot` does before and around [`solve_shooting`]: builds
+/// the cluster hierarchy of every model (reporting `cluster_progress(done, total)` in
+/// triangles), the visibility structure of `options.visibility` keyed by [`face_keys`], and
+/// solves. The statistics include the preprocessing time and the visibility structure's
+/// bytes in `model_bytes`.
+pub fn shoot_scene(
+    scene: &Scene,
+    pair: BasisPair,
+    options: &SolveOptions,
+    weights: &crate::cluster::ClusterWeights,
+    cluster_progress: &mut dyn FnMut(usize, usize),
+    on_iteration: &mut dyn FnMut(&IterationReport),
+) -> Result<ShootingResult> {
+    use crate::visibility::{ExactVisibility, MultiresVisibility};
+    let start = Instant::now();
+    let (hierarchies, cluster_stats) =
+        crate::cluster::build_scene(scene, weights, cluster_progress)?;
+    let refs: Vec<&ClusterHierarchy> = hierarchies.iter().collect();
+    let keys = face_keys(&refs);
+    let (visibility, extra_bytes): (Box<dyn Visibility>, usize) = match options.visibility {
+        super::VisibilityKind::Exact => {
+            let v = ExactVisibility::build(scene, Some(&keys))?;
+            let bytes = v.bytes();
+            (Box::new(v), bytes)
+        }
+        super::VisibilityKind::Multires => {
+            let v = MultiresVisibility::new(
+                scene,
+                hierarchies.clone(),
+                Some(&keys),
+                options.kappa as f32,
+            )?;
+            // It holds its own copy of the hierarchies, counted once in model_bytes.
+            let bytes = v.bytes().saturating_sub(cluster_stats.model_bytes);
+            (Box::new(v), bytes)
+        }
+    };
+    let preprocess = start.elapsed().as_secs_f64();
+    let mut result = solve_shooting(
+        scene,
+        &refs,
+        pair,
+        options,
+        visibility.as_ref(),
+        on_iteration,
+    )?;
+    result.stats.preprocess_seconds += preprocess;
+    result.stats.model_bytes += extra_bytes as u64;
+    Ok(result)
+}
