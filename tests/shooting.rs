@@ -577,3 +577,48 @@ fn element_memory_follows_the_formula() {
         );
     }
 }
+
+/// The refinement rule is swappable: an oracle that accepts every link leaves one element
+/// per instance, and the solve still delivers the light (coarsely).
+#[test]
+fn another_oracle_can_be_swapped_in() {
+    use hofcr::cluster::ClusterHierarchy;
+    use hofcr::oracle::{Decision, Link, Oracle, SelfLink, Verdict};
+    struct AcceptAll;
+    impl Oracle for AcceptAll {
+        fn link(&self, _: &Link<'_>) -> Verdict {
+            Verdict {
+                decision: Decision::Accept,
+                error: 0.0,
+                at_floor: false,
+            }
+        }
+        fn self_link(&self, _: &SelfLink) -> Verdict {
+            Verdict {
+                decision: Decision::Accept,
+                error: 0.0,
+                at_floor: false,
+            }
+        }
+    }
+    let scene = load_scene("builtin:cornell").unwrap();
+    let (h, _) =
+        hofcr::cluster::build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {}).unwrap();
+    let refs: Vec<&ClusterHierarchy> = h.iter().collect();
+    let keys = hofcr::solver::face_keys(&refs);
+    let vis = ExactVisibility::build(&scene, Some(&keys)).unwrap();
+    let r = hofcr::solver::solve_shooting_with_oracle(
+        &scene,
+        &refs,
+        BasisPair::ConstantLinear,
+        &SolveOptions::default(),
+        &vis,
+        &AcceptAll,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(r.stats.elements, scene.instances.len());
+    assert!(r.map.absorbed_power()[0] > 0.0);
+    let default = shoot(&scene, BasisPair::ConstantLinear, &SolveOptions::default());
+    assert!(default.stats.elements > 10 * r.stats.elements);
+}

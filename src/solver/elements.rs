@@ -125,6 +125,15 @@ impl ElementGeometry {
         }
     }
 
+    /// True when the element's surface covers its domain to within 1% of its area (always
+    /// for a triangle; for a cluster, when its rectangle's area is at most 1.01 A).
+    pub fn fills_rectangle(&self) -> bool {
+        match self.shape {
+            ElementShape::Rectangle(f) => f.area() <= 1.01 * self.area,
+            ElementShape::Triangle(_) => true,
+        }
+    }
+
     /// The signed distance of `p` from the element's plane along its normal (planar
     /// elements).
     fn height(&self, p: DVec3) -> f64 {
@@ -157,6 +166,16 @@ impl ElementGeometry {
             // only from its front: without that, emitter nodes behind its plane subtract
             // (measured on builtin:cornell: the short box's front face at a third of its
             // irradiance).
+            // A planar cluster that fills its rectangle is a planar patch: the near field
+            // then gets Lambert's exact polygon integral (the rectangle is its outline).
+            AreaBounds::Cluster(_) if self.planar && self.fills_rectangle() => Patch {
+                shape: self.shape,
+                area: self.area,
+                projection: Projection::Planar {
+                    normal: self.frame_normal,
+                },
+                front: Some(self.frame_normal),
+            },
             AreaBounds::Cluster(_) => Patch {
                 shape: self.shape,
                 area: self.area,

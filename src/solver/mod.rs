@@ -20,5 +20,6 @@ pub use options::{
 pub use shoot::{
     DEFAULT_MAX_ITERATIONS, IterationReport, MIN_LINK_ORDER, SHOOTING_NEAR_FIELD, ShootingResult,
     face_keys, largest_emittance, largest_object_power, shoot_scene, solve_shooting,
+    solve_shooting_with_oracle,
 };
 pub use stats::SolveStats;

@@ -106,7 +106,34 @@ pub fn solve_shooting(
     visibility: &dyn Visibility,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
+    let oracle = BfaOracle {
+        threshold: options.link_error * largest_object_power(scene),
+        report_self_bound: options.self_transfer == SelfTransfer::Upper,
+    };
+    solve_shooting_with_oracle(
+        scene,
+        hierarchies,
+        pair,
+        options,
+        visibility,
+        &oracle,
+        on_iteration,
+    )
+}
+
+/// [`solve_shooting`] with another refinement rule in place of the report's
+/// ([`BfaOracle`] with threshold `link_error` × [`largest_object_power`]).
+pub fn solve_shooting_with_oracle(
+    scene: &Scene,
+    hierarchies: &[&ClusterHierarchy],
+    pair: BasisPair,
+    options: &SolveOptions,
+    visibility: &dyn Visibility,
+    oracle: &dyn Oracle,
+    on_iteration: &mut dyn FnMut(&IterationReport),
+) -> Result<ShootingResult> {
     struct Visit<'a, 'b> {
+        oracle: &'a dyn Oracle,
         scene: &'a Scene,
         hierarchies: &'a [&'a ClusterHierarchy],
         pair: BasisPair,
@@ -123,11 +150,13 @@ pub fn solve_shooting(
                 self.pair,
                 self.options,
                 self.visibility,
+                self.oracle,
                 self.on_iteration,
             )
         }
     }
     pair.dispatch(Visit {
+        oracle,
         scene,
         hierarchies,
         pair,
@@ -190,7 +219,7 @@ pub fn largest_emittance(scene: &Scene) -> f64 {
 
 struct Shooter<'a, R: SubBasis<E>, E: Basis> {
     tree: ElementTree<'a, R, E>,
-    oracle: BfaOracle,
+    oracle: &'a dyn Oracle,
     visibility: &'a dyn Visibility,
     options: &'a SolveOptions,
     order: usize,
@@ -214,12 +243,12 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
     pair: BasisPair,
     options: &SolveOptions,
     visibility: &dyn Visibility,
+    oracle: &dyn Oracle,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
     options.validate()?;
     let start = Instant::now();
     let tree = ElementTree::<R, E>::new(scene, hierarchies, options.half_space_push)?;
-    let threshold = options.link_error * largest_object_power(scene);
     let e_max = largest_emittance(scene);
     let emitted = scene.emitted_power().into_iter().fold(0.0, f64::max);
     let placeholder = AreaBounds::Planar {
@@ -228,10 +257,7 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
     };
     let mut s = Shooter {
         tree,
-        oracle: BfaOracle {
-            threshold,
-            report_self_bound: options.self_transfer == SelfTransfer::Upper,
-        },
+        oracle,
         visibility,
         options,
         order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),

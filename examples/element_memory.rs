@@ -1,0 +1,80 @@
+//! Bytes per solution element, measured two ways (DESIGN §3 "Memory", §9): the element
+//! hierarchy's own accounting ([`hofcr::solver::ElementMemory`]: the report's formula
+//! 12 + 24 N_b + 4 N_e² per element + 36 N_e per leaf, what is stored for it, and the rest),
+//! and a counting allocator's peak heap during the solve above the heap held before it.
+//!
+//! `cargo run --release --example element_memory -- [SCENE] [LINK_ERROR]`
+
+use hofcr::basis::BasisPair;
+use hofcr::cluster::{ClusterHierarchy, ClusterWeights, build_scene};
+use hofcr::solver::{SolveOptions, face_keys, solve_shooting};
+use hofcr::visibility::MultiresVisibility;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards every call to `System` with the caller's layout; only counts sizes.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller upholds `GlobalAlloc::alloc`'s contract.
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            let live = LIVE.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
+            PEAK.fetch_max(live, Ordering::Relaxed);
+        }
+        p
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: as above.
+        unsafe { System.dealloc(ptr, layout) };
+        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn main() -> hofcr::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let spec = args.get(1).map_or("builtin:sculpture", String::as_str);
+    let link_error: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1e-3);
+    let scene = hofcr::mesh::load_scene(spec)?;
+    let (h, _) = build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {})?;
+    let refs: Vec<&ClusterHierarchy> = h.iter().collect();
+    let keys = face_keys(&refs);
+    let vis = MultiresVisibility::new(&scene, h.clone(), Some(&keys), 1.0)?;
+    let options = SolveOptions {
+        link_error,
+        ..SolveOptions::default()
+    };
+    println!("{spec}, link error {link_error:e}");
+    println!(
+        "pair | elements | leaves | formula B/elt | stored-for-formula B/elt | rest B/elt | peak heap above start B/elt"
+    );
+    for pair in [
+        BasisPair::ConstantConstant,
+        BasisPair::ConstantLinear,
+        BasisPair::LinearQuadratic,
+        BasisPair::CubicCubic,
+    ] {
+        let before = LIVE.load(Ordering::Relaxed);
+        PEAK.store(before, Ordering::Relaxed);
+        let r = solve_shooting(&scene, &refs, pair, &options, &vis, &mut |_| {})?;
+        let peak = PEAK.load(Ordering::Relaxed) - before;
+        let m = r.memory;
+        let n = (m.internal + m.leaves) as f64;
+        println!(
+            "{pair} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0}",
+            m.internal + m.leaves,
+            m.leaves,
+            m.formula_bytes as f64 / n,
+            m.counted_bytes as f64 / n,
+            m.rest_bytes as f64 / n,
+            peak as f64 / n
+        );
+    }
+    Ok(())
+}
