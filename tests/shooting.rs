@@ -73,13 +73,13 @@ fn radiosity_error(scene: &Scene, r: &ShootingResult, exact: &dyn Fn(&Probe) -> 
 }
 
 /// Furnace: b = e/(1 − ρ) = 2 everywhere, at the default settings, for all 15 pairs.
-/// Measured (surface RMS of b − 2 over 1 500 probes, release): constant/constant 5.44%,
-/// constant/linear 4.69%, */bilinear 3.2–3.3%, */quadratic 1.7–1.8%, */cubic 0.79–0.83%:
+/// Measured (surface RMS of b − 2 over 1 500 probes, release): constant/constant 5.02%,
+/// */linear 3.3–3.4%, */bilinear 3.2%, */quadratic 1.31–1.34%, */cubic 0.68–0.74%:
 /// only the four cubic-irradiance pairs reach the bound. The errors concentrate in thin
 /// strips along the box's edges, where the power-based oracle accepts many small links
 /// whose pushed averages (of grazing emitters) pile up on the same small leaves.
 #[test]
-#[ignore = "measured 5.44% (constant/constant) to 0.79% (cubic/cubic); bound 1%"]
+#[ignore = "measured 5.02% (constant/constant) to 0.68% (cubic/cubic); bound 1%"]
 fn furnace_is_two_for_every_pair() {
     let scene = load_scene("builtin:furnace").unwrap();
     let mut worst = Vec::new();
@@ -101,7 +101,7 @@ fn furnace_is_two_for_every_pair() {
 /// The furnace at link error 1e-4 (where the energy balance holds): the 1% bound of the
 /// issue for the default pair and linear/quadratic.
 #[test]
-#[ignore = "measured 2.14% (constant/linear) at link error 1e-4; bound 1%"]
+#[ignore = "measured 2.12% (constant/linear) at link error 1e-4; bound 1%"]
 fn furnace_is_two_at_a_fine_link_error() {
     let scene = load_scene("builtin:furnace").unwrap();
     for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
@@ -259,7 +259,7 @@ fn closed_box_absorbs_what_it_emits() {
 
 /// The same with a constant irradiance basis, which creates energy there.
 #[test]
-#[ignore = "measured: constant/constant absorbs 6.078 W of 6 W (+1.3%); bound 1%"]
+#[ignore = "measured: constant/constant absorbs 6.117 W of 6 W (+1.9%); bound 1%"]
 fn closed_box_absorbs_what_it_emits_constant_irradiance() {
     closed_box_balance(&[BasisPair::ConstantConstant]);
 }
@@ -341,7 +341,7 @@ fn no_emitter_gives_zero() {
 /// The Cornell box against the cached Monte Carlo probes, linear/quadratic at link error
 /// 1e-4: bound 5%.
 #[test]
-#[ignore = "measured 11.6% (linear/quadratic, 1e-4, exact visibility); 6.2% at 1e-5; bound 5%"]
+#[ignore = "measured 11.4% (linear/quadratic, 1e-4); 6.1% at 1e-5; bound 5%"]
 fn cornell_linear_quadratic_within_5_percent() {
     let scene = load_scene("builtin:cornell").unwrap();
     let options = SolveOptions {
@@ -356,7 +356,7 @@ fn cornell_linear_quadratic_within_5_percent() {
 
 /// The Cornell box against the cached Monte Carlo probes, constant/linear at 1e-4: 5%.
 #[test]
-#[ignore = "measured 17.7% (constant/linear, 1e-4, exact visibility); 11.7% at 1e-5; bound 5%"]
+#[ignore = "measured 17.9% (constant/linear, 1e-4); 11.4% at 1e-5; bound 5%"]
 fn cornell_constant_linear_within_5_percent() {
     let scene = load_scene("builtin:cornell").unwrap();
     let options = SolveOptions {
@@ -396,7 +396,7 @@ fn cornell_error_falls_with_the_link_error() {
 
 /// The Venus room (the report's Fig. 4.1) at the default settings: bound 8%.
 #[test]
-#[ignore = "measured 18.4% (constant/constant), 16.8% (constant/linear) at the defaults; bound 8%"]
+#[ignore = "measured 18.5% (constant/constant), 16.8% (constant/linear) at the defaults; bound 8%"]
 fn venus_room_within_8_percent() {
     if common::shared_mesh("venus.ply").is_none() {
         return;

@@ -50,7 +50,8 @@ pub const MIN_LINK_ORDER: usize = 2;
 /// The near-field treatment of the shooting solver's couplings: no receiver or emitter
 /// sub-cells (the constant term of a planar emitter is still Lambert's exact integral).
 /// Measured on `builtin:cornell` at link error 1e-4, exact visibility, against the cached
-/// Monte Carlo probes: (receiver, emitter) splits (2, 1) 10.3% surface error in 124 s for
+/// Monte Carlo probes, while tuning (before the oracle's closest-point and corner terms and
+/// the planar-cluster patches; the ranking held): (receiver, emitter) splits (2, 1) 10.3% surface error in 124 s for
 /// linear/quadratic, (1, 0) 12.1% in 6.8 s, (0, 0) 12.3% in 2.1 s; constant/linear 14.3%,
 /// 17.9%, 18.9% in 18.7, 1.5, 0.3 s. The hierarchy refines near pairs itself, so the
 /// sub-cells buy little accuracy for their cost; a finer link error buys more (the same
