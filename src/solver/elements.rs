@@ -280,7 +280,7 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
         for (i, inst) in scene.instances.iter().enumerate() {
             let h = hierarchies[inst.model as usize];
             let id = tree.cluster_element(i as u32, h.root())?;
-            let e = tree.emission_of(id);
+            let e = tree.emission(id);
             tree.unshot[id as usize] = e;
             tree.top.push(id);
         }
@@ -297,7 +297,7 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
         self.elements.len()
     }
 
-    /// Never true: there is an element per instance (a scene with no instance has none).
+    /// True only for a scene without instances (each instance has a top-level element).
     pub fn is_empty(&self) -> bool {
         self.elements.is_empty()
     }
@@ -386,8 +386,9 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
         }
     }
 
-    /// The push-pull matrix from `id`'s parent to `id` (identity-free: top-level elements
-    /// have none and get the fixed matrix of their child index, which is never used).
+    /// The push-pull matrix from `id`'s parent to `id`: stored for the children of cluster
+    /// elements, one of the four fixed matrices below a sub-face element. (A top-level
+    /// element has no parent; it gets a fixed matrix that nothing uses.)
     pub fn push_matrix(&self, id: u32) -> &PushPull<E> {
         let e = &self.elements[id as usize];
         match e.push {
@@ -483,10 +484,6 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
                 (self.irradiance.len() - 1) as u32
             }
         }
-    }
-
-    fn emission_of(&self, id: u32) -> R::Array<Rgb> {
-        self.emission(id)
     }
 
     /// The material bounds of a cluster element (the instance's override if any).
