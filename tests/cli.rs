@@ -58,7 +58,6 @@ fn unbuilt_machinery_exits_2_with_not_implemented() {
     let out = dir.path().join("o.csv");
     let stats = dir.path().join("s.json");
     for args in [
-        vec!["demo"],
         vec![
             "bake",
             "builtin:plates",
@@ -455,4 +454,30 @@ fn info_describes_an_irrmap() {
     ] {
         assert!(out.contains(&key), "missing '{key}' in:\n{out}");
     }
+}
+
+/// `hofcr demo --out DIR` bakes the sculpture with two basis pairs and writes two images, a
+/// PLY and a glTF, printing the timings.
+#[test]
+fn demo_writes_images_and_meshes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = hofcr(&["demo", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(text.contains("constant/linear: solve") && text.contains("linear/quadratic: solve"));
+    for name in [
+        "demo-constant-linear.png",
+        "demo-linear-quadratic.png",
+        "demo-constant-linear.ply",
+        "demo-constant-linear.glb",
+    ] {
+        let p = out.join(name);
+        assert!(
+            p.metadata().map(|m| m.len() > 1000).unwrap_or(false),
+            "{name}"
+        );
+    }
+    let img = image::open(out.join("demo-linear-quadratic.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (1280, 720));
 }

@@ -4,6 +4,8 @@
 mod bake_cmd;
 #[path = "hofcr/cluster_cmd.rs"]
 mod cluster_cmd;
+#[path = "hofcr/demo_cmd.rs"]
+mod demo_cmd;
 #[path = "hofcr/info.rs"]
 mod info;
 #[path = "hofcr/progress.rs"]
@@ -317,11 +319,7 @@ fn set_threads(threads: Option<usize>) -> hofcr::Result<()> {
 
 fn run(cli: Cli) -> hofcr::Result<Outcome> {
     match cli.command {
-        Command::Demo { .. } => Ok(Outcome::NotImplemented(
-            "the demo (it bakes builtin:sculpture with the shooting solver and renders it; \
-             the solver and display issues build it)"
-                .into(),
-        )),
+        Command::Demo { out } => demo_cmd::run(&out),
         Command::Bake(args) => {
             args.solve_options()?;
             check_out_extensions(&args.out, &BAKE_OUTPUTS)?;

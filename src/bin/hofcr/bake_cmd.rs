@@ -18,9 +18,6 @@ use hofcr::solver::{
 use hofcr::visibility::{ExactVisibility, MultiresVisibility};
 use std::time::Instant;
 
-/// The output types `bake` writes, by extension (DESIGN §4).
-const OUTPUT_TYPES: [&str; 7] = ["csv", "ply", "glb", "png", "exr", "hdr", "irrmap"];
-
 /// Runs `hofcr bake`.
 pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     let options = args.solve_options()?;
@@ -35,19 +32,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     };
     let pair = BasisPair::new(args.radiosity_basis, args.irradiance_basis)
         .map_err(|e| hofcr::Error::Option(e.to_string()))?;
-    for o in &args.out {
-        let ext = o
-            .extension()
-            .map(|e| e.to_string_lossy().to_ascii_lowercase())
-            .unwrap_or_default();
-        if !OUTPUT_TYPES.contains(&ext.as_str()) {
-            return Err(hofcr::Error::Option(format!(
-                "--out {}: unknown output type '.{ext}' (expected .{})",
-                o.display(),
-                OUTPUT_TYPES.join(", .")
-            )));
-        }
-    }
+    // The output extensions were checked by the caller (`BAKE_OUTPUTS`).
     let probes = match &args.probes {
         Some(p) => Some(read_probes(p)?),
         None => None,
@@ -84,53 +69,15 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     };
     let vis = ExactVisibility::build(&scene, None)?;
 
-    let table = VertexTable::new(&scene);
-    let irr = map.vertex_irradiance(&table);
-    let mut image = None;
-    for o in &args.out {
-        let ext = o
-            .extension()
-            .map(|e| e.to_string_lossy().to_ascii_lowercase())
-            .unwrap_or_default();
-        if ext == "csv" {
-            write_vertex_csv(o, &table, &irr, None)?;
-            continue;
-        }
-        if ext == "irrmap" {
-            write_irrmap(o, &map, &scene, &args.scene)?;
-            continue;
-        }
-        if ext == "ply" || ext == "glb" {
-            let rad: Vec<Rgb> = table
-                .rows()
-                .iter()
-                .zip(&irr)
-                .map(|(r, e)| r.radiosity(*e))
-                .collect();
-            let exposure = vertex_exposure(&rad);
-            if ext == "ply" {
-                write_radiosity_ply(o, &scene, &table, &irr, exposure)?;
-            } else {
-                write_glb(o, &scene, &table, &irr, exposure)?;
-            }
-            continue;
-        }
-        if image.is_none() {
-            let camera = camera_for(&scene, args.camera);
-            let t = Instant::now();
-            let img = render(&scene, &map, &camera, args.width, args.height)?;
-            println!(
-                "render: {}x{} in {:.3} s",
-                args.width,
-                args.height,
-                t.elapsed().as_secs_f64()
-            );
-            image = Some(img);
-        }
-        if let Some(img) = &image {
-            write_image(o, img, automatic_exposure(img))?;
-        }
-    }
+    let camera = camera_for(&scene, args.camera);
+    write_outputs(
+        &scene,
+        &args.scene,
+        &map,
+        &args.out,
+        &camera,
+        [args.width, args.height],
+    )?;
     if let (Some(path), Some(probes)) = (&args.probes, &probes) {
         let values = probe_irradiance(&map, &vis, probes);
         let out = args
@@ -237,4 +184,64 @@ fn shoot(
         );
     }
     Ok((result.map, stats))
+}
+
+/// Writes every output of `outs` by extension: per-vertex CSV, `.irrmap`, `.ply`/`.glb` with
+/// vertex colours, and images rendered per pixel from the map (rendered once for all image
+/// outputs) with `camera` at `size` pixels.
+pub fn write_outputs(
+    scene: &Scene,
+    scene_spec: &str,
+    map: &IrradianceMap,
+    outs: &[std::path::PathBuf],
+    camera: &Camera,
+    size: [u32; 2],
+) -> hofcr::Result<()> {
+    let table = VertexTable::new(scene);
+    let irr = map.vertex_irradiance(&table);
+    let mut image = None;
+    for o in outs {
+        let ext = o
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        if ext == "csv" {
+            write_vertex_csv(o, &table, &irr, None)?;
+            continue;
+        }
+        if ext == "irrmap" {
+            write_irrmap(o, map, scene, scene_spec)?;
+            continue;
+        }
+        if ext == "ply" || ext == "glb" {
+            let rad: Vec<Rgb> = table
+                .rows()
+                .iter()
+                .zip(&irr)
+                .map(|(r, e)| r.radiosity(*e))
+                .collect();
+            let exposure = vertex_exposure(&rad);
+            if ext == "ply" {
+                write_radiosity_ply(o, scene, &table, &irr, exposure)?;
+            } else {
+                write_glb(o, scene, &table, &irr, exposure)?;
+            }
+            continue;
+        }
+        if image.is_none() {
+            let t = Instant::now();
+            let img = render(scene, map, camera, size[0], size[1])?;
+            println!(
+                "render: {}x{} in {:.3} s",
+                size[0],
+                size[1],
+                t.elapsed().as_secs_f64()
+            );
+            image = Some(img);
+        }
+        if let Some(img) = &image {
+            write_image(o, img, automatic_exposure(img))?;
+        }
+    }
+    Ok(())
 }
