@@ -14,9 +14,11 @@
 //! `ReferenceProbe::luminance_std_error`). The result depends only on the arguments, not on
 //! the thread count.
 
-use hofcr::display::{ExtraColumns, STANDARD_ERROR_COLUMNS, write_probe_csv};
-use hofcr::mesh::{Rgb, load_scene};
-use hofcr::reference::{McOptions, MonteCarlo, ReferenceProbe, std_error_summary, surface_probes};
+use hofcr::mesh::load_scene;
+use hofcr::reference::{
+    McOptions, MonteCarlo, ReferenceProbe, std_error_summary, surface_probes,
+    write_reference_probes,
+};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -118,17 +120,7 @@ fn run(args: &Args) -> hofcr::Result<()> {
         }
     })?;
     let seconds = t.elapsed().as_secs_f64();
-    let irr: Vec<Rgb> = est.iter().map(|e| e.irradiance_rgb()).collect();
-    let se: Vec<Rgb> = est.iter().map(|e| e.std_error_rgb()).collect();
-    write_probe_csv(
-        &args.out,
-        &probes,
-        &irr,
-        Some(ExtraColumns {
-            names: STANDARD_ERROR_COLUMNS,
-            values: &se,
-        }),
-    )?;
+    let (irr, se) = write_reference_probes(&args.out, &probes, &est)?;
     // The summary of what was written (the f32 values), as the readers will see it.
     let written: Vec<ReferenceProbe> = probes
         .iter()

@@ -21,5 +21,5 @@ pub mod probe_data;
 
 pub use probe_data::{
     ReferenceProbe, StdErrorSummary, parse_reference_probes, read_reference_probes,
-    std_error_summary,
+    std_error_summary, write_reference_probes,
 };

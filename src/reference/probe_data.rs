@@ -202,6 +202,30 @@ where
     }
 }
 
+/// Writes Monte Carlo estimates at `probes` as the probe CSV with the standard-error
+/// columns (the format [`read_reference_probes`] reads), through the atomic writer; returns
+/// the irradiance and standard-error values as written (f32).
+pub fn write_reference_probes(
+    path: &Path,
+    probes: &[Probe],
+    estimates: &[crate::reference::PointEstimate],
+) -> Result<(Vec<crate::mesh::Rgb>, Vec<crate::mesh::Rgb>)> {
+    let (irr, se): (Vec<_>, Vec<_>) = estimates
+        .iter()
+        .map(|e| (e.irradiance_rgb(), e.std_error_rgb()))
+        .unzip();
+    crate::display::write_probe_csv(
+        path,
+        probes,
+        &irr,
+        Some(crate::display::ExtraColumns {
+            names: STANDARD_ERROR_COLUMNS,
+            values: &se,
+        }),
+    )?;
+    Ok((irr, se))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

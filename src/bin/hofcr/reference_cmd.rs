@@ -4,10 +4,10 @@ use crate::progress::progress;
 use crate::{Outcome, ReferenceArgs, load_scene_reporting};
 use hofcr::display::{
     ExtraColumns, STANDARD_ERROR_COLUMNS, VertexTable, default_probes_out, read_probes,
-    write_probe_csv, write_vertex_csv,
+    write_vertex_csv,
 };
 use hofcr::mesh::Rgb;
-use hofcr::reference::{McOptions, MonteCarlo, PointEstimate};
+use hofcr::reference::{McOptions, MonteCarlo, PointEstimate, write_reference_probes};
 use std::time::Instant;
 
 /// The irradiance and standard-error columns of a list of estimates.
@@ -75,16 +75,7 @@ pub fn run(args: &ReferenceArgs) -> hofcr::Result<Outcome> {
         let (pest, prays) = mc.probes(&probes, &opts, &|k| bar.inc(k))?;
         bar.finish_and_clear();
         let s = t.elapsed().as_secs_f64();
-        let (irr, se) = split(&pest);
-        write_probe_csv(
-            &out,
-            &probes,
-            &irr,
-            Some(ExtraColumns {
-                names: STANDARD_ERROR_COLUMNS,
-                values: &se,
-            }),
-        )?;
+        write_reference_probes(&out, &probes, &pest)?;
         rays.merge(&prays);
         println!(
             "probes: {} x {} samples in {s:.3} s ({:.0} samples/s) -> {}",
