@@ -8,10 +8,9 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use hofcr::basis::BasisPair;
-use hofcr::cluster::{ClusterHierarchy, ClusterWeights, build_scene};
+use hofcr::cluster::ClusterWeights;
 use hofcr::mesh::load_scene;
-use hofcr::solver::{SolveOptions, face_keys, solve_shooting};
-use hofcr::visibility::MultiresVisibility;
+use hofcr::solver::{PreparedScene, SolveOptions};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -21,13 +20,12 @@ fn bench(c: &mut Criterion) {
     group.measurement_time(Duration::from_secs(5));
     for name in ["builtin:cornell", "builtin:sculpture"] {
         let scene = load_scene(name).unwrap();
-        let (h, _) = build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {}).unwrap();
-        let refs: Vec<&ClusterHierarchy> = h.iter().collect();
-        let keys = face_keys(&refs);
-        let vis = MultiresVisibility::new(&scene, h.clone(), Some(&keys), 1.0).unwrap();
         let options = SolveOptions::default();
+        let prepared =
+            PreparedScene::new(&scene, &options, &ClusterWeights::default(), &mut |_, _| {})
+                .unwrap();
         for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
-            let r = solve_shooting(&scene, &refs, pair, &options, &vis, &mut |_| {}).unwrap();
+            let r = prepared.solve(pair, &options, &mut |_| {}).unwrap();
             println!(
                 "{name} {pair}: {} leaves, {} elements, {} links, {} rays, {} iterations",
                 r.stats.leaf_elements,
@@ -39,7 +37,8 @@ fn bench(c: &mut Criterion) {
             group.bench_with_input(BenchmarkId::new(name, pair), &pair, |b, &pair| {
                 b.iter(|| {
                     black_box(
-                        solve_shooting(&scene, &refs, pair, &options, &vis, &mut |_| {})
+                        prepared
+                            .solve(pair, &options, &mut |_| {})
                             .unwrap()
                             .stats
                             .leaf_elements,

@@ -6,9 +6,8 @@
 //! `cargo run --release --example element_memory -- [SCENE] [LINK_ERROR]`
 
 use hofcr::basis::BasisPair;
-use hofcr::cluster::{ClusterHierarchy, ClusterWeights, build_scene};
-use hofcr::solver::{SolveOptions, face_keys, solve_shooting};
-use hofcr::visibility::MultiresVisibility;
+use hofcr::cluster::ClusterWeights;
+use hofcr::solver::{PreparedScene, SolveOptions};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -42,14 +41,12 @@ fn main() -> hofcr::Result<()> {
     let spec = args.get(1).map_or("builtin:sculpture", String::as_str);
     let link_error: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1e-3);
     let scene = hofcr::mesh::load_scene(spec)?;
-    let (h, _) = build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {})?;
-    let refs: Vec<&ClusterHierarchy> = h.iter().collect();
-    let keys = face_keys(&refs);
-    let vis = MultiresVisibility::new(&scene, h.clone(), Some(&keys), 1.0)?;
     let options = SolveOptions {
         link_error,
         ..SolveOptions::default()
     };
+    let prepared =
+        PreparedScene::new(&scene, &options, &ClusterWeights::default(), &mut |_, _| {})?;
     println!("{spec}, link error {link_error:e}");
     println!(
         "pair | elements | leaves | formula B/elt | stored-for-formula B/elt | rest B/elt | peak heap above start B/elt"
@@ -62,7 +59,7 @@ fn main() -> hofcr::Result<()> {
     ] {
         let before = LIVE.load(Ordering::Relaxed);
         PEAK.store(before, Ordering::Relaxed);
-        let r = solve_shooting(&scene, &refs, pair, &options, &vis, &mut |_| {})?;
+        let r = prepared.solve(pair, &options, &mut |_| {})?;
         let peak = PEAK.load(Ordering::Relaxed) - before;
         let m = r.memory;
         let n = (m.internal + m.leaves) as f64;

@@ -3,12 +3,13 @@
 //! flat under a fixed normal and a linear one varies linearly along the element, and a map
 //! baked by the command line, written and read back renders the same image.
 
+mod common;
+
 use glam::{DVec3, Vec3};
 use hofcr::basis::{BasisPair, RectFrame, RgbVector};
-use hofcr::cluster::ClusterWeights;
 use hofcr::display::{IrradianceMap, LeafData, VertexTable};
 use hofcr::mesh::{Rgb, load_scene};
-use hofcr::solver::{SolveOptions, shoot_scene};
+use hofcr::solver::SolveOptions;
 use hofcr::transport::ElementShape;
 
 /// The CSV's irradiance column at every used vertex equals the area-weighted mean over its
@@ -16,15 +17,7 @@ use hofcr::transport::ElementShape;
 #[test]
 fn csv_vertex_irradiance_is_the_maps_e_at_the_vertex() {
     let scene = load_scene("builtin:cornell").unwrap();
-    let r = shoot_scene(
-        &scene,
-        BasisPair::ConstantLinear,
-        &SolveOptions::default(),
-        &ClusterWeights::default(),
-        &mut |_, _| {},
-        &mut |_| {},
-    )
-    .unwrap();
+    let r = common::shoot(&scene, BasisPair::ConstantLinear, &SolveOptions::default());
     let table = VertexTable::new(&scene);
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("v.csv");

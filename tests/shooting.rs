@@ -8,6 +8,8 @@
 
 mod common;
 
+use common::shoot;
+
 use hofcr::basis::{BasisKind, BasisPair};
 use hofcr::cluster::ClusterWeights;
 use hofcr::display::{Probe, probe_irradiance};
@@ -16,18 +18,6 @@ use hofcr::reference::{read_reference_probes, relative_surface_error, surface_pr
 use hofcr::solver::{IterationReport, ShootingResult, SolveOptions, VisibilityKind, shoot_scene};
 use hofcr::visibility::ExactVisibility;
 use std::path::PathBuf;
-
-fn shoot(scene: &Scene, pair: BasisPair, options: &SolveOptions) -> ShootingResult {
-    shoot_scene(
-        scene,
-        pair,
-        options,
-        &ClusterWeights::default(),
-        &mut |_, _| {},
-        &mut |_| {},
-    )
-    .unwrap()
-}
 
 fn data(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

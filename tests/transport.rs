@@ -9,9 +9,7 @@ use hofcr::basis::{
 use hofcr::reference::{
     parallel_rectangles, perpendicular_rectangles, point_to_parallel_rectangle,
 };
-use hofcr::transport::{
-    ElementShape, InnerIntegral, Patch, Projection, coupling, polygon_irradiance_vector,
-};
+use hofcr::transport::{InnerIntegral, Patch, coupling, polygon_irradiance_vector};
 use hofcr::visibility::{Exclusion, RayCounters, Visibility};
 
 /// Nothing occludes: isolates the coupling from visibility.
@@ -25,15 +23,7 @@ impl Visibility for Clear {
 
 /// A planar rectangle patch: centre, in-plane axes (front = x × y), half-extents.
 fn rect(center: DVec3, x: DVec3, y: DVec3, half: [f64; 2]) -> Patch<'static> {
-    let frame = RectFrame::new(center, x, y, half).unwrap();
-    Patch {
-        shape: ElementShape::Rectangle(frame),
-        area: frame.area(),
-        projection: Projection::Planar {
-            normal: frame.normal(),
-        },
-        front: Some(frame.normal()),
-    }
+    Patch::rectangle(RectFrame::new(center, x, y, half).unwrap())
 }
 
 fn tri(c: [DVec3; 3]) -> Patch<'static> {

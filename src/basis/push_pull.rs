@@ -277,12 +277,17 @@ impl<E: Basis> PushPull<E> {
     /// Push (report §3.3.4): child_α' = Σ_α P_α'α parent_α, for scalar or RGB coefficients.
     pub fn push<T: Coefficient>(&self, parent: &E::Array<T>) -> E::Array<T> {
         let mut child = E::Array::<T>::default();
-        for (out, row) in child.as_mut().iter_mut().zip(self.rows.as_ref()) {
-            for (p, x) in row.as_ref().iter().zip(parent.as_ref()) {
+        self.apply(parent.as_ref(), child.as_mut());
+        child
+    }
+
+    /// child_α′ = Σ_α P_α′α parent_α over the leading block the two slices span.
+    fn apply<T: Coefficient>(&self, parent: &[T], child: &mut [T]) {
+        for (out, row) in child.iter_mut().zip(self.rows.as_ref()) {
+            for (p, x) in row.as_ref().iter().zip(parent) {
                 out.add_scaled(*p, x);
             }
         }
-        child
     }
 
     /// Push of vector irradiance with the half-space rule: channel c is pushed only when
@@ -307,6 +312,18 @@ impl<E: Basis> PushPull<E> {
             }
         }
         PushedIrradiance { coeffs, pushed }
+    }
+
+    /// Push of radiosity coefficients on the radiosity sub-block (R ⊆ E, prefix property):
+    /// child_α′ = Σ_{α<N_b} P_α′α parent_α for α′ < N_b — the L² projection of the parent's
+    /// R-function onto the child's R basis (a leaf's ΔB handed to new children).
+    pub fn push_radiosity<R: SubBasis<E>, T: Coefficient>(
+        &self,
+        parent: &R::Array<T>,
+    ) -> R::Array<T> {
+        let mut child = R::Array::<T>::default();
+        self.apply(parent.as_ref(), child.as_mut());
+        child
     }
 
     /// Pull of one child's radiosity into its parent's accumulator on the radiosity

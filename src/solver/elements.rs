@@ -717,7 +717,7 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
                 self.irradiance[slot as usize] =
                     p.push_irradiance(pe, normal, self.half_space).coeffs;
             }
-            let mut du = push_radiosity::<R, E>(&p, &reflected);
+            let mut du = p.push_radiosity::<R, Rgb>(&reflected);
             if emission_unshot {
                 let own = self.emission(child);
                 for (d, o) in du.as_mut().iter_mut().zip(own.as_ref()) {
@@ -727,7 +727,7 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
                 }
             }
             self.unshot[child as usize] = du;
-            self.next_unshot[child as usize] = push_radiosity::<R, E>(&p, &next);
+            self.next_unshot[child as usize] = p.push_radiosity::<R, Rgb>(&next);
         }
         // Irradiance vectors only at leaves.
         let slot = self.elements[id as usize].irradiance;
@@ -882,23 +882,6 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
         }
         Ok(())
     }
-}
-
-/// Push of radiosity coefficients on the leading N_b × N_b block of an E matrix (R ⊆ E,
-/// prefix property): child_α′ = Σ_{α<N_b} P_α′α parent_α for α′ < N_b.
-pub fn push_radiosity<R: SubBasis<E>, E: Basis>(
-    p: &PushPull<E>,
-    parent: &R::Array<Rgb>,
-) -> R::Array<Rgb> {
-    let mut child = R::Array::<Rgb>::default();
-    for (out, row) in child.as_mut().iter_mut().zip(p.rows().as_ref()) {
-        for (m, x) in row.as_ref().iter().zip(parent.as_ref()) {
-            for ch in 0..3 {
-                out.0[ch] += m * x.0[ch];
-            }
-        }
-    }
-    child
 }
 
 /// The element frame of a cluster: the box's mid-rectangle (DESIGN §3 "Element frames").

@@ -13,13 +13,13 @@ mod shoot;
 mod stats;
 
 pub use dense::{DEFAULT_DENSE_ELEMENTS, DENSE_TOLERANCE, MAX_DENSE_MATRIX_BYTES, solve_dense};
-pub use elements::{ElementGeometry, ElementMemory, ElementTree, push_radiosity};
+pub use elements::{ElementGeometry, ElementMemory, ElementTree};
 pub use options::{
     ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };
 pub use shoot::{
-    DEFAULT_MAX_ITERATIONS, IterationReport, MIN_LINK_ORDER, SHOOTING_NEAR_FIELD, ShootingResult,
-    face_keys, largest_emittance, largest_object_power, shoot_scene, solve_shooting,
-    solve_shooting_with_oracle,
+    DEFAULT_MAX_ITERATIONS, IterationReport, MIN_LINK_ORDER, PreparedScene, SHOOTING_NEAR_FIELD,
+    ShootingResult, face_keys, largest_emittance, largest_object_power, shoot_scene,
+    solve_shooting, solve_shooting_with_oracle,
 };
 pub use stats::SolveStats;

@@ -364,7 +364,7 @@ impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
             lists.push(list);
         }
         for (&i, list) in top.iter().zip(lists) {
-            self.transport(i, E::Array::<RgbVector>::default(), list)?;
+            self.transport(i, None, list)?;
         }
         Ok(())
     }
@@ -396,14 +396,24 @@ impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
         true
     }
 
-    /// TRANSPORT-LIGHT(i, ΔE): consumes i's shooter list, then updates the leaf or recurses.
+    /// TRANSPORT-LIGHT(i, ΔE_up): pushes the parent's unshot irradiance into i (none at the
+    /// top level), consumes i's shooter list, then updates the leaf or recurses.
     fn transport(
         &mut self,
         i: u32,
-        mut de: E::Array<RgbVector>,
+        parent_de: Option<&E::Array<RgbVector>>,
         mut queue: Vec<u32>,
     ) -> Result<()> {
         let gi = self.tree.geometry(i);
+        let mut de = match parent_de {
+            Some(up) => {
+                self.tree
+                    .push_matrix(i)
+                    .push_irradiance(up, gi.frame_normal.as_vec3(), self.options.half_space_push)
+                    .coeffs
+            }
+            None => E::Array::<RgbVector>::default(),
+        };
         let mut child_lists: Vec<Vec<u32>> = Vec::new();
         while let Some(j) = queue.pop() {
             let gj = self.tree.geometry(j);
@@ -480,10 +490,7 @@ impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
         let kids: Vec<u32> = self.tree.children(i).collect();
         child_lists.resize(kids.len(), Vec::new());
         for (c, list) in kids.into_iter().zip(child_lists) {
-            let p = *self.tree.push_matrix(c);
-            let normal = self.tree.geometry(c).frame_normal.as_vec3();
-            let pushed = p.push_irradiance(&de, normal, self.options.half_space_push);
-            self.transport(c, pushed.coeffs, list)?;
+            self.transport(c, Some(&de), list)?;
         }
         self.tree.pull_next_unshot(i);
         Ok(())
@@ -553,6 +560,7 @@ impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
         self.links += 1;
         let receiver_refinable = self.refinable(i);
         let emitter_refinable = self.refinable(j);
+        // A_i n_i with the cluster normal of (3.11) (Σ A_k n_k itself for `sum`, unrounded).
         let area_normal = match self.options.cluster_normal {
             ClusterNormal::Sum => gi.area_normal,
             ClusterNormal::Unit => gi.cluster_normal(ClusterNormal::Unit) * gi.area,
@@ -583,11 +591,106 @@ impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
     }
 }
 
-/// Everything `hofcr bake --solver shoot` does before and around [`solve_shooting`]: builds
-/// the cluster hierarchy of every model (reporting `cluster_progress(done, total)` in
-/// triangles), the visibility structure of `options.visibility` keyed by [`face_keys`], and
-/// solves. The statistics include the preprocessing time and the visibility structure's
-/// bytes in `model_bytes`.
+/// A scene made ready for shooting solves: the cluster hierarchy of every model and the
+/// visibility structure of `options.visibility`, keyed by [`face_keys`]. Build it once and
+/// solve it for several basis pairs or options ([`PreparedScene::solve`]).
+pub struct PreparedScene<'s> {
+    scene: &'s Scene,
+    hierarchies: Vec<ClusterHierarchy>,
+    visibility: Box<dyn Visibility>,
+    /// Bytes of the visibility structure beyond the hierarchies.
+    visibility_bytes: usize,
+    cluster_stats: crate::cluster::ClusterStats,
+    seconds: f64,
+}
+
+impl<'s> PreparedScene<'s> {
+    /// Builds the hierarchies (reporting `cluster_progress(done, total)` in triangles) and
+    /// the visibility structure (`options.visibility`, `options.kappa`).
+    pub fn new(
+        scene: &'s Scene,
+        options: &SolveOptions,
+        weights: &crate::cluster::ClusterWeights,
+        cluster_progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Self> {
+        use crate::visibility::{ExactVisibility, MultiresVisibility};
+        let start = Instant::now();
+        let (hierarchies, cluster_stats) =
+            crate::cluster::build_scene(scene, weights, cluster_progress)?;
+        let keys = face_keys(&hierarchies.iter().collect::<Vec<_>>());
+        let (visibility, visibility_bytes): (Box<dyn Visibility>, usize) = match options.visibility
+        {
+            super::VisibilityKind::Exact => {
+                let v = ExactVisibility::build(scene, Some(&keys))?;
+                let bytes = v.bytes();
+                (Box::new(v), bytes)
+            }
+            super::VisibilityKind::Multires => {
+                let v = MultiresVisibility::new(
+                    scene,
+                    hierarchies.clone(),
+                    Some(&keys),
+                    options.kappa as f32,
+                )?;
+                // It holds its own copy of the hierarchies, counted once in model_bytes.
+                let bytes = v.bytes().saturating_sub(cluster_stats.model_bytes);
+                (Box::new(v), bytes)
+            }
+        };
+        Ok(PreparedScene {
+            scene,
+            hierarchies,
+            visibility,
+            visibility_bytes,
+            cluster_stats,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The statistics of the cluster build.
+    pub fn cluster_stats(&self) -> &crate::cluster::ClusterStats {
+        &self.cluster_stats
+    }
+
+    /// Seconds spent preparing (hierarchies and visibility).
+    pub fn seconds(&self) -> f64 {
+        self.seconds
+    }
+
+    /// One hierarchy per model.
+    pub fn hierarchies(&self) -> Vec<&ClusterHierarchy> {
+        self.hierarchies.iter().collect()
+    }
+
+    /// The visibility structure the solves use.
+    pub fn visibility(&self) -> &dyn Visibility {
+        self.visibility.as_ref()
+    }
+
+    /// [`solve_shooting`] on the prepared scene; the statistics include the preparation's
+    /// seconds and the visibility structure's bytes in `model_bytes`. (`options.visibility`
+    /// and `options.kappa` were fixed at preparation.)
+    pub fn solve(
+        &self,
+        pair: BasisPair,
+        options: &SolveOptions,
+        on_iteration: &mut dyn FnMut(&IterationReport),
+    ) -> Result<ShootingResult> {
+        let mut result = solve_shooting(
+            self.scene,
+            &self.hierarchies(),
+            pair,
+            options,
+            self.visibility(),
+            on_iteration,
+        )?;
+        result.stats.preprocess_seconds += self.seconds;
+        result.stats.model_bytes += self.visibility_bytes as u64;
+        Ok(result)
+    }
+}
+
+/// Everything `hofcr bake --solver shoot` does: [`PreparedScene::new`], then one solve.
 pub fn shoot_scene(
     scene: &Scene,
     pair: BasisPair,
@@ -596,40 +699,9 @@ pub fn shoot_scene(
     cluster_progress: &mut dyn FnMut(usize, usize),
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
-    use crate::visibility::{ExactVisibility, MultiresVisibility};
-    let start = Instant::now();
-    let (hierarchies, cluster_stats) =
-        crate::cluster::build_scene(scene, weights, cluster_progress)?;
-    let refs: Vec<&ClusterHierarchy> = hierarchies.iter().collect();
-    let keys = face_keys(&refs);
-    let (visibility, extra_bytes): (Box<dyn Visibility>, usize) = match options.visibility {
-        super::VisibilityKind::Exact => {
-            let v = ExactVisibility::build(scene, Some(&keys))?;
-            let bytes = v.bytes();
-            (Box::new(v), bytes)
-        }
-        super::VisibilityKind::Multires => {
-            let v = MultiresVisibility::new(
-                scene,
-                hierarchies.clone(),
-                Some(&keys),
-                options.kappa as f32,
-            )?;
-            // It holds its own copy of the hierarchies, counted once in model_bytes.
-            let bytes = v.bytes().saturating_sub(cluster_stats.model_bytes);
-            (Box::new(v), bytes)
-        }
-    };
-    let preprocess = start.elapsed().as_secs_f64();
-    let mut result = solve_shooting(
-        scene,
-        &refs,
+    PreparedScene::new(scene, options, weights, cluster_progress)?.solve(
         pair,
         options,
-        visibility.as_ref(),
         on_iteration,
-    )?;
-    result.stats.preprocess_seconds += preprocess;
-    result.stats.model_bytes += extra_bytes as u64;
-    Ok(result)
+    )
 }

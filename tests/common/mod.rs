@@ -25,3 +25,20 @@ pub fn write(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// A shooting solve with the default cluster weights and no progress reporting.
+pub fn shoot(
+    scene: &hofcr::mesh::Scene,
+    pair: hofcr::basis::BasisPair,
+    options: &hofcr::solver::SolveOptions,
+) -> hofcr::solver::ShootingResult {
+    hofcr::solver::shoot_scene(
+        scene,
+        pair,
+        options,
+        &hofcr::cluster::ClusterWeights::default(),
+        &mut |_, _| {},
+        &mut |_| {},
+    )
+    .unwrap()
+}

@@ -41,10 +41,8 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     let scene = load_scene_reporting(&args.scene)?;
     let load_seconds = start.elapsed().as_secs_f64();
     let t = Instant::now();
-    // Nearest-point queries for the probes use the exact structure in either mode.
     let (map, mut stats) = match options.solver {
         SolverKind::Dense => {
-            let vis = ExactVisibility::build(&scene, None)?;
             if options.visibility == VisibilityKind::Multires {
                 // The dense solver's exclusions use keys = mesh face index: `None` face keys.
                 let (hierarchies, _) =
@@ -57,6 +55,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
                 stats.model_bytes += multires.bytes() as u64;
                 (map, stats)
             } else {
+                let vis = ExactVisibility::build(&scene, None)?;
                 let bvh_seconds = t.elapsed().as_secs_f64();
                 let (map, mut stats) = solve_dense(&scene, pair, &options, &vis)?;
                 stats.preprocess_seconds += bvh_seconds;
@@ -67,8 +66,6 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         // Gathering was refused above, before anything was loaded.
         SolverKind::Shoot | SolverKind::Gather => shoot(&scene, pair, &options, &weights)?,
     };
-    let vis = ExactVisibility::build(&scene, None)?;
-
     let camera = camera_for(&scene, args.camera);
     write_outputs(
         &scene,
@@ -79,7 +76,9 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         [args.width, args.height],
     )?;
     if let (Some(path), Some(probes)) = (&args.probes, &probes) {
-        let values = probe_irradiance(&map, &vis, probes);
+        // Nearest-point queries use the exact structure whatever the solve's visibility.
+        let nearest = ExactVisibility::build(&scene, None)?;
+        let values = probe_irradiance(&map, &nearest, probes);
         let out = args
             .probes_out
             .clone()

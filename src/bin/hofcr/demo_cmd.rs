@@ -6,9 +6,8 @@ use crate::bake_cmd::{camera_for, write_outputs};
 use crate::progress::{peak_heap_bytes, progress};
 use crate::{Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
-use hofcr::cluster::{ClusterHierarchy, ClusterWeights, build_scene};
-use hofcr::solver::{SolveOptions, face_keys, solve_shooting};
-use hofcr::visibility::MultiresVisibility;
+use hofcr::cluster::ClusterWeights;
+use hofcr::solver::{PreparedScene, SolveOptions};
 use std::path::Path;
 use std::time::Instant;
 
@@ -21,17 +20,14 @@ pub fn run(out: &Path) -> hofcr::Result<Outcome> {
     std::fs::create_dir_all(out).map_err(|e| hofcr::Error::write(out, e))?;
     let scene = load_scene_reporting(SCENE)?;
     let load = start.elapsed().as_secs_f64();
-    let t = Instant::now();
+    let options = SolveOptions::default();
     let bar = progress(scene.triangle_count() as u64, "clusters");
-    let (hierarchies, cluster_stats) =
-        build_scene(&scene, &ClusterWeights::default(), &mut |d, _| {
+    let prepared =
+        PreparedScene::new(&scene, &options, &ClusterWeights::default(), &mut |d, _| {
             bar.set_position(d as u64)
         })?;
     bar.finish_and_clear();
-    let refs: Vec<&ClusterHierarchy> = hierarchies.iter().collect();
-    let keys = face_keys(&refs);
-    let visibility = MultiresVisibility::new(&scene, hierarchies.clone(), Some(&keys), 1.0)?;
-    let preprocess = t.elapsed().as_secs_f64();
+    let cluster_stats = prepared.cluster_stats();
     println!(
         "demo: {SCENE}, {} triangles: load {load:.3} s, cluster hierarchy {:.3} s ({} clusters, \
          {:.1} MB), multiresolution visibility {:.3} s",
@@ -39,16 +35,15 @@ pub fn run(out: &Path) -> hofcr::Result<Outcome> {
         cluster_stats.seconds,
         cluster_stats.clusters,
         cluster_stats.model_bytes as f64 / 1e6,
-        preprocess - cluster_stats.seconds
+        prepared.seconds() - cluster_stats.seconds
     );
-    let options = SolveOptions::default();
     let camera = camera_for(&scene, None);
     for (k, pair) in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic]
         .into_iter()
         .enumerate()
     {
         let name = format!("demo-{}-{}", pair.radiosity(), pair.irradiance());
-        let r = solve_shooting(&scene, &refs, pair, &options, &visibility, &mut |_| {})?;
+        let r = prepared.solve(pair, &options, &mut |_| {})?;
         let mut outs = vec![out.join(format!("{name}.png"))];
         if k == 0 {
             outs.push(out.join(format!("{name}.ply")));
