@@ -1,10 +1,19 @@
-//! The hierarchical shooting solver, single-threaded (issue on hierarchical vector
-//! radiosity): a whole solve — element tree, oracle, iterations, irradiance map — after the
-//! cluster hierarchies and the visibility structure are built, on `builtin:cornell` and
-//! `builtin:sculpture` (100K triangles) at the default settings, for constant/linear and
-//! linear/quadratic. Before each case it prints the leaves and links of one solve.
+//! The hierarchical shooting solver: a whole solve — element tree, oracle, iterations,
+//! irradiance map — after the cluster hierarchies and the visibility structure are built,
+//! on 1 and 2 threads (the result is the same bit for bit; only the time changes).
 //!
-//! `cargo bench --bench shoot -- --warm-up-time 1 --measurement-time 5`
+//! * `shoot`: `builtin:cornell` and `builtin:sculpture` (100K triangles) at the default
+//!   settings, constant/linear and linear/quadratic;
+//! * `scale`: `builtin:sculpture` at 10K and 1M triangles, constant/linear, default settings
+//!   (the report's claim that the solve's cost does not follow the input size);
+//! * `venus`: the Venus room (`scenes/venus-room.toml`, skipped with a message when
+//!   `../shared/data/venus.ply` is absent): constant/linear at the defaults, and the report's
+//!   Fig. 4.2 runs (constant/constant, four iterations, link error 1e-3 and 1e-4).
+//!
+//! Before each case it prints the leaves, links and rays of one solve.
+//!
+//! `cargo bench --bench shoot -- --warm-up-time 1 --measurement-time 5` (a group alone:
+//! `cargo bench --bench shoot -- venus`).
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use hofcr::basis::BasisPair;
@@ -12,43 +21,119 @@ use hofcr::cluster::ClusterWeights;
 use hofcr::mesh::load_scene;
 use hofcr::solver::{PreparedScene, SolveOptions};
 use std::hint::black_box;
+use std::path::Path;
 use std::time::Duration;
 
-fn bench(c: &mut Criterion) {
-    let mut group = c.benchmark_group("shoot");
-    group.sample_size(10);
-    group.measurement_time(Duration::from_secs(5));
-    for name in ["builtin:cornell", "builtin:sculpture"] {
-        let scene = load_scene(name).unwrap();
-        let options = SolveOptions::default();
-        let prepared =
-            PreparedScene::new(&scene, &options, &ClusterWeights::default(), &mut |_, _| {})
+const THREADS: [usize; 2] = [1, 2];
+
+/// Benchmarks `prepared` for each case and thread count under `group`.
+fn cases(
+    c: &mut Criterion,
+    group: &str,
+    name: &str,
+    prepared: &PreparedScene<'_>,
+    runs: &[(&str, BasisPair, SolveOptions)],
+) {
+    let mut g = c.benchmark_group(group);
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(5));
+    for (label, pair, options) in runs {
+        for threads in THREADS {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
                 .unwrap();
-        for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
-            let r = prepared.solve(pair, &options, &mut |_| {}).unwrap();
-            println!(
-                "{name} {pair}: {} leaves, {} elements, {} links, {} rays, {} iterations",
-                r.stats.leaf_elements,
-                r.stats.elements,
-                r.stats.links,
-                r.stats.rays,
-                r.stats.iterations
-            );
-            group.bench_with_input(BenchmarkId::new(name, pair), &pair, |b, &pair| {
-                b.iter(|| {
-                    black_box(
-                        prepared
-                            .solve(pair, &options, &mut |_| {})
-                            .unwrap()
-                            .stats
-                            .leaf_elements,
-                    )
-                })
-            });
+            let solve = || pool.install(|| prepared.solve(*pair, options, &mut |_| {}).unwrap());
+            if threads == 1 {
+                let r = solve();
+                println!(
+                    "{name} {label}: {} leaves, {} elements, {} links, {} rays, {} iterations",
+                    r.stats.leaf_elements,
+                    r.stats.elements,
+                    r.stats.links,
+                    r.stats.rays,
+                    r.stats.iterations
+                );
+            }
+            let id = BenchmarkId::new(format!("{name}/{label}"), format!("{threads}t"));
+            g.bench_function(id, |b| b.iter(|| black_box(solve().stats.leaf_elements)));
         }
     }
-    group.finish();
+    g.finish();
 }
 
-criterion_group!(benches, bench);
+fn prepare<'s>(scene: &'s hofcr::mesh::Scene) -> PreparedScene<'s> {
+    PreparedScene::new(
+        scene,
+        &SolveOptions::default(),
+        &ClusterWeights::default(),
+        &mut |_, _| {},
+    )
+    .unwrap()
+}
+
+fn defaults(pair: BasisPair) -> (&'static str, BasisPair, SolveOptions) {
+    let label = match pair {
+        BasisPair::ConstantLinear => "constant-linear",
+        _ => "linear-quadratic",
+    };
+    (label, pair, SolveOptions::default())
+}
+
+fn shoot(c: &mut Criterion) {
+    for name in ["builtin:cornell", "builtin:sculpture"] {
+        let scene = load_scene(name).unwrap();
+        let prepared = prepare(&scene);
+        let runs = [
+            defaults(BasisPair::ConstantLinear),
+            defaults(BasisPair::LinearQuadratic),
+        ];
+        cases(c, "shoot", name, &prepared, &runs);
+    }
+}
+
+fn scale(c: &mut Criterion) {
+    for name in ["builtin:sculpture:10000", "builtin:sculpture:1000000"] {
+        let scene = load_scene(name).unwrap();
+        let prepared = prepare(&scene);
+        cases(
+            c,
+            "scale",
+            name,
+            &prepared,
+            &[defaults(BasisPair::ConstantLinear)],
+        );
+    }
+}
+
+fn venus(c: &mut Criterion) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    if !root.join("../shared/data/venus.ply").exists() {
+        println!("venus: skipped, ../shared/data/venus.ply is absent");
+        return;
+    }
+    let scene = load_scene(root.join("scenes/venus-room.toml").to_str().unwrap()).unwrap();
+    let prepared = prepare(&scene);
+    let fig = |link_error: f64| SolveOptions {
+        link_error,
+        max_iterations: Some(4),
+        ..SolveOptions::default()
+    };
+    let runs = [
+        defaults(BasisPair::ConstantLinear),
+        (
+            "constant-constant-1e-3-4it",
+            BasisPair::ConstantConstant,
+            fig(1e-3),
+        ),
+        (
+            "constant-constant-1e-4-4it",
+            BasisPair::ConstantConstant,
+            fig(1e-4),
+        ),
+    ];
+    cases(c, "venus", "venus-room", &prepared, &runs);
+}
+
+criterion_group!(benches, shoot, scale, venus);
 criterion_main!(benches);

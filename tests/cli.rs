@@ -481,3 +481,28 @@ fn demo_writes_images_and_meshes() {
     let img = image::open(out.join("demo-linear-quadratic.png")).unwrap();
     assert_eq!((img.width(), img.height()), (1280, 720));
 }
+
+/// `--threads 1` and `--threads 2` write the same bytes, and so does a second run.
+#[test]
+fn bake_output_does_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut outputs = Vec::new();
+    for (run, threads) in ["1", "2", "2"].iter().enumerate() {
+        let csv = dir.path().join(format!("b{run}.csv"));
+        let map = dir.path().join(format!("b{run}.irrmap"));
+        let o = hofcr(&[
+            "bake",
+            "builtin:sculpture:2000",
+            "--threads",
+            threads,
+            "--out",
+            csv.to_str().unwrap(),
+            "--out",
+            map.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        outputs.push((std::fs::read(&csv).unwrap(), std::fs::read(&map).unwrap()));
+    }
+    assert!(outputs[0] == outputs[1], "--threads 1 and 2 differ");
+    assert!(outputs[1] == outputs[2], "two runs differ");
+}

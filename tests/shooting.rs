@@ -612,3 +612,70 @@ fn another_oracle_can_be_swapped_in() {
     let default = shoot(&scene, BasisPair::ConstantLinear, &SolveOptions::default());
     assert!(default.stats.elements > 10 * r.stats.elements);
 }
+
+/// DESIGN §3 "Parallel and deterministic": the same map, bit for bit, for 1, 2 and 3
+/// threads and across runs (the sculpture room has five top-level elements, the furnace one;
+/// a higher-order pair exercises every coefficient sum).
+#[test]
+fn the_same_map_for_any_thread_count() {
+    for (name, pair) in [
+        ("builtin:sculpture:3000", BasisPair::ConstantLinear),
+        ("builtin:cornell", BasisPair::LinearQuadratic),
+        ("builtin:furnace", BasisPair::ConstantLinear),
+    ] {
+        let scene = load_scene(name).unwrap();
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| shoot(&scene, pair, &SolveOptions::default()))
+        };
+        let one = run(1);
+        assert!(one.stats.converged, "{name}");
+        for threads in [2, 3, 2] {
+            let other = run(threads);
+            assert!(
+                one.map == other.map,
+                "{name} {pair}: the map differs between 1 and {threads} threads"
+            );
+            assert_eq!(
+                (
+                    one.stats.elements,
+                    one.stats.links,
+                    one.stats.rays,
+                    one.stats.iterations
+                ),
+                (
+                    other.stats.elements,
+                    other.stats.links,
+                    other.stats.rays,
+                    other.stats.iterations
+                ),
+                "{name} {pair}"
+            );
+        }
+    }
+}
+
+/// With `--max-elements` the budget is spent in one fixed order: never exceeded, and the
+/// same elements for any thread count.
+#[test]
+fn the_element_budget_holds_for_any_thread_count() {
+    let scene = load_scene("builtin:sculpture:3000").unwrap();
+    let options = SolveOptions {
+        max_elements: Some(600),
+        ..SolveOptions::default()
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| shoot(&scene, BasisPair::ConstantLinear, &options))
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.stats.element_budget_reached);
+    assert!(a.stats.elements <= 600, "{} elements", a.stats.elements);
+    assert!(a.map == b.map);
+}

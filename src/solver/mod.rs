@@ -13,7 +13,10 @@ mod shoot;
 mod stats;
 
 pub use dense::{DEFAULT_DENSE_ELEMENTS, DENSE_TOLERANCE, MAX_DENSE_MATRIX_BYTES, solve_dense};
-pub use elements::{ElementGeometry, ElementMemory, ElementTree};
+pub use elements::{
+    ElementData, ElementGeometry, ElementMemory, ElementNode, ElementTree, Snapshot, SnapshotEntry,
+    TreeContext,
+};
 pub use options::{
     ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };

@@ -20,9 +20,17 @@
 //! ends with ΔB ← ΔB′, and the solve when ‖ΔB‖∞ < tolerance × the largest emittance or at
 //! the iteration cap.
 //!
-//! Single-threaded and deterministic (the issue on performance parallelises it).
+//! Parallel and deterministic (DESIGN §3): every shooter is read from a [`Snapshot`] of the
+//! tree taken when the iteration began; each top-level element's subtree, and below it each
+//! child's, is solved by its own task (rayon), writing only what it owns; every
+//! floating-point sum runs in a fixed order, so the result is bit-identical for any thread
+//! count. With `--max-elements` the traversal runs in sequence so that the budget is spent
+//! in one fixed order.
 
-use super::elements::{ElementGeometry, ElementMemory, ElementTree};
+use super::elements::{
+    ElementData, ElementGeometry, ElementMemory, ElementNode, ElementTree, NONE, Snapshot,
+    TreeContext,
+};
 use super::options::{ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions};
 use super::stats::SolveStats;
 use crate::basis::{Basis, BasisPair, PairVisitor, RgbVector, SubBasis};
@@ -37,6 +45,7 @@ use crate::oracle::{
 use crate::transport::{InnerIntegral, NearField, coupling_observed};
 use crate::visibility::{Exclusion, RayCounters, Visibility};
 use glam::DVec3;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// The iteration cap when `--max-iterations` is not given.
@@ -218,24 +227,106 @@ pub fn largest_emittance(scene: &Scene) -> f64 {
         .fold(0.0, f64::max)
 }
 
-struct Shooter<'a, R: SubBasis<E>, E: Basis> {
-    tree: ElementTree<'a, R, E>,
+/// Nodes this deep or deeper solve their children in sequence: below it a subtree is too
+/// small to repay a task (any depth gives the same result; only the speed changes).
+const PARALLEL_DEPTH: u32 = 20;
+
+/// The work one task counted; integers, so the sum is the same in any order.
+#[derive(Clone, Copy, Debug, Default)]
+struct Tally {
+    links: u64,
+    counters: RayCounters,
+    clamps: u64,
+    floor_accepts: u64,
+    budget_reached: bool,
+}
+
+impl Tally {
+    fn add(&mut self, other: &Tally) {
+        self.links += other.links;
+        self.counters.merge(&other.counters);
+        self.clamps += other.clamps;
+        self.floor_accepts += other.floor_accepts;
+        self.budget_reached |= other.budget_reached;
+    }
+}
+
+/// A shooter in a list, as the snapshot has it: its data, its ΔB (the snapshot's, or the
+/// push of its parent's below the snapshot's leaves) and its snapshot id (NONE below the
+/// snapshot's leaves).
+struct Emitter<'a, R: SubBasis<E>, E: Basis> {
+    data: &'a ElementData<R, E>,
+    unshot: R::Array<Rgb>,
+    snap: u32,
+    /// Its geometry, computed once per list entry.
+    geo: ElementGeometry,
+}
+
+impl<R: SubBasis<E>, E: Basis> Clone for Emitter<'_, R, E> {
+    fn clone(&self) -> Self {
+        Emitter {
+            data: self.data,
+            unshot: self.unshot,
+            snap: self.snap,
+            geo: self.geo.clone(),
+        }
+    }
+}
+
+impl<'a, R: SubBasis<E>, E: Basis> Emitter<'a, R, E> {
+    fn of_snapshot(snapshot: &'a Snapshot<R, E>, ctx: &TreeContext<'_, E>, id: u32) -> Self {
+        let e = snapshot.entry(id);
+        Emitter {
+            data: &e.data,
+            unshot: e.unshot,
+            snap: id,
+            geo: e.data.geometry(ctx),
+        }
+    }
+
+    /// True when ΔB ≠ 0.
+    fn has_unshot(&self) -> bool {
+        self.unshot
+            .as_ref()
+            .iter()
+            .any(|c| c.0.iter().any(|&v| v != 0.0))
+    }
+
+    /// The snapshot id of child `k`, NONE when the snapshot has the element as a leaf.
+    fn child_snap(&self, snapshot: &Snapshot<R, E>, k: usize) -> u32 {
+        if self.snap == NONE {
+            return NONE;
+        }
+        let e = snapshot.entry(self.snap);
+        if e.children == 0 {
+            NONE
+        } else {
+            e.first_child + k as u32
+        }
+    }
+}
+
+/// The per-task scratch of the coupling: the matrix K and the oracle's control points.
+struct Scratch {
+    points: ControlPoints,
+    k: Vec<DVec3>,
+}
+
+/// Everything the tasks of one iteration share, read-only.
+struct Shooter<'a, 's, R: SubBasis<E>, E: Basis> {
+    ctx: &'a TreeContext<'s, E>,
+    snapshot: &'a Snapshot<R, E>,
     oracle: &'a dyn Oracle,
     visibility: &'a dyn Visibility,
     options: &'a SolveOptions,
     order: usize,
     near_field: NearField,
     min_area: f64,
-    max_elements: usize,
-    counters: RayCounters,
-    links: u64,
-    clamps: u64,
-    floor_accepts: u64,
-    budget_reached: bool,
+    /// True when `--max-elements` is given: the traversal then runs in sequence so the
+    /// budget is spent in one fixed order.
+    bounded: bool,
     /// True in the first iteration, while ΔB still holds the emittance.
     first: bool,
-    points: ControlPoints,
-    k: Vec<DVec3>,
 }
 
 fn solve_typed<R: SubBasis<E>, E: Basis>(
@@ -249,58 +340,55 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
 ) -> Result<ShootingResult> {
     options.validate()?;
     let start = Instant::now();
-    let tree = ElementTree::<R, E>::new(scene, hierarchies, options.half_space_push)?;
+    let mut tree = ElementTree::<R, E>::new(scene, hierarchies, options.half_space_push)?;
     let e_max = largest_emittance(scene);
     let emitted = scene.emitted_power().into_iter().fold(0.0, f64::max);
-    let placeholder = AreaBounds::Planar {
-        area: 0.0,
-        normal: DVec3::Z,
-    };
-    let mut s = Shooter {
-        tree,
-        oracle,
-        visibility,
-        options,
-        order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
-        near_field: SHOOTING_NEAR_FIELD,
-        min_area: options.min_area * scene.total_area(),
-        max_elements: options
-            .max_elements
-            .map_or(usize::MAX, |m| usize::try_from(m).unwrap_or(usize::MAX)),
-        counters: RayCounters::default(),
-        links: 0,
-        clamps: 0,
-        floor_accepts: 0,
-        budget_reached: false,
-        first: true,
-        points: ControlPoints::new(placeholder, placeholder),
-        k: vec![DVec3::ZERO; E::N * R::N],
-    };
+    let max_elements = options
+        .max_elements
+        .map_or(u64::MAX, |m| m.min(u64::MAX - 1));
     let preprocess_seconds = start.elapsed().as_secs_f64();
     let solve_start = Instant::now();
     let max_iterations = options.max_iterations.unwrap_or(DEFAULT_MAX_ITERATIONS);
     let mut reports = Vec::new();
+    let mut total = Tally::default();
     let (mut iterations, mut residual, mut converged) = (0u32, 0.0f64, false);
     if e_max <= 0.0 {
         // Nothing emits: the answer is zero everywhere, with nothing to iterate.
         converged = true;
     }
+    let mut elements = tree.len();
     while !converged && iterations < max_iterations {
         iterations += 1;
         let t = Instant::now();
-        let (links0, rays0) = (s.links, s.counters.rays);
-        s.iterate()?;
-        let (max_unshot, power) = s.tree.swap_unshot();
-        s.first = false;
+        let snapshot = tree.snapshot()?;
+        let mut budget = max_elements.saturating_sub(elements as u64);
+        let (ctx, top) = tree.parts_mut();
+        let shooter = Shooter {
+            ctx,
+            snapshot: &snapshot,
+            oracle,
+            visibility,
+            options,
+            order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
+            near_field: SHOOTING_NEAR_FIELD,
+            min_area: options.min_area * scene.total_area(),
+            bounded: options.max_elements.is_some(),
+            first: iterations == 1,
+        };
+        let tally = shooter.iterate(top, &mut budget);
+        drop(snapshot);
+        total.add(&tally);
+        let (max_unshot, power) = tree.swap_unshot();
         residual = max_unshot / e_max;
+        elements = tree.len();
         let report = IterationReport {
             iteration: iterations,
             unshot_power: power.into_iter().fold(0.0, f64::max),
             residual,
-            elements: s.tree.len(),
-            leaves: s.tree.leaf_count(),
-            links: s.links - links0,
-            rays: s.counters.rays - rays0,
+            elements,
+            leaves: tree.leaf_count(),
+            links: tally.links,
+            rays: tally.counters.rays,
             seconds: t.elapsed().as_secs_f64(),
         };
         on_iteration(&report);
@@ -314,8 +402,8 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
     }
     let solve_seconds = solve_start.elapsed().as_secs_f64();
     let mut map = IrradianceMap::new(pair, scene);
-    s.tree.fill_map(&mut map)?;
-    let memory = s.tree.memory();
+    tree.fill_map(&mut map)?;
+    let memory = tree.memory();
     let stats = SolveStats {
         solver: "shoot".into(),
         basis: pair.to_string(),
@@ -327,17 +415,17 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
         iterations,
         converged,
         residual,
-        elements: s.tree.len(),
-        leaf_elements: s.tree.leaf_count(),
-        links: s.links,
+        elements: memory.internal + memory.leaves,
+        leaf_elements: memory.leaves,
+        links: total.links,
         links_stored: 0,
-        rays: s.counters.rays,
-        clamps: s.clamps,
+        rays: total.counters.rays,
+        clamps: total.clamps,
         model_bytes: hierarchies.iter().map(|h| h.model_bytes() as u64).sum(),
         solution_bytes: memory.total() as u64,
         peak_heap_bytes: 0,
-        accepted_at_floor: s.floor_accepts,
-        element_budget_reached: s.budget_reached,
+        accepted_at_floor: total.floor_accepts,
+        element_budget_reached: total.budget_reached,
         formula_bytes: memory.formula_bytes as u64,
     };
     Ok(ShootingResult {
@@ -348,82 +436,148 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
     })
 }
 
-impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
-    /// One iteration of Algorithm 1 over every top-level element.
-    fn iterate(&mut self) -> Result<()> {
-        let top = self.tree.top_level().to_vec();
-        let geos: Vec<ElementGeometry> = top.iter().map(|&t| self.tree.geometry(t)).collect();
-        let mut lists = Vec::with_capacity(top.len());
-        for a in 0..top.len() {
-            let mut list = Vec::new();
-            for (b, &j) in top.iter().enumerate() {
-                if a != b && self.can_shoot(j, &geos[b], &geos[a]) {
-                    list.push(j);
-                }
+impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
+    /// One iteration of Algorithm 1: every top-level element gets the other top-level
+    /// elements that can shoot to it, then each hierarchy is traversed by its own task.
+    fn iterate(&self, top: &mut [ElementNode<R, E>], budget: &mut u64) -> Tally {
+        let views: Vec<Emitter<'a, R, E>> = self
+            .snapshot
+            .top_level()
+            .map(|t| Emitter::of_snapshot(self.snapshot, self.ctx, t))
+            .collect();
+        let lists: Vec<Vec<Emitter<'a, R, E>>> = (0..views.len())
+            .map(|a| {
+                (0..views.len())
+                    .filter(|&b| a != b && can_shoot(&views[b], &views[a].geo))
+                    .map(|b| views[b].clone())
+                    .collect()
+            })
+            .collect();
+        self.run_all(top, views, lists, None, budget, 0)
+    }
+
+    /// Solves `nodes` with their views and shooter lists: in parallel (each subtree owned by
+    /// one task, the tallies summed in order) unless the budget binds or they are deep.
+    fn run_all(
+        &self,
+        nodes: &mut [ElementNode<R, E>],
+        views: Vec<Emitter<'a, R, E>>,
+        lists: Vec<Vec<Emitter<'a, R, E>>>,
+        parent_de: Option<&E::Array<RgbVector>>,
+        budget: &mut u64,
+        depth: u32,
+    ) -> Tally {
+        let mut tally = Tally::default();
+        if self.bounded || depth >= PARALLEL_DEPTH || nodes.len() < 2 {
+            for ((node, view), list) in nodes.iter_mut().zip(views).zip(lists) {
+                tally.add(&self.transport(node, view, parent_de, list, budget, depth));
             }
-            lists.push(list);
+            return tally;
         }
-        for (&i, list) in top.iter().zip(lists) {
-            self.transport(i, None, list)?;
+        let tallies: Vec<Tally> = nodes
+            .par_iter_mut()
+            .zip(views)
+            .zip(lists)
+            .map(|((node, view), list)| {
+                // Unbounded: every task has the whole (infinite) budget.
+                let mut unbounded = u64::MAX;
+                self.transport(node, view, parent_de, list, &mut unbounded, depth)
+            })
+            .collect();
+        for t in &tallies {
+            tally.add(t);
         }
-        Ok(())
+        tally
     }
 
-    /// ASSIGN-SHOOTER with the shooter tested: j has unshot radiosity and the two face
-    /// each other.
-    fn can_shoot(&self, j: u32, gj: &ElementGeometry, gi: &ElementGeometry) -> bool {
-        let unshot = self
-            .tree
-            .unshot_radiosity(j)
-            .as_ref()
-            .iter()
-            .any(|c| c.0.iter().any(|&v| v != 0.0));
-        unshot && gj.faces(gi) && gi.faces(gj)
+    /// Whether a leaf's floors (minimum area, sub-face depth) allow splitting it.
+    fn floors_allow(&self, data: &ElementData<R, E>) -> bool {
+        data.can_split(self.options.max_depth) && data.area() > self.min_area
     }
 
-    /// Whether `id` may be refined: it has children already, or it is above every floor.
-    fn refinable(&mut self, id: u32) -> bool {
-        if !self.tree.is_leaf(id) {
+    /// Whether receiver `node` may be refined: it has children already, or its floors and
+    /// the element budget allow it.
+    fn receiver_refinable(&self, node: &ElementNode<R, E>, budget: u64, tally: &mut Tally) -> bool {
+        if !node.is_leaf() {
             return true;
         }
-        if !self.tree.can_split(id, self.options.max_depth) || self.tree.area(id) <= self.min_area {
+        if !self.floors_allow(node.data()) {
             return false;
         }
-        if self.tree.len() + self.tree.split_size(id) > self.max_elements {
-            self.budget_reached = true;
+        if (node.data().split_size() as u64) > budget {
+            tally.budget_reached = true;
             return false;
         }
         true
     }
 
-    /// TRANSPORT-LIGHT(i, ΔE_up): pushes the parent's unshot irradiance into i (none at the
-    /// top level), consumes i's shooter list, then updates the leaf or recurses.
+    /// Splits receiver `node` (when a leaf) and charges the budget.
+    fn split(&self, node: &mut ElementNode<R, E>, budget: &mut u64) {
+        let made = node.split(self.ctx, self.first) as u64;
+        *budget = budget.saturating_sub(made);
+    }
+
+    /// The children of shooter `j`: the snapshot's, or below a snapshot leaf transient ones
+    /// carrying the push of its ΔB (DESIGN §3 "Parallel and deterministic").
+    fn emitter_children(&self, j: &Emitter<'a, R, E>) -> Vec<Emitter<'a, R, E>> {
+        if j.snap != NONE {
+            let e = self.snapshot.entry(j.snap);
+            if e.children > 0 {
+                return (0..u32::from(e.children))
+                    .map(|k| Emitter::of_snapshot(self.snapshot, self.ctx, e.first_child + k))
+                    .collect();
+            }
+        }
+        j.data
+            .children(self.ctx)
+            .iter()
+            .map(|c| Emitter {
+                data: c,
+                unshot: j.data.push_unshot(self.ctx, &j.unshot, self.first, c),
+                snap: NONE,
+                geo: c.geometry(self.ctx),
+            })
+            .collect()
+    }
+
+    /// TRANSPORT-LIGHT(i, ΔE_up): pushes the parent's unshot irradiance into `node` (none at
+    /// the top level), consumes its shooter list, then updates the leaf or recurses.
+    /// `view` is the node as the snapshot sees it.
     fn transport(
-        &mut self,
-        i: u32,
+        &self,
+        node: &mut ElementNode<R, E>,
+        view: Emitter<'a, R, E>,
         parent_de: Option<&E::Array<RgbVector>>,
-        mut queue: Vec<u32>,
-    ) -> Result<()> {
-        let gi = self.tree.geometry(i);
+        mut queue: Vec<Emitter<'a, R, E>>,
+        budget: &mut u64,
+        depth: u32,
+    ) -> Tally {
+        let mut tally = Tally::default();
+        let gi = &view.geo;
         let mut de = match parent_de {
             Some(up) => {
-                self.tree
-                    .push_matrix(i)
+                view.data
+                    .push_matrix(self.ctx)
                     .push_irradiance(up, gi.frame_normal.as_vec3(), self.options.half_space_push)
                     .coeffs
             }
             None => E::Array::<RgbVector>::default(),
         };
-        let mut child_lists: Vec<Vec<u32>> = Vec::new();
+        let placeholder = AreaBounds::Planar {
+            area: 0.0,
+            normal: DVec3::Z,
+        };
+        let mut scratch = Scratch {
+            points: ControlPoints::new(placeholder, placeholder),
+            k: vec![DVec3::ZERO; E::N * R::N],
+        };
+        let mut child_lists: Vec<Vec<Emitter<'a, R, E>>> = Vec::new();
         while let Some(j) = queue.pop() {
-            let gj = self.tree.geometry(j);
-            let decision = self.link(i, &gi, j, &gj);
-            match decision {
+            match self.link(node, gi, &j, &mut scratch, *budget, &mut tally) {
                 Decision::Accept => {
-                    let b = *self.tree.unshot_radiosity(j);
                     for (alpha, d) in de.as_mut().iter_mut().enumerate() {
-                        for (beta, bj) in b.as_ref().iter().enumerate() {
-                            let k = self.k[alpha * R::N + beta];
+                        for (beta, bj) in j.unshot.as_ref().iter().enumerate() {
+                            let k = scratch.k[alpha * R::N + beta];
                             for ch in 0..3 {
                                 d.0[ch] += (k * f64::from(bj.0[ch])).as_vec3();
                             }
@@ -431,21 +585,18 @@ impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
                     }
                 }
                 Decision::RefineReceiver => {
-                    self.tree.split(i, self.first)?;
-                    let kids: Vec<u32> = self.tree.children(i).collect();
+                    self.split(node, budget);
+                    let kids = view.data.children(self.ctx);
                     child_lists.resize(kids.len(), Vec::new());
-                    for (n, &c) in kids.iter().enumerate() {
-                        let gc = self.tree.geometry(c);
-                        if self.can_shoot(j, &gj, &gc) {
-                            child_lists[n].push(j);
+                    for (list, c) in child_lists.iter_mut().zip(kids) {
+                        if can_shoot(&j, &c.geometry(self.ctx)) {
+                            list.push(j.clone());
                         }
                     }
                 }
                 Decision::RefineEmitter => {
-                    self.tree.split(j, self.first)?;
-                    for c in self.tree.children(j) {
-                        let gc = self.tree.geometry(c);
-                        if self.can_shoot(c, &gc, &gi) {
+                    for c in self.emitter_children(&j) {
+                        if can_shoot(&c, gi) {
                             queue.push(c);
                         }
                     }
@@ -453,53 +604,83 @@ impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
             }
         }
         // SELF-ORACLE(i): sub-face elements are planar and never see themselves.
-        if !self.tree.is_subface(i) {
-            let refinable = self.refinable(i);
+        if !view.data.is_subface() {
+            let refinable = self.receiver_refinable(node, *budget, &mut tally);
             let verdict = self.oracle.self_link(&SelfLink {
                 area: gi.area,
                 normal_area: gi.normal_area(),
                 box_surface_area: gi.box_surface_area,
                 sample_sum: gi.sample_sum,
-                radiosity: self.tree.unshot_radiosity(i).as_ref()[0],
+                radiosity: view.unshot.as_ref()[0],
                 reflectance_max: gi.reflectance_max,
                 refinable,
-                internal: !self.tree.is_leaf(i),
+                internal: !node.is_leaf(),
             });
             if verdict.at_floor {
-                self.floor_accepts += 1;
+                tally.floor_accepts += 1;
             }
             if verdict.decision == Decision::RefineReceiver {
-                self.tree.split(i, self.first)?;
-                let kids: Vec<u32> = self.tree.children(i).collect();
-                let kid_geos: Vec<ElementGeometry> =
-                    kids.iter().map(|&c| self.tree.geometry(c)).collect();
+                self.split(node, budget);
+                let kids = self.child_views(node, &view);
                 child_lists.resize(kids.len(), Vec::new());
-                for a in 0..kids.len() {
-                    for b in 0..kids.len() {
-                        if a != b && self.can_shoot(kids[b], &kid_geos[b], &kid_geos[a]) {
-                            child_lists[a].push(kids[b]);
+                for (a, list) in child_lists.iter_mut().enumerate() {
+                    for (b, kb) in kids.iter().enumerate() {
+                        if a != b && can_shoot(kb, &kids[a].geo) {
+                            list.push(kb.clone());
                         }
                     }
                 }
             }
         }
-        if self.tree.is_leaf(i) {
-            self.update_leaf(i, &gi, &de);
-            return Ok(());
+        if node.is_leaf() {
+            self.update_leaf(node, gi, &de, &mut tally);
+            return tally;
         }
-        let kids: Vec<u32> = self.tree.children(i).collect();
-        child_lists.resize(kids.len(), Vec::new());
-        for (c, list) in kids.into_iter().zip(child_lists) {
-            self.transport(c, Some(&de), list)?;
-        }
-        self.tree.pull_next_unshot(i);
-        Ok(())
+        let views = self.child_views(node, &view);
+        child_lists.resize(views.len(), Vec::new());
+        tally.add(&self.run_all(
+            node.children_mut(),
+            views,
+            child_lists,
+            Some(&de),
+            budget,
+            depth + 1,
+        ));
+        node.pull_next_unshot(self.ctx);
+        tally
+    }
+
+    /// The children of `node` as the snapshot sees them (ΔB of a child made in this
+    /// iteration is the push of its parent's, which is what a transient child carries).
+    fn child_views(
+        &self,
+        node: &ElementNode<R, E>,
+        view: &Emitter<'a, R, E>,
+    ) -> Vec<Emitter<'a, R, E>> {
+        view.data
+            .children(self.ctx)
+            .iter()
+            .zip(node.children())
+            .enumerate()
+            .map(|(k, (data, child))| Emitter {
+                data,
+                unshot: *child.unshot_radiosity(),
+                snap: view.child_snap(self.snapshot, k),
+                geo: data.geometry(self.ctx),
+            })
+            .collect()
     }
 
     /// At a leaf: E += ΔE and ΔB′ = (1 − F_ii) ρ n·ΔE on the radiosity block, b_0 ≥ 0.
-    fn update_leaf(&mut self, i: u32, gi: &ElementGeometry, de: &E::Array<RgbVector>) {
+    fn update_leaf(
+        &self,
+        node: &mut ElementNode<R, E>,
+        gi: &ElementGeometry,
+        de: &E::Array<RgbVector>,
+        tally: &mut Tally,
+    ) {
         let n = gi.cluster_normal(self.options.cluster_normal).as_vec3();
-        let (lo, hi) = if self.tree.is_subface(i) {
+        let (lo, hi) = if node.data().is_subface() {
             (0.0, 0.0)
         } else {
             self_transfer_bounds(gi.area, gi.normal_area(), gi.box_surface_area)
@@ -519,15 +700,25 @@ impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
                 for c in b.as_mut() {
                     c.0[ch] = 0.0;
                 }
-                self.clamps += 1;
+                tally.clamps += 1;
             }
         }
-        self.tree.set_next_unshot(i, b);
-        self.tree.add_irradiance(i, de);
+        node.set_next_unshot(b);
+        node.add_irradiance(de);
     }
 
-    /// Computes the coupling of receiver i and emitter j into `self.k` and asks the oracle.
-    fn link(&mut self, i: u32, gi: &ElementGeometry, j: u32, gj: &ElementGeometry) -> Decision {
+    /// Computes the coupling of receiver `node` and shooter j into `scratch.k` and asks the
+    /// oracle.
+    fn link(
+        &self,
+        node: &ElementNode<R, E>,
+        gi: &ElementGeometry,
+        j: &Emitter<'a, R, E>,
+        scratch: &mut Scratch,
+        budget: u64,
+        tally: &mut Tally,
+    ) -> Decision {
+        let gj = &j.geo;
         let mean = self.options.emitter_estimate == EmitterEstimate::Mean;
         let estimate = |b: AreaBounds| {
             move |w: DVec3| {
@@ -548,18 +739,18 @@ impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
             &exclude,
             self.near_field,
         );
-        self.points.reset(gi.bounds, gj.bounds, gj.shape);
+        scratch.points.reset(gi.bounds, gj.bounds, gj.shape);
         coupling_observed::<R, E>(
             &patch_i,
             &inner,
             self.order,
-            &mut self.counters,
-            &mut self.k,
-            &mut self.points,
+            &mut tally.counters,
+            &mut scratch.k,
+            &mut scratch.points,
         );
-        self.links += 1;
-        let receiver_refinable = self.refinable(i);
-        let emitter_refinable = self.refinable(j);
+        tally.links += 1;
+        let receiver_refinable = self.receiver_refinable(node, budget, tally);
+        let emitter_refinable = self.floors_allow(j.data);
         // A_i n_i with the cluster normal of (3.11) (Σ A_k n_k itself for `sum`, unrounded).
         let area_normal = match self.options.cluster_normal {
             ClusterNormal::Sum => gi.area_normal,
@@ -577,18 +768,24 @@ impl<R: SubBasis<E>, E: Basis> Shooter<'_, R, E> {
                 refinable: emitter_refinable,
             },
             direction: (gj.centre - gi.centre).try_normalize().unwrap_or(DVec3::Z),
-            points: &self.points,
-            coupling: &self.k,
+            points: &scratch.points,
+            coupling: &scratch.k,
             radiosity_count: R::N,
             receiver_area_normal: area_normal,
-            emitter_radiosity: self.tree.unshot_radiosity(j).as_ref()[0],
+            emitter_radiosity: j.unshot.as_ref()[0],
             receiver_reflectance_max: gi.reflectance_max,
         });
         if verdict.at_floor {
-            self.floor_accepts += 1;
+            tally.floor_accepts += 1;
         }
         verdict.decision
     }
+}
+
+/// ASSIGN-SHOOTER with the shooter tested: j has unshot radiosity and the two face each
+/// other.
+fn can_shoot<R: SubBasis<E>, E: Basis>(j: &Emitter<'_, R, E>, gi: &ElementGeometry) -> bool {
+    j.has_unshot() && j.geo.faces(gi) && gi.faces(&j.geo)
 }
 
 /// A scene made ready for shooting solves: the cluster hierarchy of every model and the
