@@ -18,6 +18,7 @@ pub mod oracle;
 pub mod output;
 pub mod reference;
 pub mod solver;
+pub mod storage;
 pub mod transport;
 pub mod visibility;
 

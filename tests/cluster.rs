@@ -305,6 +305,7 @@ fn scene_builds_every_model_once_with_stats() {
             mesh: m.clone(),
             source: Source("gen".into()),
             source_vertices: None,
+            hierarchy: None,
         });
     }
     for (i, model) in [0u32, 0, 1].iter().enumerate() {

@@ -29,6 +29,7 @@ fn scene_of(parts: Vec<(Mesh, Similarity, Option<Material>)>) -> Scene {
             mesh: Arc::new(m),
             source: source.clone(),
             source_vertices: None,
+            hierarchy: None,
         });
         scene.instances.push(Instance {
             name: format!("part{i}"),

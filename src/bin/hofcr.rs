@@ -326,7 +326,12 @@ fn run(cli: Cli) -> hofcr::Result<Outcome> {
             set_threads(args.threads)?;
             bake_cmd::run(&args)
         }
-        Command::Cluster(args) => cluster_cmd::run(&args),
+        Command::Cluster(args) => {
+            if let Some(o) = &args.out {
+                check_out_extensions(std::slice::from_ref(o), &["hfc"])?;
+            }
+            cluster_cmd::run(&args)
+        }
         Command::Reference(args) => {
             check_out_extensions(std::slice::from_ref(&args.out), &["csv"])?;
             set_threads(args.threads)?;

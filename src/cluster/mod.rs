@@ -26,12 +26,14 @@
 //! ```
 
 mod build;
+mod hfc;
 mod obb;
 mod projected_area;
 mod quadric;
 mod tables;
 
 pub use build::MergeTree;
+pub use hfc::{HFC_MAGIC, HFC_VERSION, HfcFile, HfcSection, hfc_model, read_hfc, write_hfc};
 pub use obb::{Obb, P2, Rect2, convex_hull, min_area_rect, rect_along};
 pub use projected_area::ProjectedArea;
 pub use quadric::CostTerms;
@@ -39,10 +41,12 @@ pub use tables::CLOSED_RATIO;
 
 use crate::error::{Error, Result};
 use crate::mesh::{Mesh, Rgb, Scene};
+use crate::storage::Table;
 use glam::{DVec3, Quat, Vec3};
 use serde::Serialize;
 use std::ops::Range;
 use std::str::FromStr;
+use std::sync::Arc;
 use std::time::Instant;
 use tables::{NONE, Node, face_materials};
 
@@ -141,7 +145,8 @@ pub struct ClusterId(pub u32);
 
 /// Minimum, maximum and area-averaged reflectance and emittance of a cluster's faces
 /// (report §4), per-vertex colours included.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
 pub struct MaterialBounds {
     /// Smallest reflectance per channel.
     pub reflectance_min: Rgb,
@@ -173,18 +178,32 @@ impl MaterialBounds {
 
 /// The face cluster hierarchy of one model: a binary tree whose leaves are its triangles,
 /// stored as depth-first tables (report §4).
+///
+/// The big tables are [`Table`]s: owned by the heap when built, borrowed from the mapping
+/// when opened from a `.hfc` file ([`read_hfc`]); either way a clone shares them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClusterHierarchy {
-    nodes: Vec<Node>,
-    faces: Vec<u32>,
-    leaf_parent: Vec<u32>,
-    triangles: Vec<[u32; 3]>,
-    vertices: Vec<Vec3>,
-    face_material: Vec<u32>,
+    nodes: Table<Node>,
+    faces: Table<u32>,
+    leaf_parent: Table<u32>,
+    triangles: Table<[u32; 3]>,
+    vertices: Table<Vec3>,
+    face_material: Table<u32>,
     materials: Vec<(Rgb, Rgb)>,
-    vertex_reflectance: Option<Vec<Rgb>>,
-    summaries: Vec<MaterialBounds>,
+    vertex_reflectance: Option<Table<Rgb>>,
+    summaries: Table<MaterialBounds>,
     depth: u32,
+}
+
+/// A hierarchy that came with its model (from a `.hfc` file), and the weights it was built
+/// with: [`build_scene`] reuses it instead of building one when the weights asked for are
+/// the same. It must be the hierarchy of the model's mesh.
+#[derive(Clone, Debug)]
+pub struct PrebuiltHierarchy {
+    /// The cost weights it was built with.
+    pub weights: ClusterWeights,
+    /// The hierarchy (shared; its tables may borrow from a mapped file).
+    pub hierarchy: Arc<ClusterHierarchy>,
 }
 
 /// Statistics of building every model of a scene (`hofcr cluster --stats`).
@@ -196,7 +215,8 @@ pub struct ClusterStats {
     pub clusters: usize,
     /// The deepest leaf's depth (root = 0) over all models.
     pub depth: u32,
-    /// Wall-clock seconds for building all hierarchies.
+    /// Wall-clock seconds for building all hierarchies (a prebuilt hierarchy reused from a
+    /// `.hfc` file costs nothing here).
     pub seconds: f64,
     /// Bytes of the tables of all models.
     pub model_bytes: usize,
@@ -205,7 +225,9 @@ pub struct ClusterStats {
 }
 
 /// Builds the hierarchy of every model of `scene` (one per `scene.models[i]`, shared by its
-/// instances), calling `progress(done, total)` with triangles as the unit.
+/// instances), calling `progress(done, total)` with triangles as the unit. A model that
+/// carries a [`PrebuiltHierarchy`] built with the same `weights` is not rebuilt: its
+/// hierarchy is shared (a clone of its tables, no copy).
 pub fn build_scene(
     scene: &Scene,
     weights: &ClusterWeights,
@@ -217,9 +239,15 @@ pub fn build_scene(
     let mut out = Vec::with_capacity(scene.models.len());
     for m in &scene.models {
         let n = m.mesh.triangle_count();
-        let h = ClusterHierarchy::build_with_progress(&m.mesh, weights, &mut |d, t| {
-            progress(offset + d * n / t.max(1), total)
-        })?;
+        let h = match &m.hierarchy {
+            Some(p) if p.weights == *weights => {
+                progress(offset + n, total);
+                ClusterHierarchy::clone(&p.hierarchy)
+            }
+            _ => ClusterHierarchy::build_with_progress(&m.mesh, weights, &mut |d, t| {
+                progress(offset + d * n / t.max(1), total)
+            })?,
+        };
         offset += n;
         out.push(h);
     }
@@ -288,6 +316,11 @@ impl ClusterHierarchy {
         }
         let mut scaled = |d: usize, t: usize| progress(d * (n - n / 10) / t.max(1), n);
         Ok(build::contract(mesh, weights, &mut scaled, record))
+    }
+
+    /// True when the tables borrow from a memory-mapped `.hfc` file ([`read_hfc`]).
+    pub fn is_mapped(&self) -> bool {
+        self.nodes.is_mapped() || self.faces.is_mapped()
     }
 
     /// Number of clusters, leaves included (2N − 1).

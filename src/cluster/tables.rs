@@ -21,7 +21,7 @@ pub(super) const NONE: u32 = u32::MAX;
 pub const CLOSED_RATIO: f64 = 1e-3;
 
 /// One internal cluster: 108 bytes.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub(super) struct Node {
     /// Cluster ids of the two children.
@@ -227,15 +227,16 @@ pub(super) fn layout(mesh: &Mesh, tree: &MergeTree) -> ClusterHierarchy {
     }
     drop(internal_of);
     ClusterHierarchy {
-        nodes,
-        faces,
-        leaf_parent,
-        triangles,
-        vertices: mesh.positions().to_vec(),
-        face_material,
+        nodes: nodes.into(),
+        faces: faces.into(),
+        leaf_parent: leaf_parent.into(),
+        triangles: triangles.into(),
+        // Shared with the mesh, not copied.
+        vertices: mesh.positions_table().clone(),
+        face_material: face_material.into(),
         materials: mats,
-        vertex_reflectance: vr.map(<[Rgb]>::to_vec),
-        summaries,
+        vertex_reflectance: mesh.vertex_reflectance_table().cloned(),
+        summaries: summaries.into(),
         depth,
     }
 }

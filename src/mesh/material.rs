@@ -5,7 +5,18 @@ use serde::{Deserialize, Serialize};
 
 /// A linear RGB triple: reflectance (dimensionless, each channel in [0, 1)) or radiant
 /// exitance / irradiance (W/m²).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Serialize,
+    Deserialize,
+    bytemuck::Pod,
+    bytemuck::Zeroable,
+)]
+#[repr(transparent)]
 pub struct Rgb(pub [f32; 3]);
 
 impl Rgb {

@@ -20,6 +20,7 @@ pub use obj::{ObjFile, read_obj, write_obj};
 pub use ply::{PlyEncoding, read_ply, write_ply};
 pub use scene::{Camera, Instance, Model, Scene, Similarity, VertexBlock};
 pub use toml_scene::read_toml_scene;
+pub(crate) use trimesh::StoredMesh;
 pub use trimesh::{Aabb, DEGENERATE_RELATIVE_AREA, Mesh, MeshParts};
 
 use crate::error::{Error, Result, Source};
@@ -27,7 +28,8 @@ use std::path::Path;
 use std::sync::Arc;
 
 /// Loads a SCENE argument of DESIGN §4: `builtin:NAME[:TRIANGLES]`, or a path to an `.obj`
-/// (with its `.mtl`), `.ply` or `.toml` scene file. Warnings (missing MTL, clamped colours,
+/// (with its `.mtl`), `.ply`, `.toml` scene file or `.hfc` model file (memory-mapped, its
+/// cluster hierarchy attached to the model: [`crate::cluster::read_hfc`]). Warnings (missing MTL, clamped colours,
 /// dropped degenerate triangles, no emitter) are collected in [`Scene::warnings`].
 pub fn load_scene(spec: &str) -> Result<Scene> {
     let mut scene = if let Some(rest) = spec.strip_prefix("builtin:") {
@@ -38,14 +40,13 @@ pub fn load_scene(spec: &str) -> Result<Scene> {
             Some("obj") => single_file_scene(path, ModelFile::Obj(read_obj(path)?)),
             Some("ply") => single_file_scene(path, ModelFile::Ply(read_ply(path)?)),
             Some("toml") => read_toml_scene(path)?,
-            Some("hfc") => {
-                return Err(Error::Option(format!(
-                    "{spec}: not implemented yet: reading .hfc model files (issue on performance)"
-                )));
-            }
+            Some("hfc") => single_file_scene(
+                path,
+                ModelFile::Hfc(Box::new(crate::cluster::read_hfc(path)?)),
+            ),
             _ => {
                 return Err(Error::Option(format!(
-                    "{spec}: unknown scene type (expected .obj, .ply, .toml or builtin:NAME)"
+                    "{spec}: unknown scene type (expected .obj, .ply, .toml, .hfc or builtin:NAME)"
                 )));
             }
         }
@@ -66,6 +67,7 @@ pub(crate) fn extension(path: &Path) -> Option<String> {
 pub(crate) enum ModelFile {
     Obj(ObjFile),
     Ply((Mesh, Vec<String>)),
+    Hfc(Box<crate::cluster::HfcFile>),
 }
 
 /// The models a mesh file added to a scene, with what its output block needs.
@@ -141,6 +143,7 @@ pub(crate) fn add_file_models(scene: &mut Scene, path: &Path, file: ModelFile) -
                         mesh: Arc::new(mesh),
                         source: source.clone(),
                         source_vertices: Some(map),
+                        hierarchy: None,
                     })
                 })
                 .collect();
@@ -159,11 +162,22 @@ pub(crate) fn add_file_models(scene: &mut Scene, path: &Path, file: ModelFile) -
                 mesh: Arc::new(mesh),
                 source: source.clone(),
                 source_vertices: None,
+                hierarchy: None,
             });
             LoadedFile {
                 models: vec![m],
                 vertex_count,
                 unused,
+                source,
+            }
+        }
+        ModelFile::Hfc(file) => {
+            let file = *file;
+            let m = scene.add_model(file.model);
+            LoadedFile {
+                models: vec![m],
+                vertex_count: file.source_vertex_count,
+                unused: file.unused,
                 source,
             }
         }

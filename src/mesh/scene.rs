@@ -3,6 +3,7 @@
 
 use super::material::{Material, Rgb, add_power};
 use super::trimesh::{Aabb, Mesh};
+use crate::cluster::PrebuiltHierarchy;
 use crate::error::{Error, Result, Source};
 use glam::{DVec3, Quat, Vec3};
 use std::sync::Arc;
@@ -109,6 +110,9 @@ pub struct Model {
     /// For each of the mesh's vertices, its index in the source's vertex list (OBJ `v`
     /// lines, PLY vertices); `None` when they are the same.
     pub source_vertices: Option<Vec<u32>>,
+    /// The model's cluster hierarchy when it came with one (a `.hfc` model file):
+    /// [`crate::cluster::build_scene`] reuses it rather than building it again.
+    pub hierarchy: Option<PrebuiltHierarchy>,
 }
 
 impl Model {

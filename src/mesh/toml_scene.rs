@@ -274,10 +274,13 @@ fn add_object(
                 let file = match extension(&path).as_deref() {
                     Some("obj") => ModelFile::Obj(read_obj(&path).map_err(wrap)?),
                     Some("ply") => ModelFile::Ply(read_ply(&path).map_err(wrap)?),
+                    Some("hfc") => {
+                        ModelFile::Hfc(Box::new(crate::cluster::read_hfc(&path).map_err(wrap)?))
+                    }
                     _ => {
                         return Err(Error::invalid(
                             source,
-                            format!("{what}: mesh '{mesh}' is not an .obj or .ply file"),
+                            format!("{what}: mesh '{mesh}' is not an .obj, .ply or .hfc file"),
                         ));
                     }
                 };
@@ -380,6 +383,7 @@ fn add_rectangle(
         mesh: Arc::new(mesh),
         source: part_source,
         source_vertices: None,
+        hierarchy: None,
     });
     let loaded = LoadedFile {
         models: vec![m],

@@ -3,6 +3,7 @@
 
 use super::material::{Material, Rgb, add_power};
 use crate::error::{Error, Result, Source};
+use crate::storage::Table;
 use glam::{DVec3, Vec3};
 
 /// An axis-aligned bounding box.
@@ -94,12 +95,25 @@ pub struct MeshParts {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
     name: String,
-    positions: Vec<Vec3>,
-    triangles: Vec<[u32; 3]>,
-    triangle_materials: Vec<u32>,
+    positions: Table<Vec3>,
+    triangles: Table<[u32; 3]>,
+    triangle_materials: Table<u32>,
     materials: Vec<Material>,
-    vertex_reflectance: Option<Vec<Rgb>>,
+    vertex_reflectance: Option<Table<Rgb>>,
     degenerate_dropped: usize,
+}
+
+/// The stored parts of a mesh that was validated when it was written: a `.hfc` model file
+/// ([`crate::cluster::read_hfc`]), whose reader checks the invariants of [`Mesh`] that an
+/// index or a value could break before calling [`Mesh::from_stored`].
+pub(crate) struct StoredMesh {
+    pub name: String,
+    pub positions: Table<Vec3>,
+    pub triangles: Table<[u32; 3]>,
+    pub triangle_materials: Table<u32>,
+    pub materials: Vec<Material>,
+    pub vertex_reflectance: Option<Table<Rgb>>,
+    pub degenerate_dropped: usize,
 }
 
 impl Mesh {
@@ -215,13 +229,42 @@ impl Mesh {
         }
         Ok(Mesh {
             name,
-            positions,
-            triangles: kept_tris,
-            triangle_materials: kept_mats,
+            positions: positions.into(),
+            triangles: kept_tris.into(),
+            triangle_materials: kept_mats.into(),
             materials,
-            vertex_reflectance,
+            vertex_reflectance: vertex_reflectance.map(Table::from_vec),
             degenerate_dropped,
         })
+    }
+
+    /// A mesh from stored tables, without the checks of [`Mesh::new`]: the caller has
+    /// checked them (see [`StoredMesh`]).
+    pub(crate) fn from_stored(s: StoredMesh) -> Mesh {
+        Mesh {
+            name: s.name,
+            positions: s.positions,
+            triangles: s.triangles,
+            triangle_materials: s.triangle_materials,
+            materials: s.materials,
+            vertex_reflectance: s.vertex_reflectance,
+            degenerate_dropped: s.degenerate_dropped,
+        }
+    }
+
+    /// The position table itself (shared, not copied, by the cluster hierarchy).
+    pub(crate) fn positions_table(&self) -> &Table<Vec3> {
+        &self.positions
+    }
+
+    /// The vertex reflectance table itself, when there is one.
+    pub(crate) fn vertex_reflectance_table(&self) -> Option<&Table<Rgb>> {
+        self.vertex_reflectance.as_ref()
+    }
+
+    /// True when the mesh's tables borrow from a memory-mapped model file.
+    pub fn is_mapped(&self) -> bool {
+        self.positions.is_mapped()
     }
 
     /// The mesh's name (object name, file stem or built-in part).

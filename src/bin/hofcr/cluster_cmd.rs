@@ -1,8 +1,9 @@
-//! `hofcr cluster`: builds the face cluster hierarchy of every model and reports it.
+//! `hofcr cluster`: builds the face cluster hierarchy of every model and reports it; with
+//! `--out MODEL.hfc`, writes the one model of a single-mesh source with its hierarchy.
 
 use crate::progress::progress;
 use crate::{ClusterArgs, Outcome, load_scene_reporting};
-use hofcr::cluster::{ClusterWeights, build_scene};
+use hofcr::cluster::{ClusterWeights, build_scene, hfc_model, write_hfc};
 use hofcr::output::write_json;
 
 /// Runs `hofcr cluster`.
@@ -11,19 +12,18 @@ pub fn run(args: &ClusterArgs) -> hofcr::Result<Outcome> {
         Some(w) => w.parse::<ClusterWeights>()?,
         None => ClusterWeights::default(),
     };
-    if args.out.is_some() {
-        return Ok(Outcome::NotImplemented(
-            "writing .hfc model files (issue on performance and scale); --stats works".into(),
-        ));
-    }
     let scene = load_scene_reporting(&args.mesh)?;
+    if args.out.is_some() {
+        // Refused before the build: a .hfc file holds one model.
+        hfc_model(&scene)?;
+    }
     let total = scene
         .models
         .iter()
         .map(|m| m.mesh.triangle_count())
         .sum::<usize>() as u64;
     let bar = progress(total, "clustering");
-    let (_, stats) = build_scene(&scene, &weights, &mut |done, _| {
+    let (hierarchies, stats) = build_scene(&scene, &weights, &mut |done, _| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();
@@ -33,6 +33,10 @@ pub fn run(args: &ClusterArgs) -> hofcr::Result<Outcome> {
     println!("seconds: {:.3}", stats.seconds);
     println!("model_bytes: {}", stats.model_bytes);
     println!("bytes_per_triangle: {:.1}", stats.bytes_per_triangle);
+    if let (Some(out), Some(h)) = (&args.out, hierarchies.first()) {
+        let bytes = write_hfc(out, &scene, h, &weights)?;
+        println!("wrote: {} ({bytes} bytes)", out.display());
+    }
     if let Some(path) = &args.stats {
         write_json(path, &stats)?;
     }

@@ -1,5 +1,5 @@
-//! `hofcr info`: describes a scene or a `.irrmap` vector irradiance map (and, once its issue
-//! lands, a `.hfc` model file).
+//! `hofcr info`: describes a scene, a `.irrmap` vector irradiance map or a `.hfc` model
+//! file.
 
 use crate::{Outcome, load_scene_reporting};
 use std::time::Instant;
@@ -13,9 +13,11 @@ pub fn run(target: &str) -> hofcr::Result<Outcome> {
         return Ok(Outcome::Done);
     }
     if lower.ends_with(".hfc") {
-        return Ok(Outcome::NotImplemented(
-            "reading .hfc model files (issue on performance and scale)".into(),
-        ));
+        let start = Instant::now();
+        let file = hofcr::cluster::read_hfc(std::path::Path::new(target))?;
+        let open = start.elapsed().as_secs_f64();
+        print!("{}", describe_hfc(&file, open));
+        return Ok(Outcome::Done);
     }
     let start = Instant::now();
     let scene = load_scene_reporting(target)?;
@@ -90,5 +92,60 @@ pub fn describe_irrmap(file: &hofcr::display::IrrmapFile) -> String {
         p[2]
     );
     s += &format!("bytes: {}\n", file.bytes);
+    s
+}
+
+/// The report printed by `hofcr info MODEL.hfc`: the file's version, counts, sections and
+/// bytes, and the hierarchy's statistics (the keys of `hofcr cluster`).
+pub fn describe_hfc(file: &hofcr::cluster::HfcFile, open_seconds: f64) -> String {
+    let mesh = &file.model.mesh;
+    let w = &file.weights;
+    let mut s = String::new();
+    s += &format!("model file: {}\n", file.path.display());
+    s += &format!("format version: {}\n", file.version);
+    s += &format!("source: {}\n", file.source);
+    s += &format!("triangles: {}\n", mesh.triangle_count());
+    s += &format!("vertices: {}\n", mesh.vertex_count());
+    s += &format!(
+        "source vertices: {} ({} unused)\n",
+        file.source_vertex_count,
+        file.unused.len()
+    );
+    s += &format!("materials: {}\n", mesh.materials().len());
+    s += &format!(
+        "vertex colours: {}\n",
+        if mesh.vertex_reflectance().is_some() {
+            "yes"
+        } else {
+            "no"
+        }
+    );
+    s += &format!(
+        "degenerate triangles dropped: {}\n",
+        mesh.degenerate_dropped()
+    );
+    s += &format!(
+        "cluster weights: {},{},{}\n",
+        w.planarity, w.orientation, w.shape
+    );
+    if let Some(h) = file.hierarchy() {
+        let bytes = h.model_bytes();
+        s += &format!("clusters: {}\n", h.len());
+        s += &format!("internal clusters: {}\n", h.internal_count());
+        s += &format!("depth: {}\n", h.depth());
+        s += &format!("model_bytes: {bytes}\n");
+        s += &format!(
+            "bytes_per_triangle: {:.1}\n",
+            bytes as f64 / h.triangle_count().max(1) as f64
+        );
+    }
+    s += &format!("bytes: {}\n", file.bytes);
+    for sec in &file.sections {
+        s += &format!(
+            "section {}: {} bytes at offset {}\n",
+            sec.name, sec.bytes, sec.offset
+        );
+    }
+    s += &format!("open time: {open_seconds:.3} s\n");
     s
 }
