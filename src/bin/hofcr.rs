@@ -188,7 +188,8 @@ impl BakeArgs {
 pub struct ClusterArgs {
     /// MESH: a mesh file or any SCENE.
     pub mesh: String,
-    /// The .hfc model file to write.
+    /// The .hfc model file to write (MESH must then be one model: a .ply, an .obj with one
+    /// object, or a .hfc).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Statistics JSON file.
