@@ -188,7 +188,8 @@ impl BakeArgs {
 pub struct ClusterArgs {
     /// MESH: a mesh file or any SCENE.
     pub mesh: String,
-    /// The .hfc model file to write.
+    /// The .hfc model file to write (MESH must then be one model: a .ply, an .obj with one
+    /// object, or a .hfc).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Statistics JSON file.
@@ -326,7 +327,12 @@ fn run(cli: Cli) -> hofcr::Result<Outcome> {
             set_threads(args.threads)?;
             bake_cmd::run(&args)
         }
-        Command::Cluster(args) => cluster_cmd::run(&args),
+        Command::Cluster(args) => {
+            if let Some(o) = &args.out {
+                check_out_extensions(std::slice::from_ref(o), &["hfc"])?;
+            }
+            cluster_cmd::run(&args)
+        }
         Command::Reference(args) => {
             check_out_extensions(std::slice::from_ref(&args.out), &["csv"])?;
             set_threads(args.threads)?;
