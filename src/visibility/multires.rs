@@ -50,7 +50,7 @@ use super::{Exclusion, RayCounters, Visibility};
 use crate::cluster::{ClusterHierarchy, ClusterId, Obb};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec3, Vec3A, Vec4};
 
 /// Boxes are grown by a few ulps of their size, 2 ε_f32 (‖c‖_∞ + diam), plus the
 /// scene guard, so that the f32 rounding of a box fitted in f64 never lets a ray slip past
@@ -149,16 +149,139 @@ impl StopData {
     }
 }
 
-/// An internal cluster as a query reads it: its box unpacked from the hierarchy's
-/// quaternion frame, its children and [k_min, k_max] of its face keys.
+/// An internal cluster as a query reads it, in six 16-byte rows (96 bytes, aligned): the
+/// centre with the diagonal, the box axes transposed (row j holds the j-th coordinate of the
+/// three axes, so one SIMD row operation takes the three dot products of a vector with the
+/// axes, each summed in the order of [`Vec3::dot`]), the half-extents with the slack, and
+/// the children with [k_min, k_max] of the face keys. Every lane that takes part in
+/// arithmetic holds an ordinary float (integers stored as float bits would be subnormal
+/// and slow every operation on them).
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
 struct PackedNode {
-    /// The box.
-    obb: Box3,
-    /// Its diagonal.
-    diam: f32,
-    children: [u32; 2],
-    span: [u32; 2],
+    /// (centre, diagonal).
+    centre_diam: Vec4,
+    /// (a₀.x, a₁.x, a₂.x, 0).
+    ax: Vec4,
+    /// (a₀.y, a₁.y, a₂.y, 0).
+    ay: Vec4,
+    /// (a₀.z, a₁.z, a₂.z, 0).
+    az: Vec4,
+    /// (half-extents, 2 ε_f32 (‖c‖_∞ + diam)): the box slack without the guard.
+    half_slack: Vec4,
+    /// (children[0], children[1], k_min, k_max).
+    links: [u32; 4],
+}
+
+impl PackedNode {
+    fn new(obb: &Obb, children: [u32; 2], span: [u32; 2]) -> PackedNode {
+        let diam = 2.0 * obb.half.length();
+        let slack = box_slack(&Box3::from(*obb), diam, 0.0);
+        let a = obb.axes;
+        PackedNode {
+            centre_diam: obb.centre.extend(diam),
+            ax: Vec4::new(a[0].x, a[1].x, a[2].x, 0.0),
+            ay: Vec4::new(a[0].y, a[1].y, a[2].y, 0.0),
+            az: Vec4::new(a[0].z, a[1].z, a[2].z, 0.0),
+            half_slack: obb.half.extend(slack),
+            links: [children[0], children[1], span[0], span[1]],
+        }
+    }
+    #[inline(always)]
+    fn centre(&self) -> Vec3A {
+        Vec3A::from_vec4(self.centre_diam)
+    }
+    #[inline(always)]
+    fn diam(&self) -> f32 {
+        self.centre_diam.w
+    }
+    #[inline(always)]
+    fn slack(&self) -> f32 {
+        self.half_slack.w
+    }
+    #[inline(always)]
+    fn half(&self) -> Vec3A {
+        Vec3A::from_vec4(self.half_slack)
+    }
+    #[inline(always)]
+    fn children(&self) -> [u32; 2] {
+        [self.links[0], self.links[1]]
+    }
+    #[inline(always)]
+    fn span(&self) -> [u32; 2] {
+        [self.links[2], self.links[3]]
+    }
+    /// (u₀·v, u₁·v, u₂·v) for the box axes u_j, each summed as [`Vec3::dot`] sums.
+    #[inline(always)]
+    fn project(&self, v: Vec3A) -> Vec3A {
+        Vec3A::from_vec4(self.ax) * v.x
+            + Vec3A::from_vec4(self.ay) * v.y
+            + Vec3A::from_vec4(self.az) * v.z
+    }
+    /// The box axes as three vectors (for the stops).
+    #[inline]
+    fn axes(&self) -> [Vec3; 3] {
+        let (x, y, z) = (self.ax, self.ay, self.az);
+        [
+            Vec3::new(x.x, y.x, z.x),
+            Vec3::new(x.y, y.y, z.y),
+            Vec3::new(x.z, y.z, z.z),
+        ]
+    }
+    /// The box as [`ray_obb`] reads it (the scalar fallback).
+    #[inline]
+    fn box3(&self) -> Box3 {
+        Box3 {
+            centre: self.centre().into(),
+            axes: self.axes(),
+            half: self.half().into(),
+        }
+    }
+}
+
+/// [`ray_obb`] for a packed node, the three slabs at once, bitwise the same answer: the
+/// same IEEE operations per axis; a slab parallel to the ray (d·u = 0) gives ±∞ bounds
+/// that keep or reject the interval as the scalar test's branch does, and the one case
+/// where they would be NaN (0 · ∞) falls back to the scalar test.
+#[inline(always)]
+fn ray_node(n: &PackedNode, o: Vec3A, d: Vec3A, t0: f32, t1: f32, grow: f32) -> bool {
+    let ok = n.project(o - n.centre());
+    let dk = n.project(d);
+    let h = n.half() + Vec3A::splat(grow);
+    let inv = Vec3A::ONE / dk;
+    let ta = (-h - ok) * inv;
+    let tb = (h - ok) * inv;
+    if (ta.is_nan_mask() | tb.is_nan_mask()).any() {
+        return ray_obb(&n.box3(), o.into(), d.into(), t0, t1, grow);
+    }
+    let lo = t0.max(ta.min(tb).max_element());
+    let hi = t1.min(ta.max(tb).min_element());
+    lo <= hi
+}
+
+/// A hint to bring `node`'s two cache lines into the cache (nothing on other targets).
+#[inline(always)]
+fn prefetch(node: &PackedNode) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing and cannot fault; the pointer is a live reference.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p: *const i8 = (node as *const PackedNode).cast();
+        _mm_prefetch::<_MM_HINT_T0>(p);
+        _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = node;
+}
+
+/// True when `p` lies within distance `r` of the node's box: Σ_j ((|u_j·q| − h_j)⁺)² ≤ r²,
+/// q = p − c, the three axes at once.
+#[inline(always)]
+fn near_node(n: &PackedNode, p: Vec3A, r: f32) -> bool {
+    let s = n.project(p - n.centre());
+    let e = (s.abs() - n.half()).max(Vec3A::ZERO);
+    let e2 = e * e;
+    e2.x + e2.y + e2.z <= r * r
 }
 
 /// An oriented box as the ray tests read it: centre, unit axes, half-extents.
@@ -283,16 +406,6 @@ fn ray_obb(b: &Box3, o: Vec3, d: Vec3, t0: f32, t1: f32, grow: f32) -> bool {
     true
 }
 
-/// True when `p` lies within distance `r` of the box.
-#[inline]
-fn near_box(b: &Box3, p: Vec3, r: f32) -> bool {
-    let q = p - b.centre;
-    let d2: f32 = (0..3)
-        .map(|k| (q.dot(b.axes[k]).abs() - b.half[k]).max(0.0).powi(2))
-        .sum();
-    d2 <= r * r
-}
-
 impl MultiresVisibility {
     /// Builds the structure from the scene and one hierarchy per model
     /// ([`crate::cluster::build_scene`]), with shadow-size factor `kappa` (κ ≥ 0; DESIGN §3
@@ -343,14 +456,9 @@ impl MultiresVisibility {
                 .enumerate()
                 .map(|(id, span)| {
                     let id = ClusterId(id as u32);
-                    let obb = hierarchy.obb(id);
-                    PackedNode {
-                        obb: obb.into(),
-                        diam: 2.0 * obb.half.length(),
-                        // Internal clusters have two children.
-                        children: hierarchy.children(id).map_or([0, 0], |c| c.map(|c| c.0)),
-                        span,
-                    }
+                    // Internal clusters have two children.
+                    let children = hierarchy.children(id).map_or([0, 0], |c| c.map(|c| c.0));
+                    PackedNode::new(&hierarchy.obb(id), children, span)
                 })
                 .collect();
             let stops = (0..hierarchy.internal_count() as u32)
@@ -411,8 +519,8 @@ impl MultiresVisibility {
     }
 
     /// Memory held, in bytes: the hierarchies' tables plus the key table, one packed record
-    /// (box, diagonal, children, key span: 80 bytes) and one stop record (projected-area
-    /// summary, 52 bytes) per internal cluster.
+    /// (box, diagonal, slack, children, key span: 96 bytes) and one stop record
+    /// (projected-area summary, 52 bytes) per internal cluster.
     pub fn bytes(&self) -> usize {
         self.models
             .iter()
@@ -515,13 +623,16 @@ impl MultiresVisibility {
         let verts = h.vertices();
         let mut tau = 1.0f32;
         let root = h.root();
-        stack.push(root.0, 0.0);
         let internal = tree.nodes.len() as u32;
+        let excludes = ranges.len > 0;
+        let (xa, ya, da) = (Vec3A::from(x), Vec3A::from(y), Vec3A::from(d));
+        let kh2 = kh * kh;
+        stack.push(root.0, 0.0);
         while let Some((raw, _)) = stack.pop() {
             if raw >= internal {
                 // A leaf: ids after the internal clusters, in face-position order.
                 let pos = (raw - internal) as usize;
-                if ranges.contains_key(tree.key_of_pos[pos]) {
+                if excludes && ranges.contains_key(tree.key_of_pos[pos]) {
                     continue;
                 }
                 counters.triangle_tests += 1;
@@ -532,32 +643,44 @@ impl MultiresVisibility {
                 continue;
             }
             let node = &tree.nodes[raw as usize];
-            if ranges.covers(node.span) {
-                continue;
-            }
-            let obb = &node.obb;
-            let diam = node.diam;
-            let grow = box_slack(obb, diam, guard);
+            let meets = excludes && {
+                let span = node.span();
+                if ranges.covers(span) {
+                    continue;
+                }
+                ranges.meets(span)
+            };
+            let diam = node.diam();
+            let grow = node.slack() + guard;
             // The root box was tested in world space.
             if raw != root.0 {
                 counters.node_tests += 1;
-                if !ray_obb(obb, x, d, t_min, t_max, grow) {
+                if !ray_node(node, xa, da, t_min, t_max, grow) {
                     continue;
                 }
             }
-            if !ranges.meets(node.span)
-                && (diam * len).powi(2) < kh * kh * (obb.centre - y).length_squared()
-                && !near_box(obb, x, diam + grow)
-                && !near_box(obb, y, diam + grow)
+            if !meets
+                && (diam * len).powi(2) < kh2 * (node.centre() - ya).length_squared()
+                && !near_node(node, xa, diam + grow)
+                && !near_node(node, ya, diam + grow)
             {
-                tau *= 1.0 - tree.stops[raw as usize].opacity(&obb.axes, dir);
+                tau *= 1.0 - tree.stops[raw as usize].opacity(&node.axes(), dir);
                 if tau <= 0.0 {
                     return 0.0;
                 }
                 continue;
             }
-            stack.push(node.children[1], 0.0);
-            stack.push(node.children[0], 0.0);
+            let [c0, c1] = node.children();
+            // Start the children's cache misses now (both lines of each record): the
+            // second child is popped after the first one's subtree, far from here in the
+            // preorder table, and the first is the next record but not always in the cache.
+            for c in [c0, c1] {
+                if c < internal {
+                    prefetch(&tree.nodes[c as usize]);
+                }
+            }
+            stack.push(c1, 0.0);
+            stack.push(c0, 0.0);
         }
         tau
     }
