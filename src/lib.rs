@@ -16,6 +16,7 @@ pub mod error;
 pub mod mesh;
 pub mod oracle;
 pub mod output;
+mod prefetch;
 pub mod reference;
 pub mod solver;
 pub mod transport;

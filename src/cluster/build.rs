@@ -13,6 +13,7 @@
 use super::ClusterWeights;
 use super::quadric::{ClusterQuadric, CostTerms};
 use crate::mesh::Mesh;
+use crate::prefetch::prefetch;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::cmp::Ordering;
@@ -152,6 +153,12 @@ impl MinHeap {
             let c = 4 * i + 1;
             if c >= n {
                 break;
+            }
+            // The grandchildren of this level sit on the four lines after the children's
+            // (element 4j + 1 + k lives on line j + 1): start those misses before comparing.
+            let line = (c + 3) >> 2;
+            for l in line + 1..(line + 5).min(self.lines.len()) {
+                prefetch(&self.lines[l]);
             }
             let mut m = c;
             let mut me = self.at(c);
@@ -304,6 +311,21 @@ impl Contraction<'_> {
     fn push_best(&mut self, a: u32, heap: &mut MinHeap) {
         if let Some(e) = self.new_entry(a) {
             heap.push(e);
+        }
+    }
+
+    /// Starts the cache misses that processing entry `e` will take (its ends' liveness,
+    /// entry times and adjacency lists), to overlap them with the current step's work: the
+    /// contraction is bound by memory latency on large meshes. Reads only the list headers.
+    #[inline]
+    fn prefetch_entry(&self, e: &Entry) {
+        let (a, b) = (e.a as usize, e.b as usize);
+        if a < self.alive.len() && b < self.alive.len() {
+            prefetch(&self.alive[a]);
+            prefetch(&self.best_time[a]);
+            prefetch(&self.alive[b]);
+            prefetch(self.adj[a].as_ptr());
+            prefetch(&self.adj[b]);
         }
     }
 
@@ -592,6 +614,10 @@ pub fn contract(
             st.start_proximity(&mut heap, bounds.min, bounds.max);
             continue;
         };
+        // The heap's new top is most often the next entry processed.
+        if heap.len > 0 {
+            st.prefetch_entry(&heap.at(0));
+        }
         if !st.is_current(&e) {
             continue;
         }

@@ -50,6 +50,7 @@ use super::{Exclusion, RayCounters, Visibility};
 use crate::cluster::{ClusterHierarchy, ClusterId, Obb};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
+use crate::prefetch::prefetch;
 use glam::{Quat, Vec3, Vec3A, Vec4};
 
 /// Boxes are grown by a few ulps of their size, 2 ε_f32 (‖c‖_∞ + diam), plus the
@@ -259,19 +260,12 @@ fn ray_node(n: &PackedNode, o: Vec3A, d: Vec3A, t0: f32, t1: f32, grow: f32) -> 
     lo <= hi
 }
 
-/// A hint to bring `node`'s two cache lines into the cache (nothing on other targets).
+/// A hint to bring `node`'s two cache lines into the cache.
 #[inline(always)]
-fn prefetch(node: &PackedNode) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch reads nothing and cannot fault; the pointer is a live reference.
-    unsafe {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let p: *const i8 = (node as *const PackedNode).cast();
-        _mm_prefetch::<_MM_HINT_T0>(p);
-        _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = node;
+fn prefetch_node(node: &PackedNode) {
+    let p: *const u8 = (node as *const PackedNode).cast();
+    prefetch(p);
+    prefetch(p.wrapping_add(64));
 }
 
 /// True when `p` lies within distance `r` of the node's box: Σ_j ((|u_j·q| − h_j)⁺)² ≤ r²,
@@ -676,7 +670,7 @@ impl MultiresVisibility {
             // preorder table, and the first is the next record but not always in the cache.
             for c in [c0, c1] {
                 if c < internal {
-                    prefetch(&tree.nodes[c as usize]);
+                    prefetch_node(&tree.nodes[c as usize]);
                 }
             }
             stack.push(c1, 0.0);
