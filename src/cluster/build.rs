@@ -203,6 +203,9 @@ struct Contraction<'w> {
     shape: Vec<[f64; 2]>,
     bounds: Vec<[Vec3; 2]>,
     adj: Vec<Vec<Adj>>,
+    /// An empty list whose allocation the next merged adjacency list takes (the merged-away
+    /// first list's, recycled): one allocation fewer per merge.
+    spare: Vec<Adj>,
     /// The time of each cluster's live heap entry.
     best_time: Vec<u32>,
     time: u32,
@@ -358,7 +361,8 @@ impl Contraction<'_> {
         self.alive[bi] = false;
         self.merges.push([self.node[ai], self.node[bi]]);
         self.node[ai] = (self.quadric.len() + self.merges.len() - 1) as u32;
-        let mut merged = merge_adjacency(&adj_a, &adj_b, a, b);
+        let mut merged = std::mem::take(&mut self.spare);
+        merge_adjacency_into(&adj_a, &adj_b, a, b, &mut merged);
         // Touch every neighbour's quadric and adjacency list first: independent loads that
         // the processor overlaps, where the costing loop below would wait for each miss in
         // turn (the contraction is bound by memory latency on large meshes).
@@ -387,6 +391,8 @@ impl Contraction<'_> {
             );
         }
         self.adj[ai] = merged;
+        self.spare = adj_a;
+        self.spare.clear();
         self.new_entry(a)
     }
 
@@ -429,10 +435,20 @@ impl Contraction<'_> {
     }
 }
 
-/// The adjacency of the union of `a` and `b`, sorted by neighbour, with the border
-/// lengths of a neighbour of both added (costs left to the caller).
+/// [`merge_adjacency_into`] into a new list (for the tests).
+#[cfg(test)]
 fn merge_adjacency(x: &[Adj], y: &[Adj], a: u32, b: u32) -> Vec<Adj> {
-    let mut out: Vec<Adj> = Vec::with_capacity(x.len() + y.len());
+    let mut out = Vec::new();
+    merge_adjacency_into(x, y, a, b, &mut out);
+    out
+}
+
+/// The adjacency of the union of `a` and `b`, sorted by neighbour, with the border
+/// lengths of a neighbour of both added (costs left to the caller), into `out`
+/// (cleared first, its allocation reused).
+fn merge_adjacency_into(x: &[Adj], y: &[Adj], a: u32, b: u32, out: &mut Vec<Adj>) {
+    out.clear();
+    out.reserve(x.len() + y.len());
     let (mut i, mut j) = (0, 0);
     while i < x.len() || j < y.len() {
         let next = if j == y.len() || (i < x.len() && x[i].n <= y[j].n) {
@@ -450,7 +466,6 @@ fn merge_adjacency(x: &[Adj], y: &[Adj], a: u32, b: u32) -> Vec<Adj> {
             _ => out.push(next),
         }
     }
-    out
 }
 
 /// Interleaves 21 bits of each coordinate in [0, 1] into a Morton code.
@@ -576,6 +591,7 @@ pub fn contract(
         quadric,
         bounds: fbounds,
         adj: Vec::new(),
+        spare: Vec::new(),
         best_time: vec![0; n],
         time: 0,
         alive: vec![true; n],
