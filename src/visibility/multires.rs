@@ -734,6 +734,74 @@ mod tests {
     use crate::mesh::{Material, Mesh, MeshParts};
     use crate::reference::SplitMix64;
 
+    /// The scalar near-box test the packed one replaced.
+    fn near_box_scalar(b: &Box3, p: Vec3, r: f32) -> bool {
+        let q = p - b.centre;
+        let d2: f32 = (0..3)
+            .map(|k| (q.dot(b.axes[k]).abs() - b.half[k]).max(0.0).powi(2))
+            .sum();
+        d2 <= r * r
+    }
+
+    #[test]
+    fn packed_box_tests_match_the_scalar_ones_bitwise() {
+        let mut r = SplitMix64::for_point(9, 1, 2);
+        let mut f = || r.next_f64() as f32 - 0.5;
+        let (mut cases, mut fallbacks) = (0, 0);
+        for i in 0..4000 {
+            // Rotated boxes, and axis-aligned ones with rays parallel to a slab (d·u = 0),
+            // from a slab's face (the 0 · ∞ case of the packed test) and with subnormal d·u.
+            let aligned = i % 2 == 1;
+            let q = Quat::from_xyzw(f(), f(), f(), f()).normalize();
+            let axes = if aligned {
+                [Vec3::X, Vec3::Y, Vec3::Z]
+            } else {
+                [q * Vec3::X, q * Vec3::Y, q * Vec3::Z]
+            };
+            let obb = Obb {
+                centre: Vec3::new(f(), f(), f()),
+                axes,
+                half: Vec3::new(f() + 0.5, f() + 0.5, f() + 0.5),
+                mid_offset: 0.0,
+            };
+            let node = PackedNode::new(&obb, [1, 2], [3, 4]);
+            let b = Box3::from(obb);
+            let mut o = Vec3::new(2.0 * f(), 2.0 * f(), 2.0 * f());
+            let mut d = Vec3::new(f(), f(), f());
+            if aligned {
+                let k = i % 3;
+                d[k] = [0.0, -0.0, 1e-40][(i / 2) % 3];
+                if i % 4 == 1 {
+                    o[k] = obb.centre[k] - obb.half[k];
+                }
+            }
+            let grow = if i % 8 < 4 { 0.0 } else { 1e-3 * f().abs() };
+            for (t0, t1) in [(0.0, 1.0), (1e-6, 1.0 - 1e-6), (-1.0, 3.0)] {
+                let (a, s) = (
+                    ray_node(&node, o.into(), d.into(), t0, t1, grow),
+                    ray_obb(&b, o, d, t0, t1, grow),
+                );
+                assert_eq!(a, s, "box {obb:?} o {o} d {d} t {t0}..{t1} grow {grow}");
+                cases += usize::from(a);
+            }
+            let (oa, da) = (Vec3A::from(o), Vec3A::from(d));
+            let ok = node.project(oa - node.centre());
+            let h = node.half() + Vec3A::splat(grow);
+            let inv = Vec3A::ONE / node.project(da);
+            let nan = ((-h - ok) * inv).is_nan_mask() | ((h - ok) * inv).is_nan_mask();
+            fallbacks += usize::from(nan.any());
+            for rr in [0.0, 0.1, 0.5, 1.0] {
+                assert_eq!(near_node(&node, o.into(), rr), near_box_scalar(&b, o, rr));
+            }
+            assert_eq!(node.children(), [1, 2]);
+            assert_eq!(node.span(), [3, 4]);
+            assert_eq!(node.slack(), box_slack(&b, 2.0 * obb.half.length(), 0.0));
+        }
+        assert!(cases > 1000 && cases < 11000, "{cases} hits");
+        // The scalar fallback (a 0 · ∞ bound) was taken.
+        assert!(fallbacks > 10, "{fallbacks} fallbacks");
+    }
+
     #[test]
     fn packed_opacity_matches_the_hierarchys() {
         let mut r = SplitMix64::for_point(3, 0, 0);
