@@ -206,7 +206,8 @@ struct Contraction<'w> {
     /// An empty list whose allocation the next merged adjacency list takes (the merged-away
     /// first list's, recycled): one allocation fewer per merge.
     spare: Vec<Adj>,
-    /// The time of each cluster's live heap entry.
+    /// The time of each cluster's live heap entry (0: none; a merged-away slot is reset
+    /// to 0).
     best_time: Vec<u32>,
     time: u32,
     alive: Vec<bool>,
@@ -324,7 +325,6 @@ impl Contraction<'_> {
     fn prefetch_entry(&self, e: &Entry) {
         let (a, b) = (e.a as usize, e.b as usize);
         if a < self.alive.len() && b < self.alive.len() {
-            prefetch(&self.alive[a]);
             prefetch(&self.best_time[a]);
             prefetch(&self.alive[b]);
             prefetch(self.adj[a].as_ptr());
@@ -332,9 +332,11 @@ impl Contraction<'_> {
         }
     }
 
-    /// True when `e` is slot `a`'s latest entry (its other end may have changed since).
+    /// True when `e` is slot `a`'s latest entry (its other end may have changed since). A
+    /// slot merged away has time 0, which no entry has (times start at 1), so one load
+    /// decides: the same answer as `alive[a] && best_time[a] == e.time`.
     fn is_current(&self, e: &Entry) -> bool {
-        self.alive[e.a as usize] && self.best_time[e.a as usize] == e.time
+        self.best_time[e.a as usize] == e.time
     }
 
     /// Merges slot `b` into slot `a` (a < b), re-keys the merged cluster's edges and returns
@@ -359,6 +361,7 @@ impl Contraction<'_> {
         let [lb, hb] = self.bounds[bi];
         self.bounds[ai] = [la.min(lb), ha.max(hb)];
         self.alive[bi] = false;
+        self.best_time[bi] = 0;
         self.merges.push([self.node[ai], self.node[bi]]);
         self.node[ai] = (self.quadric.len() + self.merges.len() - 1) as u32;
         let mut merged = std::mem::take(&mut self.spare);
