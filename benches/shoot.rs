@@ -122,6 +122,12 @@ fn venus(c: &mut Criterion) {
     };
     let runs = [
         defaults(BasisPair::ConstantLinear),
+        // ≈ 2 400 leaves, the report's smaller run (its 1e-3 makes 2 403 leaves, ours 5 600).
+        (
+            "constant-constant-5e-3-4it",
+            BasisPair::ConstantConstant,
+            fig(5e-3),
+        ),
         (
             "constant-constant-1e-3-4it",
             BasisPair::ConstantConstant,
