@@ -1,25 +1,59 @@
-//! Surface error of the shooting solver against cached Monte Carlo probes (DESIGN §6):
+//! Surface error of a hierarchical solver (shooting or gathering) against cached Monte Carlo
+//! probes (DESIGN §6), with its time, its peak heap and its stored links:
 //!
 //! ```text
-//! cargo run --release --example shoot_accuracy -- SCENE PROBES.csv PAIR LINK_ERROR [exact|multires]
+//! cargo run --release --example shoot_accuracy -- SCENE PROBES.csv PAIR LINK_ERROR [exact|multires] [shoot|gather]
 //! cargo run --release --example shoot_accuracy -- builtin:cornell tests/data/cornell-probes.csv linear/quadratic 1e-4 exact
+//! cargo run --release --example shoot_accuracy -- scenes/venus-room.toml tests/data/venus-room-probes.csv constant/linear 1e-3 multires gather
 //! ```
 //!
 //! prints the relative surface error of the irradiance luminance at the probes, the leaves,
-//! elements, links, rays, iterations and the solve's seconds (single thread).
+//! elements, links evaluated and stored, the bytes of the stored links, rays, iterations,
+//! the preparation's and the solve's seconds, and the peak heap of the solve above the heap
+//! held before it (a counting allocator; the hierarchies and the visibility structure are
+//! built before and not counted).
 
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
 use hofcr::display::probe_irradiance;
 use hofcr::reference::{read_reference_probes, relative_surface_error};
-use hofcr::solver::{SolveOptions, VisibilityKind, shoot_scene};
+use hofcr::solver::{PreparedScene, SolveOptions, VisibilityKind};
 use hofcr::visibility::ExactVisibility;
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards every call to `System` with the caller's layout; only counts sizes.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller upholds `GlobalAlloc::alloc`'s contract.
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            let live = LIVE.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
+            PEAK.fetch_max(live, Ordering::Relaxed);
+        }
+        p
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: as above.
+        unsafe { System.dealloc(ptr, layout) };
+        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
 
 fn main() -> hofcr::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     if args.len() < 5 {
-        eprintln!("usage: shoot_accuracy SCENE PROBES.csv PAIR LINK_ERROR [exact|multires]");
+        eprintln!(
+            "usage: shoot_accuracy SCENE PROBES.csv PAIR LINK_ERROR [exact|multires] [shoot|gather]"
+        );
         std::process::exit(2);
     }
     let scene = hofcr::mesh::load_scene(&args[1])?;
@@ -34,19 +68,22 @@ fn main() -> hofcr::Result<()> {
         Some("exact") => VisibilityKind::Exact,
         _ => VisibilityKind::Multires,
     };
+    let gather = args.get(6).map(String::as_str) == Some("gather");
     let options = SolveOptions {
         link_error,
         visibility,
         ..SolveOptions::default()
     };
-    let r = shoot_scene(
-        &scene,
-        pair,
-        &options,
-        &ClusterWeights::default(),
-        &mut |_, _| {},
-        &mut |_| {},
-    )?;
+    let prepared =
+        PreparedScene::new(&scene, &options, &ClusterWeights::default(), &mut |_, _| {})?;
+    let before = LIVE.load(Ordering::Relaxed);
+    PEAK.store(before, Ordering::Relaxed);
+    let r = if gather {
+        prepared.gather(pair, &options, &mut |_| {})?
+    } else {
+        prepared.solve(pair, &options, &mut |_| {})?
+    };
+    let peak = PEAK.load(Ordering::Relaxed).saturating_sub(before);
     let probes: Vec<_> = reference.iter().map(|p| p.probe).collect();
     let nearest = ExactVisibility::build(&scene, None)?;
     let estimate: Vec<[f64; 3]> = probe_irradiance(&r.map, &nearest, &probes)
@@ -57,18 +94,27 @@ fn main() -> hofcr::Result<()> {
     let err = relative_surface_error(&truth, &estimate)?;
     let mean = |v: &[[f64; 3]]| v.iter().map(hofcr::reference::luminance).sum::<f64>();
     let ratio = mean(&estimate) / mean(&truth);
+    let s = &r.stats;
     println!(
-        "{} {pair} link error {link_error:e} {visibility}: error {:.2}% (mean ratio {ratio:.3}), {} leaves, {} elements, \
-         {} links, {} rays, {} iterations, preprocess {:.2} s, solve {:.2} s",
+        "{} {} {pair} link error {link_error:e} {visibility}: error {:.2}% (mean ratio {ratio:.3}), \
+         {} leaves, {} elements, {} links evaluated, {} stored ({} link bytes, {:.0} B/link), \
+         {} rays, {} iterations, preprocess {:.2} s, solve {:.2} s, solution {} B, \
+         peak heap of the solve {} B",
         args[1],
+        s.solver,
         100.0 * err,
-        r.stats.leaf_elements,
-        r.stats.elements,
-        r.stats.links,
-        r.stats.rays,
-        r.stats.iterations,
-        r.stats.preprocess_seconds,
-        r.stats.solve_seconds
+        s.leaf_elements,
+        s.elements,
+        s.links,
+        s.links_stored,
+        s.link_bytes,
+        s.link_bytes as f64 / s.links_stored.max(1) as f64,
+        s.rays,
+        s.iterations,
+        s.preprocess_seconds,
+        s.solve_seconds,
+        s.solution_bytes,
+        peak
     );
     Ok(())
 }

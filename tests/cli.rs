@@ -59,16 +59,6 @@ fn unbuilt_machinery_exits_2_with_not_implemented() {
     let stats = dir.path().join("s.json");
     for args in [
         vec![
-            "bake",
-            "builtin:plates",
-            "--solver",
-            "gather",
-            "--out",
-            out.to_str().unwrap(),
-            "--stats",
-            stats.to_str().unwrap(),
-        ],
-        vec![
             "render",
             "m.irrmap",
             "--scene",
@@ -152,8 +142,41 @@ fn every_bake_option_parses() {
         "--probes-out",
         "q.csv",
     ]);
-    // Parsing succeeded: the run reached the gathering solver, which is not built yet.
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // Parsing succeeded: the run got as far as reading the (absent) probe file.
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("p.csv"), "{e}");
+}
+
+/// `--solver gather` bakes, and its stats hold the stored links and their bytes.
+#[test]
+fn bake_with_the_gathering_solver() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.csv");
+    let stats = dir.path().join("s.json");
+    let o = hofcr(&[
+        "bake",
+        "builtin:cornell",
+        "--solver",
+        "gather",
+        "--out",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["solver"], "gather");
+    assert_eq!(json["converged"], true);
+    let stored = json["links_stored"].as_u64().unwrap();
+    let bytes = json["link_bytes"].as_u64().unwrap();
+    // constant/linear: 8 + 12 · 3 · 1 bytes a link at least.
+    assert!(
+        stored > 0 && bytes >= 44 * stored,
+        "{stored} links, {bytes} bytes"
+    );
+    assert!(std::fs::read_to_string(&out).unwrap().lines().count() > 1);
 }
 
 #[test]

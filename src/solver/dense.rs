@@ -291,6 +291,7 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
         leaf_elements: map.leaf_count(),
         links,
         links_stored: links,
+        link_bytes: matrix_bytes,
         rays: counters.rays,
         clamps,
         model_bytes: scene

@@ -239,6 +239,28 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
         }
     }
 
+    /// An element assembled by a solver that keeps its own state (Jacobi gathering): its
+    /// radiosity B in the first radiosity slot (for gathering the two slots are B and B′;
+    /// B′ is left zero), E at a leaf, and its children in order.
+    pub(crate) fn assembled(
+        data: Arc<ElementData<R, E>>,
+        radiosity: R::Array<Rgb>,
+        irradiance: Option<E::Array<RgbVector>>,
+        children: Vec<ElementNode<R, E>>,
+    ) -> Self {
+        ElementNode {
+            data,
+            unshot: radiosity,
+            next_unshot: R::Array::<Rgb>::default(),
+            irradiance: if children.is_empty() {
+                Some(Box::new(irradiance.unwrap_or_default()))
+            } else {
+                None
+            },
+            children: children.into_boxed_slice(),
+        }
+    }
+
     /// What the element is.
     pub fn data(&self) -> &Arc<ElementData<R, E>> {
         &self.data
@@ -866,6 +888,12 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
     /// The context and the top-level elements, to be solved (each by its own task).
     pub fn parts_mut(&mut self) -> (&TreeContext<'s, E>, &mut [ElementNode<R, E>]) {
         (&self.ctx, &mut self.top)
+    }
+
+    /// Replaces the top-level elements by `top` (one per instance, made from the tree's
+    /// own top-level data), as another solver assembled them.
+    pub(crate) fn replace_top(&mut self, top: Vec<ElementNode<R, E>>) {
+        self.top = top;
     }
 
     /// Number of elements.

@@ -31,44 +31,21 @@ use super::elements::{
     ElementData, ElementGeometry, ElementMemory, ElementNode, ElementTree, NONE, Snapshot,
     TreeContext,
 };
-use super::options::{ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions};
+use super::link::{
+    DEFAULT_MAX_ITERATIONS, Linker, MIN_LINK_ORDER, SHOOTING_NEAR_FIELD, Scratch, Tally,
+    mutually_facing,
+};
+use super::options::{SelfTransfer, SolveOptions};
 use super::stats::SolveStats;
 use crate::basis::{Basis, BasisPair, PairVisitor, RgbVector, SubBasis};
 use crate::cluster::ClusterHierarchy;
 use crate::display::IrradianceMap;
 use crate::error::Result;
 use crate::mesh::{Rgb, Scene};
-use crate::oracle::{
-    AreaBounds, BfaOracle, ControlPoints, Decision, Link, LinkSide, Oracle, SelfLink,
-    self_transfer_bounds,
-};
-use crate::transport::{InnerIntegral, NearField, coupling_observed};
-use crate::visibility::{Exclusion, RayCounters, Visibility};
-use glam::DVec3;
+use crate::oracle::{BfaOracle, Decision, Oracle, SelfLink};
+use crate::visibility::Visibility;
 use rayon::prelude::*;
 use std::time::Instant;
-
-/// The iteration cap when `--max-iterations` is not given.
-pub const DEFAULT_MAX_ITERATIONS: u32 = 100;
-
-/// Fewest cubature points per axis of a link: one node per element would make the bounds
-/// at the control point coincide with the computed value, so the oracle could never see an
-/// error.
-pub const MIN_LINK_ORDER: usize = 2;
-
-/// The near-field treatment of the shooting solver's couplings: no receiver or emitter
-/// sub-cells (the constant term of a planar emitter is still Lambert's exact integral).
-/// Measured on `builtin:cornell` at link error 1e-4, exact visibility, against the cached
-/// Monte Carlo probes, while tuning (before the oracle's closest-point and corner terms and
-/// the planar-cluster patches; the ranking held): (receiver, emitter) splits (2, 1) 10.3% surface error in 124 s for
-/// linear/quadratic, (1, 0) 12.1% in 6.8 s, (0, 0) 12.3% in 2.1 s; constant/linear 14.3%,
-/// 17.9%, 18.9% in 18.7, 1.5, 0.3 s. The hierarchy refines near pairs itself, so the
-/// sub-cells buy little accuracy for their cost; a finer link error buys more (the same
-/// scene at 1e-5 with (0, 0): 6.7% in 7.5 s).
-pub const SHOOTING_NEAR_FIELD: NearField = NearField {
-    receiver_splits: 0,
-    emitter_splits: 0,
-};
 
 /// What one iteration did (the log line of `hofcr bake`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -231,26 +208,6 @@ pub fn largest_emittance(scene: &Scene) -> f64 {
 /// small to repay a task (any depth gives the same result; only the speed changes).
 const PARALLEL_DEPTH: u32 = 20;
 
-/// The work one task counted; integers, so the sum is the same in any order.
-#[derive(Clone, Copy, Debug, Default)]
-struct Tally {
-    links: u64,
-    counters: RayCounters,
-    clamps: u64,
-    floor_accepts: u64,
-    budget_reached: bool,
-}
-
-impl Tally {
-    fn add(&mut self, other: &Tally) {
-        self.links += other.links;
-        self.counters.merge(&other.counters);
-        self.clamps += other.clamps;
-        self.floor_accepts += other.floor_accepts;
-        self.budget_reached |= other.budget_reached;
-    }
-}
-
 /// A shooter in a list, as the snapshot has it: its data, its ΔB (the snapshot's, or the
 /// push of its parent's below the snapshot's leaves) and its snapshot id (NONE below the
 /// snapshot's leaves).
@@ -306,22 +263,13 @@ impl<'a, R: SubBasis<E>, E: Basis> Emitter<'a, R, E> {
     }
 }
 
-/// The per-task scratch of the coupling: the matrix K and the oracle's control points.
-struct Scratch {
-    points: ControlPoints,
-    k: Vec<DVec3>,
-}
-
 /// Everything the tasks of one iteration share, read-only.
 struct Shooter<'a, 's, R: SubBasis<E>, E: Basis> {
     ctx: &'a TreeContext<'s, E>,
     snapshot: &'a Snapshot<R, E>,
-    oracle: &'a dyn Oracle,
-    visibility: &'a dyn Visibility,
     options: &'a SolveOptions,
-    order: usize,
-    near_field: NearField,
-    min_area: f64,
+    /// The coupling, the oracle and the floors.
+    linker: Linker<'a, 's, E>,
     /// True when `--max-elements` is given: the traversal then runs in sequence so the
     /// budget is spent in one fixed order.
     bounded: bool,
@@ -366,12 +314,16 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
         let shooter = Shooter {
             ctx,
             snapshot: &snapshot,
-            oracle,
-            visibility,
             options,
-            order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
-            near_field: SHOOTING_NEAR_FIELD,
-            min_area: options.min_area * scene.total_area(),
+            linker: Linker {
+                ctx,
+                oracle,
+                visibility,
+                options,
+                order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
+                near_field: SHOOTING_NEAR_FIELD,
+                min_area: options.min_area * scene.total_area(),
+            },
             bounded: options.max_elements.is_some(),
             first: iterations == 1,
         };
@@ -419,6 +371,7 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
         leaf_elements: memory.leaves,
         links: total.links,
         links_stored: 0,
+        link_bytes: 0,
         rays: total.counters.rays,
         clamps: total.clamps,
         model_bytes: hierarchies.iter().map(|h| h.model_bytes() as u64).sum(),
@@ -490,18 +443,13 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         tally
     }
 
-    /// Whether a leaf's floors (minimum area, sub-face depth) allow splitting it.
-    fn floors_allow(&self, data: &ElementData<R, E>) -> bool {
-        data.can_split(self.options.max_depth) && data.area() > self.min_area
-    }
-
     /// Whether receiver `node` may be refined: it has children already, or its floors and
     /// the element budget allow it.
     fn receiver_refinable(&self, node: &ElementNode<R, E>, budget: u64, tally: &mut Tally) -> bool {
         if !node.is_leaf() {
             return true;
         }
-        if !self.floors_allow(node.data()) {
+        if !self.linker.floors_allow(node.data()) {
             return false;
         }
         if (node.data().split_size() as u64) > budget {
@@ -563,14 +511,7 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
             }
             None => E::Array::<RgbVector>::default(),
         };
-        let placeholder = AreaBounds::Planar {
-            area: 0.0,
-            normal: DVec3::Z,
-        };
-        let mut scratch = Scratch {
-            points: ControlPoints::new(placeholder, placeholder),
-            k: vec![DVec3::ZERO; E::N * R::N],
-        };
+        let mut scratch = Scratch::new::<R, E>();
         let mut child_lists: Vec<Vec<Emitter<'a, R, E>>> = Vec::new();
         while let Some(j) = queue.pop() {
             match self.link(node, gi, &j, &mut scratch, *budget, &mut tally) {
@@ -606,7 +547,7 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         // SELF-ORACLE(i): sub-face elements are planar and never see themselves.
         if !view.data.is_subface() {
             let refinable = self.receiver_refinable(node, *budget, &mut tally);
-            let verdict = self.oracle.self_link(&SelfLink {
+            let verdict = self.linker.oracle.self_link(&SelfLink {
                 area: gi.area,
                 normal_area: gi.normal_area(),
                 box_surface_area: gi.box_surface_area,
@@ -679,30 +620,10 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         de: &E::Array<RgbVector>,
         tally: &mut Tally,
     ) {
-        let n = gi.cluster_normal(self.options.cluster_normal).as_vec3();
-        let (lo, hi) = if node.data().is_subface() {
-            (0.0, 0.0)
-        } else {
-            self_transfer_bounds(gi.area, gi.normal_area(), gi.box_surface_area)
-        };
-        let f = match self.options.self_transfer {
-            SelfTransfer::Midpoint => 0.5 * (lo + hi),
-            SelfTransfer::Upper => hi,
-        };
-        let mut b = R::Array::<Rgb>::default();
-        for (out, e) in b.as_mut().iter_mut().zip(de.as_ref()) {
-            for ch in 0..3 {
-                out.0[ch] = (1.0 - f) as f32 * gi.reflectance.0[ch] * n.dot(e.0[ch]);
-            }
-        }
-        for ch in 0..3 {
-            if b.as_ref()[0].0[ch] < 0.0 {
-                for c in b.as_mut() {
-                    c.0[ch] = 0.0;
-                }
-                tally.clamps += 1;
-            }
-        }
+        let b = self
+            .linker
+            .reflector(gi, node.data().is_subface())
+            .reflect::<R, E>(de, tally);
         node.set_next_unshot(b);
         node.add_irradiance(de);
     }
@@ -718,74 +639,27 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         budget: u64,
         tally: &mut Tally,
     ) -> Decision {
-        let gj = &j.geo;
-        let mean = self.options.emitter_estimate == EmitterEstimate::Mean;
-        let estimate = |b: AreaBounds| {
-            move |w: DVec3| {
-                if mean {
-                    0.5 * (b.lower(w) + b.upper(w))
-                } else {
-                    b.estimate(w)
-                }
-            }
-        };
-        let (est_i, est_j) = (estimate(gi.bounds), estimate(gj.bounds));
-        let (patch_i, patch_j) = (gi.patch(&est_i), gj.patch(&est_j));
-        let exclude = Exclusion::two(gi.exclusion.clone(), gj.exclusion.clone());
-        let inner = InnerIntegral::<R>::with_near_field(
-            &patch_j,
-            self.order,
-            self.visibility,
-            &exclude,
-            self.near_field,
-        );
-        scratch.points.reset(gi.bounds, gj.bounds, gj.shape);
-        coupling_observed::<R, E>(
-            &patch_i,
-            &inner,
-            self.order,
-            &mut tally.counters,
-            &mut scratch.k,
-            &mut scratch.points,
-        );
-        tally.links += 1;
+        self.linker.couple::<R>(gi, &j.geo, scratch, tally);
         let receiver_refinable = self.receiver_refinable(node, budget, tally);
-        let emitter_refinable = self.floors_allow(j.data);
-        // A_i n_i with the cluster normal of (3.11) (Σ A_k n_k itself for `sum`, unrounded).
-        let area_normal = match self.options.cluster_normal {
-            ClusterNormal::Sum => gi.area_normal,
-            ClusterNormal::Unit => gi.cluster_normal(ClusterNormal::Unit) * gi.area,
-        };
-        let verdict = self.oracle.link(&Link {
-            receiver: LinkSide {
-                bounds: gi.bounds,
-                area: gi.area,
-                refinable: receiver_refinable,
-            },
-            emitter: LinkSide {
-                bounds: gj.bounds,
-                area: gj.area,
-                refinable: emitter_refinable,
-            },
-            direction: (gj.centre - gi.centre).try_normalize().unwrap_or(DVec3::Z),
-            points: &scratch.points,
-            coupling: &scratch.k,
-            radiosity_count: R::N,
-            receiver_area_normal: area_normal,
-            emitter_radiosity: j.unshot.as_ref()[0],
-            receiver_reflectance_max: gi.reflectance_max,
-        });
-        if verdict.at_floor {
-            tally.floor_accepts += 1;
-        }
-        verdict.decision
+        let emitter_refinable = self.linker.floors_allow(j.data);
+        self.linker
+            .decide::<R>(
+                gi,
+                &j.geo,
+                j.unshot.as_ref()[0],
+                receiver_refinable,
+                emitter_refinable,
+                scratch,
+                tally,
+            )
+            .decision
     }
 }
 
 /// ASSIGN-SHOOTER with the shooter tested: j has unshot radiosity and the two face each
 /// other.
 fn can_shoot<R: SubBasis<E>, E: Basis>(j: &Emitter<'_, R, E>, gi: &ElementGeometry) -> bool {
-    j.has_unshot() && j.geo.faces(gi) && gi.faces(&j.geo)
+    j.has_unshot() && mutually_facing(&j.geo, gi)
 }
 
 /// A scene made ready for shooting solves: the cluster hierarchy of every model and the
@@ -862,6 +736,16 @@ impl<'s> PreparedScene<'s> {
     /// The visibility structure the solves use.
     pub fn visibility(&self) -> &dyn Visibility {
         self.visibility.as_ref()
+    }
+
+    /// Bytes of the visibility structure beyond the hierarchies (added to `model_bytes`).
+    pub fn visibility_bytes(&self) -> usize {
+        self.visibility_bytes
+    }
+
+    /// The scene prepared.
+    pub fn scene(&self) -> &'s Scene {
+        self.scene
     }
 
     /// [`solve_shooting`] on the prepared scene; the statistics include the preparation's

@@ -34,6 +34,10 @@ pub struct SolveStats {
     pub links: u64,
     /// Links kept in memory (gathering and dense solvers).
     pub links_stored: u64,
+    /// Bytes the stored links hold (gathering: emitter ids, refinement gaps and the f32
+    /// coupling vectors, 8 + 12 N_e N_b per link, with their vectors' headers and spare
+    /// capacity; dense: its coupling matrix). 0 for shooting, which stores none.
+    pub link_bytes: u64,
     /// Visibility rays traced.
     pub rays: u64,
     /// Negative radiosities clamped to zero (DESIGN §3 "No negative radiosity").

@@ -42,3 +42,20 @@ pub fn shoot(
     )
     .unwrap()
 }
+
+/// A gathering solve with the default cluster weights and no progress reporting.
+pub fn gather(
+    scene: &hofcr::mesh::Scene,
+    pair: hofcr::basis::BasisPair,
+    options: &hofcr::solver::SolveOptions,
+) -> hofcr::solver::GatheringResult {
+    hofcr::solver::gather_scene(
+        scene,
+        pair,
+        options,
+        &hofcr::cluster::ClusterWeights::default(),
+        &mut |_, _| {},
+        &mut |_| {},
+    )
+    .unwrap()
+}

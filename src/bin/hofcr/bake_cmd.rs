@@ -13,7 +13,7 @@ use hofcr::display::{
 use hofcr::mesh::{Camera, Rgb, Scene};
 use hofcr::output::write_json;
 use hofcr::solver::{
-    SolveOptions, SolveStats, SolverKind, VisibilityKind, shoot_scene, solve_dense,
+    PreparedScene, SolveOptions, SolveStats, SolverKind, VisibilityKind, solve_dense,
 };
 use hofcr::visibility::{ExactVisibility, MultiresVisibility};
 use std::time::Instant;
@@ -21,11 +21,6 @@ use std::time::Instant;
 /// Runs `hofcr bake`.
 pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     let options = args.solve_options()?;
-    if options.solver == SolverKind::Gather {
-        return Ok(Outcome::NotImplemented(
-            "bake with --solver gather (issue on Jacobi gathering); shoot and dense work".into(),
-        ));
-    }
     let weights = match &args.cluster_weights {
         Some(w) => w.parse::<ClusterWeights>()?,
         None => ClusterWeights::default(),
@@ -63,8 +58,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
                 (map, stats)
             }
         }
-        // Gathering was refused above, before anything was loaded.
-        SolverKind::Shoot | SolverKind::Gather => shoot(&scene, pair, &options, &weights)?,
+        SolverKind::Shoot | SolverKind::Gather => hierarchical(&scene, pair, &options, &weights)?,
     };
     let camera = camera_for(&scene, args.camera);
     write_outputs(
@@ -121,9 +115,10 @@ pub fn camera_for(scene: &Scene, given: Option<[f32; 7]>) -> Camera {
     }
 }
 
-/// Builds the cluster hierarchies and the visibility structure, then runs the shooting
-/// solver with a progress bar and a log line per iteration.
-fn shoot(
+/// Builds the cluster hierarchies and the visibility structure, then runs the shooting or
+/// the gathering solver (`options.solver`) with a progress bar and a log line per iteration
+/// (for gathering, a sweep; its "unshot power" is the sweep's change Σ A |B′ − B|).
+fn hierarchical(
     scene: &Scene,
     pair: BasisPair,
     options: &SolveOptions,
@@ -131,41 +126,43 @@ fn shoot(
 ) -> hofcr::Result<(IrradianceMap, SolveStats)> {
     let bar = progress(scene.triangle_count() as u64, "clusters");
     let mut bar_iterations = None;
-    let result = shoot_scene(
-        scene,
-        pair,
-        options,
-        weights,
-        &mut |d, _| bar.set_position(d as u64),
-        &mut |r| {
-            let spinner = bar_iterations.get_or_insert_with(|| {
-                bar.finish_and_clear();
-                progress(
-                    u64::from(
-                        options
-                            .max_iterations
-                            .unwrap_or(hofcr::solver::DEFAULT_MAX_ITERATIONS),
-                    ),
-                    "iterations",
-                )
-            });
-            spinner.suspend(|| {
-                println!(
-                    "iteration {:>3}: unshot power {:.4e} W, residual {:.2e}, {} elements, \
+    let prepared = PreparedScene::new(scene, options, weights, &mut |d, _| {
+        bar.set_position(d as u64)
+    })?;
+    let gather = options.solver == SolverKind::Gather;
+    let mut on_iteration = |r: &hofcr::solver::IterationReport| {
+        let spinner = bar_iterations.get_or_insert_with(|| {
+            bar.finish_and_clear();
+            progress(
+                u64::from(
+                    options
+                        .max_iterations
+                        .unwrap_or(hofcr::solver::DEFAULT_MAX_ITERATIONS),
+                ),
+                "iterations",
+            )
+        });
+        spinner.suspend(|| {
+            println!(
+                "iteration {:>3}: unshot power {:.4e} W, residual {:.2e}, {} elements, \
                      {} leaves, {} links, {} rays, {:.3} s",
-                    r.iteration,
-                    r.unshot_power,
-                    r.residual,
-                    r.elements,
-                    r.leaves,
-                    r.links,
-                    r.rays,
-                    r.seconds
-                )
-            });
-            spinner.inc(1);
-        },
-    )?;
+                r.iteration,
+                r.unshot_power,
+                r.residual,
+                r.elements,
+                r.leaves,
+                r.links,
+                r.rays,
+                r.seconds
+            )
+        });
+        spinner.inc(1);
+    };
+    let result = if gather {
+        prepared.gather(pair, options, &mut on_iteration)?
+    } else {
+        prepared.solve(pair, options, &mut on_iteration)?
+    };
     bar.finish_and_clear();
     if let Some(s) = bar_iterations {
         s.finish_and_clear();
@@ -175,6 +172,12 @@ fn shoot(
         "preprocess: {} clusters and {} visibility in {:.3} s",
         stats.clusters, options.visibility, stats.preprocess_seconds
     );
+    if gather {
+        println!(
+            "gather: {} links stored, {} link bytes",
+            stats.links_stored, stats.link_bytes
+        );
+    }
     if stats.element_budget_reached {
         eprintln!(
             "warning: --max-elements {} stopped refinement; the solution is coarser than \

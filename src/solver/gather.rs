@@ -1,0 +1,888 @@
+//! The hierarchical Jacobi gathering solver over stored links (report §4: "a gathering
+//! solver based on the Jacobi iteration"; DESIGN §3 "Gathering"), the classic hierarchical
+//! radiosity iteration of Hanrahan, Salzman and Aupperle with the report's vector
+//! irradiance, higher-order bases and face clusters.
+//!
+//! **Refinement.** The oracle is the shooting solver's ([`crate::oracle::BfaOracle`],
+//! threshold `link_error` × the largest power an object emits), asked about the **total**
+//! radiosity of the emitter: δ_ij = B_j0 ⌈ρ_i⌉ ΔFA, not ΔB_j0. The first sweep links every
+//! pair of mutually facing top-level elements and refines those links (and the elements'
+//! self-links, δ_ii = B_i0 ⌈ρ_i⌉ (⌈F_ii⌉ − ⌊F_ii⌋) A_i) with B = e. Each later sweep re-checks
+//! every stored link with the B of the last sweep at the cost of one multiplication: a link
+//! keeps its ΔFA (the gap the oracle measured), and only a link whose δ = B_j0 ⌈ρ_i⌉ ΔFA now
+//! exceeds the threshold is recomputed and handed to the oracle again, which refines it (or
+//! keeps it). A link accepted at a floor is never re-checked. Refinement stops when a sweep
+//! changes no link.
+//!
+//! **Link storage.** Links are kept at their **receiver**, in three flat arrays per element:
+//! the emitter's id (u32), the link's ΔFA (f32), and the coupling K_{iα;jβ} as N_e × N_b f32
+//! 3-vectors — [`stored_link_bytes`] = 8 + 12 N_e N_b bytes a link (44 for constant/linear,
+//! 224 for linear/quadratic, 1 208 for cubic/cubic). The stats report `links_stored` and
+//! `link_bytes` (those arrays as allocated, with their headers and spare capacity).
+//!
+//! **Emitter references.** A link names its emitter by a **stable element id**: an index
+//! into one arena of elements that only grows (top-level elements first, then every split's
+//! children consecutively, so a parent's id is below its children's). An element that a
+//! link names must therefore exist persistently with its own B: when the oracle refines the
+//! emitter, the emitter's element is split too — in its own tree, as classic hierarchical
+//! radiosity does — and its children get their B from the push of its B (plus their own
+//! emittance) and later from their own E. The alternative, shooting's transient emitter
+//! children, would need the emitter's B pushed again on every sweep for every link below
+//! it, and would leave the link without an element whose B it reads; a persistent split
+//! costs one element per child once and makes the sweep a plain sparse product.
+//!
+//! **Sweeps.** Jacobi: with B from the last sweep, (1) refine as above; (2) gather: every
+//! element sums E_iα = Σ_links Σ_β K_{iα;jβ} B_jβ over its own links, in link order (f64
+//! sums); (3) push-pull: top-down, E_child += push(E_parent) with the half-space rule; at a
+//! leaf B′ = e + (1 − F_ii) ρ n·E (b_0 ≥ 0, DESIGN §3), an internal element pulls
+//! B′ = Σ_k (A_k / A) P_kᵀ B′_k; then B ← B′. The residual is ‖B′ − B‖∞ over the leaves / the
+//! largest emittance and the "unshot power" of a sweep Σ_leaves A |B′_0 − B_0|: the solve
+//! has converged when a sweep refined nothing and both are below the tolerance (the
+//! shooting solver's criterion, ΔB being the change of B).
+//!
+//! **Parallel and deterministic.** Refinement work items (one per re-checked link or
+//! self-link) run as rayon tasks that read the arena and make only element *data*
+//! ([`ElementData::children`] is made once, shared); what they accept is collected in order
+//! and applied in sequence (splits and new ids in one fixed order). The gather is one task
+//! per element writing only its own E; push-pull runs in id order. Every floating-point sum
+//! has a fixed order, so the result is bit-identical for any thread count.
+//!
+//! `--max-elements` is checked at the start of each sweep's refinement: once the arena
+//! holds that many elements nothing is refined further (the documented stop); a sweep's
+//! refinement may overshoot the budget by what it splits.
+
+use super::elements::{ElementData, ElementGeometry, ElementNode, ElementTree, NONE};
+use super::link::{
+    DEFAULT_MAX_ITERATIONS, Linker, MIN_LINK_ORDER, Reflector, SHOOTING_NEAR_FIELD, Scratch, Tally,
+    mutually_facing,
+};
+use super::options::{SelfTransfer, SolveOptions};
+use super::shoot::{
+    IterationReport, PreparedScene, ShootingResult, largest_emittance, largest_object_power,
+};
+use super::stats::SolveStats;
+use crate::basis::{Basis, BasisPair, PairVisitor, RgbVector, SubBasis, pull};
+use crate::cluster::ClusterHierarchy;
+use crate::display::IrradianceMap;
+use crate::error::Result;
+use crate::mesh::{Rgb, Scene};
+use crate::oracle::{BfaOracle, Decision, SelfLink, link_error};
+use crate::visibility::Visibility;
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// What a gathering solve returns: the map, the statistics (with `links_stored` and
+/// `link_bytes`), the element memory and one report per sweep (`unshot_power` there is the
+/// sweep's change Σ_leaves A |B′_0 − B_0|).
+pub type GatheringResult = ShootingResult;
+
+/// Bytes one stored link takes for N_b radiosity and N_e irradiance coefficients:
+/// 4 (emitter id) + 4 (ΔFA) + 12 N_e N_b (the coupling's f32 3-vectors).
+pub fn stored_link_bytes(radiosity_count: usize, irradiance_count: usize) -> usize {
+    8 + 12 * radiosity_count * irradiance_count
+}
+
+/// Recursion levels of one refinement that still split their children into tasks.
+const PARALLEL_REFINE_DEPTH: u32 = 6;
+
+/// Solves `scene` by hierarchical Jacobi gathering for `pair` (see the module docs), with one
+/// cluster hierarchy per model and a visibility oracle keyed by
+/// [`super::face_keys`]. `on_iteration` is called after every sweep.
+pub fn solve_gathering(
+    scene: &Scene,
+    hierarchies: &[&ClusterHierarchy],
+    pair: BasisPair,
+    options: &SolveOptions,
+    visibility: &dyn Visibility,
+    on_iteration: &mut dyn FnMut(&IterationReport),
+) -> Result<GatheringResult> {
+    struct Visit<'a, 'b> {
+        scene: &'a Scene,
+        hierarchies: &'a [&'a ClusterHierarchy],
+        pair: BasisPair,
+        options: &'a SolveOptions,
+        visibility: &'a dyn Visibility,
+        on_iteration: &'b mut dyn FnMut(&IterationReport),
+    }
+    impl PairVisitor for Visit<'_, '_> {
+        type Output = Result<GatheringResult>;
+        fn visit<R: SubBasis<E>, E: Basis>(self) -> Self::Output {
+            solve_typed::<R, E>(
+                self.scene,
+                self.hierarchies,
+                self.pair,
+                self.options,
+                self.visibility,
+                self.on_iteration,
+            )
+        }
+    }
+    pair.dispatch(Visit {
+        scene,
+        hierarchies,
+        pair,
+        options,
+        visibility,
+        on_iteration,
+    })
+}
+
+impl PreparedScene<'_> {
+    /// [`solve_gathering`] on the prepared scene; the statistics include the preparation's
+    /// seconds and the visibility structure's bytes in `model_bytes`.
+    pub fn gather(
+        &self,
+        pair: BasisPair,
+        options: &SolveOptions,
+        on_iteration: &mut dyn FnMut(&IterationReport),
+    ) -> Result<GatheringResult> {
+        let mut result = solve_gathering(
+            self.scene(),
+            &self.hierarchies(),
+            pair,
+            options,
+            self.visibility(),
+            on_iteration,
+        )?;
+        result.stats.preprocess_seconds += self.seconds();
+        result.stats.model_bytes += self.visibility_bytes() as u64;
+        Ok(result)
+    }
+}
+
+/// Everything `hofcr bake --solver gather` does: [`PreparedScene::new`], then one
+/// gathering solve.
+pub fn gather_scene(
+    scene: &Scene,
+    pair: BasisPair,
+    options: &SolveOptions,
+    weights: &crate::cluster::ClusterWeights,
+    cluster_progress: &mut dyn FnMut(usize, usize),
+    on_iteration: &mut dyn FnMut(&IterationReport),
+) -> Result<GatheringResult> {
+    PreparedScene::new(scene, options, weights, cluster_progress)?.gather(
+        pair,
+        options,
+        on_iteration,
+    )
+}
+
+/// The stored links of all elements, grouped by receiver (compressed rows: the links of
+/// element i are `start[i]..start[i + 1]`, in the order they were made; see the module
+/// docs).
+#[derive(Default)]
+struct Links {
+    /// Per element, the index of its first link; one more entry at the end.
+    start: Vec<u32>,
+    /// The emitter's element id, per link.
+    emitters: Vec<u32>,
+    /// ΔFA per link (0 for a link accepted at a floor: never re-checked).
+    gaps: Vec<f32>,
+    /// K_{iα;jβ}, N_e N_b vectors per link (row-major α·N_b + β).
+    k: Vec<Vec3>,
+}
+
+impl Links {
+    fn len(&self) -> usize {
+        self.emitters.len()
+    }
+
+    /// The links of element `id` (none for an element made after the last rebuild).
+    fn of(&self, id: usize) -> std::ops::Range<usize> {
+        match (self.start.get(id), self.start.get(id + 1)) {
+            (Some(&a), Some(&b)) => a as usize..b as usize,
+            _ => 0..0,
+        }
+    }
+
+    /// The bytes held, headers and capacities included.
+    fn bytes(&self) -> usize {
+        use std::mem::size_of;
+        size_of::<Self>()
+            + self.start.capacity() * size_of::<u32>()
+            + self.emitters.capacity() * size_of::<u32>()
+            + self.gaps.capacity() * size_of::<f32>()
+            + self.k.capacity() * size_of::<Vec3>()
+    }
+}
+
+/// One element of the arena.
+struct Node<R: SubBasis<E>, E: Basis> {
+    data: Arc<ElementData<R, E>>,
+    /// The id of its first child (NONE for a leaf); children are consecutive.
+    first_child: u32,
+    children: u8,
+    /// True once its self-link was refined (its children link to each other).
+    self_refined: bool,
+    /// Its leaf update b = (1 − F_ii) ρ n·E.
+    reflector: Reflector,
+    /// The unit normal of its push half-space.
+    frame_normal: Vec3,
+    /// ⌈ρ⌉, for the link re-checks.
+    reflectance_max: Rgb,
+}
+
+impl<R: SubBasis<E>, E: Basis> Node<R, E> {
+    fn child_ids(&self) -> std::ops::Range<u32> {
+        if self.children == 0 {
+            0..0
+        } else {
+            self.first_child..self.first_child + u32::from(self.children)
+        }
+    }
+}
+
+/// One side of a link being refined: an element of the arena, or element data below one
+/// (`base` and the child indices `path` from it), with its geometry and its B.
+struct Side<'a, R: SubBasis<E>, E: Basis> {
+    /// The arena id, NONE when the element is not in the arena yet.
+    node: u32,
+    base: u32,
+    path: Vec<u8>,
+    data: &'a Arc<ElementData<R, E>>,
+    geo: ElementGeometry,
+    b: R::Array<Rgb>,
+}
+
+/// A link the refinement accepted, to be stored.
+struct NewLink {
+    receiver: (u32, Vec<u8>),
+    emitter: (u32, Vec<u8>),
+    gap: f32,
+    k: Vec<Vec3>,
+}
+
+/// What one refinement work item produced.
+#[derive(Default)]
+struct Refined {
+    links: Vec<NewLink>,
+    /// Elements (base, path) whose self-link was refined: split them and mark them.
+    self_refined: Vec<(u32, Vec<u8>)>,
+    tally: Tally,
+}
+
+/// A refinement work item.
+enum Work {
+    /// Link (receiver, emitter), both arena ids.
+    Link(u32, u32),
+    /// The self-link of an element.
+    SelfLink(u32),
+}
+
+/// The solver's state.
+struct Gatherer<'a, 's, R: SubBasis<E>, E: Basis> {
+    linker: Linker<'a, 's, E>,
+    nodes: Vec<Node<R, E>>,
+    /// B per element.
+    b: Vec<R::Array<Rgb>>,
+    links: Links,
+    /// The re-check threshold (the oracle's, W).
+    threshold: f64,
+}
+
+fn solve_typed<R: SubBasis<E>, E: Basis>(
+    scene: &Scene,
+    hierarchies: &[&ClusterHierarchy],
+    pair: BasisPair,
+    options: &SolveOptions,
+    visibility: &dyn Visibility,
+    on_iteration: &mut dyn FnMut(&IterationReport),
+) -> Result<GatheringResult> {
+    options.validate()?;
+    let start = Instant::now();
+    let mut tree = ElementTree::<R, E>::new(scene, hierarchies, options.half_space_push)?;
+    let threshold = options.link_error * largest_object_power(scene);
+    let oracle = BfaOracle {
+        threshold,
+        report_self_bound: options.self_transfer == SelfTransfer::Upper,
+    };
+    let e_max = largest_emittance(scene);
+    let emitted = scene.emitted_power().into_iter().fold(0.0, f64::max);
+    let max_elements = options.max_elements.unwrap_or(u64::MAX);
+    let max_iterations = options.max_iterations.unwrap_or(DEFAULT_MAX_ITERATIONS);
+    let top_data: Vec<Arc<ElementData<R, E>>> = tree
+        .top_level()
+        .iter()
+        .map(|t| Arc::clone(t.data()))
+        .collect();
+    let mut g = Gatherer {
+        linker: Linker {
+            ctx: tree.context(),
+            oracle: &oracle,
+            visibility,
+            options,
+            order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
+            near_field: SHOOTING_NEAR_FIELD,
+            min_area: options.min_area * scene.total_area(),
+        },
+        nodes: Vec::new(),
+        b: Vec::new(),
+        links: Links::default(),
+        threshold,
+    };
+    for d in &top_data {
+        let b = d.emission();
+        g.push_node(Arc::clone(d), b);
+    }
+    let preprocess_seconds = start.elapsed().as_secs_f64();
+    let solve_start = Instant::now();
+    let mut reports = Vec::new();
+    let mut total = Tally::default();
+    let (mut iterations, mut residual, mut converged) = (0u32, 0.0f64, false);
+    let mut irradiance: Vec<E::Array<RgbVector>> = Vec::new();
+    if e_max <= 0.0 {
+        // Nothing emits: the answer is zero everywhere, with nothing to iterate.
+        converged = true;
+        irradiance = vec![E::Array::<RgbVector>::default(); g.nodes.len()];
+    }
+    while !converged && iterations < max_iterations {
+        iterations += 1;
+        let t = Instant::now();
+        let mut tally = Tally::default();
+        let refinable = (g.nodes.len() as u64) < max_elements;
+        if !refinable {
+            tally.budget_reached = true;
+        }
+        // The leaves as the sweep began: the residual compares B′ and B on them (a leaf
+        // split in this sweep by its pulled B′), not on the elements the sweep created.
+        let leaves: Vec<u32> = (0..g.nodes.len() as u32)
+            .filter(|&id| g.nodes[id as usize].children == 0)
+            .collect();
+        let changed = g.refine(iterations == 1, refinable, &mut tally);
+        irradiance = g.gather();
+        let next = g.push_pull(&mut irradiance, &mut tally);
+        let (change, power) = g.change(&next, &leaves);
+        g.b = next;
+        total.add(&tally);
+        residual = change / e_max;
+        let report = IterationReport {
+            iteration: iterations,
+            unshot_power: power,
+            residual,
+            elements: g.nodes.len(),
+            leaves: g.nodes.iter().filter(|n| n.children == 0).count(),
+            links: tally.links,
+            rays: tally.counters.rays,
+            seconds: t.elapsed().as_secs_f64(),
+        };
+        on_iteration(&report);
+        reports.push(report);
+        converged =
+            !changed && residual < options.tolerance && power <= options.tolerance * emitted;
+    }
+    let solve_seconds = solve_start.elapsed().as_secs_f64();
+    let links_stored = g.links.len() as u64;
+    // The link arrays, and the rest of the arena: ids, cached leaf updates and B.
+    let link_bytes = g.links.bytes() as u64;
+    let arena_rest = (g.nodes.capacity() * std::mem::size_of::<Node<R, E>>()
+        + g.b.capacity() * std::mem::size_of::<R::Array<Rgb>>()) as u64;
+    let top = (0..top_data.len() as u32)
+        .map(|id| g.assemble(id, &irradiance))
+        .collect();
+    drop(g);
+    tree.replace_top(top);
+    let mut map = IrradianceMap::new(pair, scene);
+    tree.fill_map(&mut map)?;
+    let memory = tree.memory();
+    let stats = SolveStats {
+        solver: "gather".into(),
+        basis: pair.to_string(),
+        triangles: scene.triangle_count(),
+        clusters: hierarchies.iter().map(|h| h.len()).sum(),
+        vertices: scene.vertex_count(),
+        preprocess_seconds,
+        solve_seconds,
+        iterations,
+        converged,
+        residual,
+        elements: memory.internal + memory.leaves,
+        leaf_elements: memory.leaves,
+        links: total.links,
+        links_stored,
+        link_bytes,
+        rays: total.counters.rays,
+        clamps: total.clamps,
+        model_bytes: hierarchies.iter().map(|h| h.model_bytes() as u64).sum(),
+        // The elements as the shooting solver would hold them, the solver's own arena
+        // beyond that (ids, cached leaf updates, B), and the links.
+        solution_bytes: memory.total() as u64 + arena_rest + link_bytes,
+        peak_heap_bytes: 0,
+        accepted_at_floor: total.floor_accepts,
+        element_budget_reached: total.budget_reached,
+        formula_bytes: memory.formula_bytes as u64,
+    };
+    Ok(ShootingResult {
+        map,
+        stats,
+        memory,
+        iterations: reports,
+    })
+}
+
+impl<R: SubBasis<E>, E: Basis> Gatherer<'_, '_, R, E> {
+    /// Appends an element with radiosity `b` and returns its id.
+    fn push_node(&mut self, data: Arc<ElementData<R, E>>, b: R::Array<Rgb>) -> u32 {
+        let geo = data.geometry(self.linker.ctx);
+        let reflector = self.linker.reflector(&geo, data.is_subface());
+        self.nodes.push(Node {
+            data,
+            first_child: NONE,
+            children: 0,
+            self_refined: false,
+            reflector,
+            frame_normal: geo.frame_normal.as_vec3(),
+            reflectance_max: geo.reflectance_max,
+        });
+        self.b.push(b);
+        (self.nodes.len() - 1) as u32
+    }
+
+    /// Splits element `id` if it is a leaf; its children's B is the push of its B (the
+    /// reflected part) plus their own emittance.
+    fn split(&mut self, id: u32) {
+        let ctx = self.linker.ctx;
+        let node = &self.nodes[id as usize];
+        if node.children > 0 {
+            return;
+        }
+        let data = Arc::clone(&node.data);
+        let kids = data.children(ctx);
+        if kids.is_empty() {
+            return;
+        }
+        let parent_b = self.b[id as usize];
+        let first = self.nodes.len() as u32;
+        for c in kids {
+            let b = data.push_unshot(ctx, &parent_b, true, c);
+            self.push_node(Arc::clone(c), b);
+        }
+        let node = &mut self.nodes[id as usize];
+        node.first_child = first;
+        node.children = kids.len() as u8;
+    }
+
+    /// The arena id of the element `path` below `base`, splitting on the way.
+    fn resolve(&mut self, base: u32, path: &[u8]) -> u32 {
+        let mut id = base;
+        for &k in path {
+            self.split(id);
+            id = self.nodes[id as usize].first_child + u32::from(k);
+        }
+        id
+    }
+
+    /// The arena element `id` as a side of a link.
+    fn side(&self, id: u32) -> Side<'_, R, E> {
+        let data = &self.nodes[id as usize].data;
+        Side {
+            node: id,
+            base: id,
+            path: Vec::new(),
+            data,
+            geo: data.geometry(self.linker.ctx),
+            b: self.b[id as usize],
+        }
+    }
+
+    /// The children of a side: arena elements where they exist, else their data with B
+    /// pushed from the side's.
+    fn children<'b>(&'b self, side: &Side<'b, R, E>) -> Vec<Side<'b, R, E>> {
+        let ctx = self.linker.ctx;
+        let existing = (side.node != NONE && self.nodes[side.node as usize].children > 0)
+            .then(|| self.nodes[side.node as usize].first_child);
+        side.data
+            .children(ctx)
+            .iter()
+            .enumerate()
+            .map(|(k, c)| match existing {
+                Some(first) => {
+                    let id = first + k as u32;
+                    Side {
+                        node: id,
+                        base: id,
+                        path: Vec::new(),
+                        data: c,
+                        geo: c.geometry(ctx),
+                        b: self.b[id as usize],
+                    }
+                }
+                None => {
+                    let mut path = side.path.clone();
+                    path.push(k as u8);
+                    Side {
+                        node: NONE,
+                        base: side.base,
+                        path,
+                        data: c,
+                        geo: c.geometry(ctx),
+                        b: side.data.push_unshot(ctx, &side.b, true, c),
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// One sweep's refinement (see the module docs); true when a link or element changed.
+    fn refine(&mut self, first: bool, refinable: bool, tally: &mut Tally) -> bool {
+        let mut work = Vec::new();
+        let mut rechecked = Vec::new();
+        if first {
+            let top = self.nodes.len() as u32;
+            let geos: Vec<ElementGeometry> = (0..top).map(|i| self.side(i).geo).collect();
+            for a in 0..top {
+                for b in 0..top {
+                    if a != b && mutually_facing(&geos[b as usize], &geos[a as usize]) {
+                        work.push(Work::Link(a, b));
+                    }
+                }
+            }
+        }
+        for id in 0..self.nodes.len() as u32 {
+            let node = &self.nodes[id as usize];
+            if refinable && !node.self_refined && !node.data.is_subface() {
+                work.push(Work::SelfLink(id));
+            }
+            if !refinable {
+                continue;
+            }
+            for l in self.links.of(id as usize) {
+                let (j, gap) = (self.links.emitters[l], self.links.gaps[l]);
+                let error = link_error(
+                    self.b[j as usize].as_ref()[0],
+                    node.reflectance_max,
+                    f64::from(gap),
+                );
+                if error > self.threshold {
+                    work.push(Work::Link(id, j));
+                    rechecked.push((id, j));
+                }
+            }
+        }
+        let results: Vec<Refined> = work.par_iter().map(|w| self.run(w, refinable)).collect();
+        let mut changed = !rechecked.is_empty();
+        let mut added = Vec::new();
+        for r in results {
+            tally.add(&r.tally);
+            for (base, path) in r.self_refined {
+                let id = self.resolve(base, &path);
+                self.split(id);
+                self.nodes[id as usize].self_refined = true;
+                changed = true;
+            }
+            for l in r.links {
+                let i = self.resolve(l.receiver.0, &l.receiver.1);
+                let j = self.resolve(l.emitter.0, &l.emitter.1);
+                added.push((i, j, l.gap, l.k));
+                changed = true;
+            }
+        }
+        if changed {
+            self.rebuild_links(rechecked, added);
+        }
+        changed
+    }
+
+    /// The stored links less the re-checked ones (`removed`, pairs (receiver, emitter):
+    /// their refinement replaces them), plus `added`: per element its old links in order,
+    /// then its new ones in the order made.
+    fn rebuild_links(
+        &mut self,
+        mut removed: Vec<(u32, u32)>,
+        mut added: Vec<(u32, u32, f32, Vec<Vec3>)>,
+    ) {
+        let block = E::N * R::N;
+        removed.sort_unstable();
+        added.sort_by_key(|a| a.0);
+        let total = self.links.len().saturating_sub(removed.len()) + added.len();
+        let old = std::mem::take(&mut self.links);
+        let mut new = Links {
+            start: Vec::with_capacity(self.nodes.len() + 1),
+            emitters: Vec::with_capacity(total),
+            gaps: Vec::with_capacity(total),
+            k: Vec::with_capacity(total * block),
+        };
+        let mut next_added = added.into_iter().peekable();
+        for id in 0..self.nodes.len() as u32 {
+            new.start.push(new.emitters.len() as u32);
+            for l in old.of(id as usize) {
+                let j = old.emitters[l];
+                if removed.binary_search(&(id, j)).is_err() {
+                    new.emitters.push(j);
+                    new.gaps.push(old.gaps[l]);
+                    new.k.extend_from_slice(&old.k[l * block..(l + 1) * block]);
+                }
+            }
+            while let Some((_, j, gap, k)) = next_added.next_if(|a| a.0 == id) {
+                new.emitters.push(j);
+                new.gaps.push(gap);
+                new.k.extend_from_slice(&k);
+            }
+        }
+        new.start.push(new.emitters.len() as u32);
+        self.links = new;
+    }
+
+    /// Runs one work item.
+    fn run(&self, work: &Work, refinable: bool) -> Refined {
+        let mut out = Refined::default();
+        let mut scratch = Scratch::new::<R, E>();
+        match *work {
+            Work::Link(i, j) => {
+                let (ri, sj) = (self.side(i), self.side(j));
+                self.refine_link(&ri, &sj, refinable, &mut scratch, &mut out, 0);
+            }
+            Work::SelfLink(i) => {
+                let side = self.side(i);
+                self.refine_self(&side, refinable, &mut scratch, &mut out);
+            }
+        }
+        out
+    }
+
+    /// SELF-ORACLE: asks the oracle about the self-transfer of `side` (δ_ii with B_i0); when
+    /// it refines, splits the element, links its children to each other and recurses into
+    /// the children that are not elements yet (those that are have their own work item).
+    fn refine_self(
+        &self,
+        side: &Side<'_, R, E>,
+        refinable: bool,
+        scratch: &mut Scratch,
+        out: &mut Refined,
+    ) {
+        if side.data.is_subface() {
+            return;
+        }
+        let gi = &side.geo;
+        let internal = side.node != NONE && self.nodes[side.node as usize].children > 0;
+        let verdict = self.linker.oracle.self_link(&SelfLink {
+            area: gi.area,
+            normal_area: gi.normal_area(),
+            box_surface_area: gi.box_surface_area,
+            sample_sum: gi.sample_sum,
+            radiosity: side.b.as_ref()[0],
+            reflectance_max: gi.reflectance_max,
+            refinable: refinable && self.linker.floors_allow(side.data),
+            internal,
+        });
+        if verdict.at_floor {
+            out.tally.floor_accepts += 1;
+        }
+        if verdict.decision != Decision::RefineReceiver {
+            return;
+        }
+        out.self_refined.push((side.base, side.path.clone()));
+        let kids = self.children(side);
+        for (a, ka) in kids.iter().enumerate() {
+            for (b, kb) in kids.iter().enumerate() {
+                if a != b && mutually_facing(&kb.geo, &ka.geo) {
+                    self.refine_link(ka, kb, refinable, scratch, out, 0);
+                }
+            }
+        }
+        for k in kids.iter().filter(|k| k.node == NONE) {
+            self.refine_self(k, refinable, scratch, out);
+        }
+    }
+
+    /// Couples receiver `r` and emitter `s`, asks the oracle with B_s0, and stores the link
+    /// or refines one side (recursively, in tasks near the top).
+    fn refine_link(
+        &self,
+        r: &Side<'_, R, E>,
+        s: &Side<'_, R, E>,
+        refinable: bool,
+        scratch: &mut Scratch,
+        out: &mut Refined,
+        depth: u32,
+    ) {
+        self.linker
+            .couple::<R>(&r.geo, &s.geo, scratch, &mut out.tally);
+        let rr = refinable && self.linker.floors_allow(r.data);
+        let er = refinable && self.linker.floors_allow(s.data);
+        let verdict = self.linker.decide::<R>(
+            &r.geo,
+            &s.geo,
+            s.b.as_ref()[0],
+            rr,
+            er,
+            scratch,
+            &mut out.tally,
+        );
+        let pairs: Vec<(Side<'_, R, E>, bool)> = match verdict.decision {
+            Decision::Accept => {
+                // Rounded down, so that a re-check with the same B never exceeds the
+                // oracle's own δ (a link accepted at a floor is never re-checked).
+                let gap = if verdict.at_floor {
+                    0.0
+                } else {
+                    let exact = self.linker.gap::<R>(&r.geo, scratch);
+                    let g = exact as f32;
+                    if f64::from(g) > exact {
+                        g.next_down()
+                    } else {
+                        g
+                    }
+                };
+                out.links.push(NewLink {
+                    receiver: (r.base, r.path.clone()),
+                    emitter: (s.base, s.path.clone()),
+                    gap,
+                    k: scratch.k.iter().map(|v| v.as_vec3()).collect(),
+                });
+                return;
+            }
+            Decision::RefineReceiver => self
+                .children(r)
+                .into_iter()
+                .filter(|c| mutually_facing(&s.geo, &c.geo))
+                .map(|c| (c, true))
+                .collect(),
+            Decision::RefineEmitter => self
+                .children(s)
+                .into_iter()
+                .filter(|c| mutually_facing(&c.geo, &r.geo))
+                .map(|c| (c, false))
+                .collect(),
+        };
+        let one =
+            |(c, receiver): &(Side<'_, R, E>, bool), scratch: &mut Scratch, out: &mut Refined| {
+                if *receiver {
+                    self.refine_link(c, s, refinable, scratch, out, depth + 1);
+                } else {
+                    self.refine_link(r, c, refinable, scratch, out, depth + 1);
+                }
+            };
+        if depth < PARALLEL_REFINE_DEPTH && pairs.len() > 1 {
+            let parts: Vec<Refined> = pairs
+                .par_iter()
+                .map(|p| {
+                    let mut o = Refined::default();
+                    let mut sc = Scratch::new::<R, E>();
+                    one(p, &mut sc, &mut o);
+                    o
+                })
+                .collect();
+            for p in parts {
+                out.tally.add(&p.tally);
+                out.links.extend(p.links);
+            }
+        } else {
+            for p in &pairs {
+                one(p, scratch, out);
+            }
+        }
+    }
+
+    /// E_iα = Σ_links Σ_β K_{iα;jβ} B_jβ at every element, from its own links (f64 sums in
+    /// link order; one task per element).
+    fn gather(&self) -> Vec<E::Array<RgbVector>> {
+        let block = E::N * R::N;
+        self.nodes
+            .par_iter()
+            .enumerate()
+            .map(|(id, _)| {
+                let mut acc = [[DVec3::ZERO; 3]; 10];
+                for l in self.links.of(id) {
+                    let bj = &self.b[self.links.emitters[l] as usize];
+                    let k = &self.links.k[l * block..(l + 1) * block];
+                    for (alpha, a) in acc.iter_mut().take(E::N).enumerate() {
+                        for (beta, b) in bj.as_ref().iter().enumerate() {
+                            let kv = k[alpha * R::N + beta].as_dvec3();
+                            for (ac, bc) in a.iter_mut().zip(b.0) {
+                                *ac += kv * f64::from(bc);
+                            }
+                        }
+                    }
+                }
+                let mut e = E::Array::<RgbVector>::default();
+                for (out, a) in e.as_mut().iter_mut().zip(&acc) {
+                    *out = RgbVector(a.map(|v| v.as_vec3()));
+                }
+                e
+            })
+            .collect()
+    }
+
+    /// (max |B′ − B| over the coefficients of `leaves`, Σ_leaves A |B′_0 − B_0| of the
+    /// largest channel).
+    fn change(&self, next: &[R::Array<Rgb>], leaves: &[u32]) -> (f64, f64) {
+        let (mut change, mut power) = (0.0f64, [0.0f64; 3]);
+        for &id in leaves {
+            let (new, old) = (&next[id as usize], &self.b[id as usize]);
+            for (n, o) in new.as_ref().iter().zip(old.as_ref()) {
+                for ch in 0..3 {
+                    change = change.max(f64::from((n.0[ch] - o.0[ch]).abs()));
+                }
+            }
+            let a = self.nodes[id as usize].data.area();
+            for (ch, p) in power.iter_mut().enumerate() {
+                *p += a * f64::from((new.as_ref()[0].0[ch] - old.as_ref()[0].0[ch]).abs());
+            }
+        }
+        (change, power.into_iter().fold(0.0, f64::max))
+    }
+
+    /// Push-pull: E pushed down the tree (half-space rule) onto `e`; B′ = e + (1 − F_ii) ρ
+    /// n·E at the leaves, pulled up to the internal elements.
+    fn push_pull(&self, e: &mut [E::Array<RgbVector>], tally: &mut Tally) -> Vec<R::Array<Rgb>> {
+        let ctx = self.linker.ctx;
+        let half = self.linker.options.half_space_push;
+        for id in 0..self.nodes.len() {
+            let node = &self.nodes[id];
+            for c in node.child_ids() {
+                let child = &self.nodes[c as usize];
+                let pushed = child
+                    .data
+                    .push_matrix(ctx)
+                    .push_irradiance(&e[id], child.frame_normal, half)
+                    .coeffs;
+                for (dst, src) in e[c as usize].as_mut().iter_mut().zip(pushed.as_ref()) {
+                    for ch in 0..3 {
+                        dst.0[ch] += src.0[ch];
+                    }
+                }
+            }
+        }
+        let mut next = vec![R::Array::<Rgb>::default(); self.nodes.len()];
+        for id in (0..self.nodes.len()).rev() {
+            let node = &self.nodes[id];
+            if node.children == 0 {
+                let mut b = node.reflector.reflect::<R, E>(&e[id], tally);
+                for (o, em) in b.as_mut().iter_mut().zip(node.data.emission().as_ref()) {
+                    for ch in 0..3 {
+                        o.0[ch] += em.0[ch];
+                    }
+                }
+                next[id] = b;
+            } else {
+                let area = node.data.area();
+                let pulled = pull::<R, E, Rgb>(node.child_ids().map(|c| {
+                    let child = &self.nodes[c as usize];
+                    let w = if area > 0.0 {
+                        (child.data.area() / area) as f32
+                    } else {
+                        0.0
+                    };
+                    (w, child.data.push_matrix(ctx), &next[c as usize])
+                }));
+                next[id] = pulled;
+            }
+        }
+        next
+    }
+
+    /// The element tree of arena element `id`, for the map and the memory accounting.
+    fn assemble(&self, id: u32, e: &[E::Array<RgbVector>]) -> ElementNode<R, E> {
+        let node = &self.nodes[id as usize];
+        let children: Vec<ElementNode<R, E>> =
+            node.child_ids().map(|c| self.assemble(c, e)).collect();
+        ElementNode::assembled(
+            Arc::clone(&node.data),
+            self.b[id as usize],
+            e.get(id as usize).copied(),
+            children,
+        )
+    }
+}
