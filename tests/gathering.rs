@@ -16,7 +16,7 @@ use hofcr::display::{IrradianceMap, Probe, probe_irradiance};
 use hofcr::mesh::{Scene, load_scene};
 use hofcr::reference::{read_reference_probes, relative_surface_error, surface_probes};
 use hofcr::solver::{
-    IterationReport, SolveOptions, VisibilityKind, gather_scene, solve_dense, stored_link_bytes,
+    IterationReport, SolveOptions, VisibilityKind, gather_scene, stored_link_bytes,
 };
 use hofcr::visibility::ExactVisibility;
 use std::path::PathBuf;
@@ -230,25 +230,10 @@ fn agree(name: &str, reference: Option<&str>, link_errors: &[f64]) {
 /// shoot 2.48%; at 1e-5 1.35%, 1.37%, 0.19%.
 #[test]
 fn gathering_converges_to_the_dense_solver() {
-    let dir = tempfile::tempdir().unwrap();
-    let toml = common::write(
-        dir.path(),
-        "corner.toml",
-        "[[object]]\nname = \"floor\"\nrectangle = { corner = [0, 0, 0], edge_u = [1, 0, 0], edge_v = [0, 1, 0], subdivisions = 4 }\n\
-         material = { reflectance = [0.6, 0.6, 0.6] }\n\
-         [[object]]\nname = \"wall\"\nrectangle = { corner = [0, 0, 0], edge_u = [0, 1, 0], edge_v = [0, 0, 1], subdivisions = 4 }\n\
-         material = { reflectance = [0.6, 0.6, 0.6] }\n\
-         [[light]]\ncorner = [0.3, 0.3, 0.9]\nedge_u = [0.0, 0.3, 0.0]\nedge_v = [0.3, 0.0, 0.0]\nemittance = [10.0, 10.0, 10.0]\n",
-    );
-    let scene = load_scene(toml.to_str().unwrap()).unwrap();
+    let scene = common::corner_scene();
     let pair = BasisPair::ConstantLinear;
-    let dense_options = SolveOptions {
-        max_elements: Some(4096),
-        visibility: VisibilityKind::Exact,
-        ..SolveOptions::default()
-    };
     let vis = ExactVisibility::build(&scene, None).unwrap();
-    let (dense, _) = solve_dense(&scene, pair, &dense_options, &vis).unwrap();
+    let dense = common::dense_map(&scene, pair, &vis);
     let probes = surface_probes(&scene, 800, 11);
     let truth = irradiance(&dense, &vis, &probes);
     let mut errors = Vec::new();

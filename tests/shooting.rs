@@ -478,25 +478,10 @@ fn linear_irradiance_beats_constant_at_equal_leaves_on_the_sculpture() {
 /// dense solver on a small scene.
 #[test]
 fn shooting_converges_to_the_dense_solver() {
-    let dir = tempfile::tempdir().unwrap();
-    let toml = common::write(
-        dir.path(),
-        "corner.toml",
-        "[[object]]\nname = \"floor\"\nrectangle = { corner = [0, 0, 0], edge_u = [1, 0, 0], edge_v = [0, 1, 0], subdivisions = 4 }\n\
-         material = { reflectance = [0.6, 0.6, 0.6] }\n\
-         [[object]]\nname = \"wall\"\nrectangle = { corner = [0, 0, 0], edge_u = [0, 1, 0], edge_v = [0, 0, 1], subdivisions = 4 }\n\
-         material = { reflectance = [0.6, 0.6, 0.6] }\n\
-         [[light]]\ncorner = [0.3, 0.3, 0.9]\nedge_u = [0.0, 0.3, 0.0]\nedge_v = [0.3, 0.0, 0.0]\nemittance = [10.0, 10.0, 10.0]\n",
-    );
-    let scene = load_scene(toml.to_str().unwrap()).unwrap();
+    let scene = common::corner_scene();
     let pair = BasisPair::ConstantLinear;
-    let dense_options = SolveOptions {
-        max_elements: Some(4096),
-        visibility: VisibilityKind::Exact,
-        ..SolveOptions::default()
-    };
     let vis = ExactVisibility::build(&scene, None).unwrap();
-    let (dense, _) = hofcr::solver::solve_dense(&scene, pair, &dense_options, &vis).unwrap();
+    let dense = common::dense_map(&scene, pair, &vis);
     let probes = surface_probes(&scene, 800, 11);
     let truth: Vec<[f64; 3]> = probe_irradiance(&dense, &vis, &probes)
         .into_iter()

@@ -35,10 +35,13 @@
 //! element sums E_iα = Σ_links Σ_β K_{iα;jβ} B_jβ over its own links, in link order (f64
 //! sums); (3) push-pull: top-down, E_child += push(E_parent) with the half-space rule; at a
 //! leaf B′ = e + (1 − F_ii) ρ n·E (b_0 ≥ 0, DESIGN §3), an internal element pulls
-//! B′ = Σ_k (A_k / A) P_kᵀ B′_k; then B ← B′. The residual is ‖B′ − B‖∞ over the leaves / the
-//! largest emittance and the "unshot power" of a sweep Σ_leaves A |B′_0 − B_0|: the solve
-//! has converged when a sweep refined nothing and both are below the tolerance (the
-//! shooting solver's criterion, ΔB being the change of B).
+//! B′ = Σ_k (A_k / A) P_kᵀ B′_k; then B ← B′. The residual is ‖B′ − B‖∞ / the largest
+//! emittance and the sweep's "unshot power" Σ A |B′_0 − B_0|, both over the leaves as the
+//! sweep began (a leaf split during the sweep compares its pulled B′; the elements the sweep
+//! made have no B to compare): the solve has converged when a sweep refined nothing and both
+//! are below the tolerance (the shooting solver's criterion, ΔB being the change of B). The
+//! power falls every sweep; the ∞-norm can rise on a sweep that refines, by the new links'
+//! correction (bounded by the link error).
 //!
 //! **Parallel and deterministic.** Refinement work items (one per re-checked link or
 //! self-link) run as rayon tasks that read the arena and make only element *data*

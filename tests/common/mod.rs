@@ -59,3 +59,35 @@ pub fn gather(
     )
     .unwrap()
 }
+
+/// A small corner for the dense comparisons: a 1 m floor and wall (4×4 grids of triangle
+/// pairs, ρ = 0.6) under a 0.3 m square light of 10 W/m².
+pub fn corner_scene() -> hofcr::mesh::Scene {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = write(
+        dir.path(),
+        "corner.toml",
+        "[[object]]\nname = \"floor\"\nrectangle = { corner = [0, 0, 0], edge_u = [1, 0, 0], edge_v = [0, 1, 0], subdivisions = 4 }\n\
+         material = { reflectance = [0.6, 0.6, 0.6] }\n\
+         [[object]]\nname = \"wall\"\nrectangle = { corner = [0, 0, 0], edge_u = [0, 1, 0], edge_v = [0, 0, 1], subdivisions = 4 }\n\
+         material = { reflectance = [0.6, 0.6, 0.6] }\n\
+         [[light]]\ncorner = [0.3, 0.3, 0.9]\nedge_u = [0.0, 0.3, 0.0]\nedge_v = [0.3, 0.0, 0.0]\nemittance = [10.0, 10.0, 10.0]\n",
+    );
+    hofcr::mesh::load_scene(toml.to_str().unwrap()).unwrap()
+}
+
+/// The dense solver's map of `scene` (at most 4 096 elements, exact visibility `vis`).
+pub fn dense_map(
+    scene: &hofcr::mesh::Scene,
+    pair: hofcr::basis::BasisPair,
+    vis: &hofcr::visibility::ExactVisibility,
+) -> hofcr::display::IrradianceMap {
+    let options = hofcr::solver::SolveOptions {
+        max_elements: Some(4096),
+        visibility: hofcr::solver::VisibilityKind::Exact,
+        ..hofcr::solver::SolveOptions::default()
+    };
+    hofcr::solver::solve_dense(scene, pair, &options, vis)
+        .unwrap()
+        .0
+}
