@@ -471,7 +471,13 @@ impl<R: SubBasis<E>, E: Basis> Gatherer<'_, '_, R, E> {
         let mut id = base;
         for &k in path {
             self.split(id);
-            id = self.nodes[id as usize].first_child + u32::from(k);
+            let node = &self.nodes[id as usize];
+            if u32::from(k) >= u32::from(node.children) {
+                // Only element data that can split is ever refined; stop at the element
+                // rather than index past its children.
+                break;
+            }
+            id = node.first_child + u32::from(k);
         }
         id
     }
