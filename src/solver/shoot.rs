@@ -294,6 +294,9 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
     let max_elements = options
         .max_elements
         .map_or(u64::MAX, |m| m.min(u64::MAX - 1));
+    // O(triangles), so part of the preparation, never of an iteration: the solve must not
+    // follow the input size.
+    let min_area = options.min_area * scene.total_area();
     let preprocess_seconds = start.elapsed().as_secs_f64();
     let solve_start = Instant::now();
     let max_iterations = options.max_iterations.unwrap_or(DEFAULT_MAX_ITERATIONS);
@@ -322,7 +325,7 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
                 options,
                 order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
                 near_field: SHOOTING_NEAR_FIELD,
-                min_area: options.min_area * scene.total_area(),
+                min_area,
             },
             bounded: options.max_elements.is_some(),
             first: iterations == 1,
