@@ -56,17 +56,15 @@
 
 use super::elements::{ElementData, ElementGeometry, ElementNode, ElementTree, NONE};
 use super::link::{
-    DEFAULT_MAX_ITERATIONS, Linker, MIN_LINK_ORDER, Reflector, SHOOTING_NEAR_FIELD, Scratch, Tally,
-    mutually_facing,
+    DEFAULT_MAX_ITERATIONS, Linker, MIN_LINK_ORDER, Reflector, SHOOTING_NEAR_FIELD, Scratch,
+    SolveEnd, Tally, finish_solve, mutually_facing,
 };
 use super::options::{SelfTransfer, SolveOptions};
 use super::shoot::{
     IterationReport, PreparedScene, ShootingResult, largest_emittance, largest_object_power,
 };
-use super::stats::SolveStats;
 use crate::basis::{Basis, BasisPair, PairVisitor, RgbVector, SubBasis, pull};
 use crate::cluster::ClusterHierarchy;
-use crate::display::IrradianceMap;
 use crate::error::Result;
 use crate::mesh::{Rgb, Scene};
 use crate::oracle::{BfaOracle, Decision, SelfLink, link_error};
@@ -386,42 +384,27 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
         .collect();
     drop(g);
     tree.replace_top(top);
-    let mut map = IrradianceMap::new(pair, scene);
-    tree.fill_map(&mut map)?;
-    let memory = tree.memory();
-    let stats = SolveStats {
-        solver: "gather".into(),
-        basis: pair.to_string(),
-        triangles: scene.triangle_count(),
-        clusters: hierarchies.iter().map(|h| h.len()).sum(),
-        vertices: scene.vertex_count(),
-        preprocess_seconds,
-        solve_seconds,
-        iterations,
-        converged,
-        residual,
-        elements: memory.internal + memory.leaves,
-        leaf_elements: memory.leaves,
-        links: total.links,
-        links_stored,
-        link_bytes,
-        rays: total.counters.rays,
-        clamps: total.clamps,
-        model_bytes: hierarchies.iter().map(|h| h.model_bytes() as u64).sum(),
-        // The elements as the shooting solver would hold them, the solver's own arena
-        // beyond that (ids, cached leaf updates, B), and the links.
-        solution_bytes: memory.total() as u64 + arena_rest + link_bytes,
-        peak_heap_bytes: 0,
-        accepted_at_floor: total.floor_accepts,
-        element_budget_reached: total.budget_reached,
-        formula_bytes: memory.formula_bytes as u64,
-    };
-    Ok(ShootingResult {
-        map,
-        stats,
-        memory,
-        iterations: reports,
-    })
+    finish_solve(
+        scene,
+        hierarchies,
+        pair,
+        &tree,
+        SolveEnd {
+            solver: "gather",
+            preprocess_seconds,
+            solve_seconds,
+            iterations,
+            converged,
+            residual,
+            total,
+            links_stored,
+            link_bytes,
+            // The elements as the shooting solver would hold them, the solver's own arena
+            // beyond that (ids, cached leaf updates, B), and the links.
+            extra_bytes: arena_rest + link_bytes,
+            reports,
+        },
+    )
 }
 
 impl<R: SubBasis<E>, E: Basis> Gatherer<'_, '_, R, E> {

@@ -264,3 +264,66 @@ impl Reflector {
         b
     }
 }
+
+/// How a hierarchical solve ended, for [`finish_solve`].
+pub(crate) struct SolveEnd {
+    /// `shoot` or `gather`.
+    pub(crate) solver: &'static str,
+    pub(crate) preprocess_seconds: f64,
+    pub(crate) solve_seconds: f64,
+    pub(crate) iterations: u32,
+    pub(crate) converged: bool,
+    pub(crate) residual: f64,
+    /// The tallies of every iteration, summed.
+    pub(crate) total: Tally,
+    pub(crate) links_stored: u64,
+    pub(crate) link_bytes: u64,
+    /// Solution bytes beyond the element tree's (a gathering solver's arena and links).
+    pub(crate) extra_bytes: u64,
+    pub(crate) reports: Vec<super::IterationReport>,
+}
+
+/// The irradiance map of `tree`'s leaves and the statistics (DESIGN §4 keys) of a
+/// hierarchical solve: what both solvers return.
+pub(crate) fn finish_solve<R: SubBasis<E>, E: Basis>(
+    scene: &crate::mesh::Scene,
+    hierarchies: &[&crate::cluster::ClusterHierarchy],
+    pair: crate::basis::BasisPair,
+    tree: &super::ElementTree<'_, R, E>,
+    end: SolveEnd,
+) -> crate::error::Result<super::ShootingResult> {
+    let mut map = crate::display::IrradianceMap::new(pair, scene);
+    tree.fill_map(&mut map)?;
+    let memory = tree.memory();
+    let stats = super::SolveStats {
+        solver: end.solver.into(),
+        basis: pair.to_string(),
+        triangles: scene.triangle_count(),
+        clusters: hierarchies.iter().map(|h| h.len()).sum(),
+        vertices: scene.vertex_count(),
+        preprocess_seconds: end.preprocess_seconds,
+        solve_seconds: end.solve_seconds,
+        iterations: end.iterations,
+        converged: end.converged,
+        residual: end.residual,
+        elements: memory.internal + memory.leaves,
+        leaf_elements: memory.leaves,
+        links: end.total.links,
+        links_stored: end.links_stored,
+        link_bytes: end.link_bytes,
+        rays: end.total.counters.rays,
+        clamps: end.total.clamps,
+        model_bytes: hierarchies.iter().map(|h| h.model_bytes() as u64).sum(),
+        solution_bytes: memory.total() as u64 + end.extra_bytes,
+        peak_heap_bytes: 0,
+        accepted_at_floor: end.total.floor_accepts,
+        element_budget_reached: end.total.budget_reached,
+        formula_bytes: memory.formula_bytes as u64,
+    };
+    Ok(super::ShootingResult {
+        map,
+        stats,
+        memory,
+        iterations: end.reports,
+    })
+}

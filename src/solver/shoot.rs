@@ -32,8 +32,8 @@ use super::elements::{
     TreeContext,
 };
 use super::link::{
-    DEFAULT_MAX_ITERATIONS, Linker, MIN_LINK_ORDER, SHOOTING_NEAR_FIELD, Scratch, Tally,
-    mutually_facing,
+    DEFAULT_MAX_ITERATIONS, Linker, MIN_LINK_ORDER, SHOOTING_NEAR_FIELD, Scratch, SolveEnd, Tally,
+    finish_solve, mutually_facing,
 };
 use super::options::{SelfTransfer, SolveOptions};
 use super::stats::SolveStats;
@@ -356,40 +356,25 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
             residual < options.tolerance && report.unshot_power <= options.tolerance * emitted;
     }
     let solve_seconds = solve_start.elapsed().as_secs_f64();
-    let mut map = IrradianceMap::new(pair, scene);
-    tree.fill_map(&mut map)?;
-    let memory = tree.memory();
-    let stats = SolveStats {
-        solver: "shoot".into(),
-        basis: pair.to_string(),
-        triangles: scene.triangle_count(),
-        clusters: hierarchies.iter().map(|h| h.len()).sum(),
-        vertices: scene.vertex_count(),
-        preprocess_seconds,
-        solve_seconds,
-        iterations,
-        converged,
-        residual,
-        elements: memory.internal + memory.leaves,
-        leaf_elements: memory.leaves,
-        links: total.links,
-        links_stored: 0,
-        link_bytes: 0,
-        rays: total.counters.rays,
-        clamps: total.clamps,
-        model_bytes: hierarchies.iter().map(|h| h.model_bytes() as u64).sum(),
-        solution_bytes: memory.total() as u64,
-        peak_heap_bytes: 0,
-        accepted_at_floor: total.floor_accepts,
-        element_budget_reached: total.budget_reached,
-        formula_bytes: memory.formula_bytes as u64,
-    };
-    Ok(ShootingResult {
-        map,
-        stats,
-        memory,
-        iterations: reports,
-    })
+    finish_solve(
+        scene,
+        hierarchies,
+        pair,
+        &tree,
+        SolveEnd {
+            solver: "shoot",
+            preprocess_seconds,
+            solve_seconds,
+            iterations,
+            converged,
+            residual,
+            total,
+            links_stored: 0,
+            link_bytes: 0,
+            extra_bytes: 0,
+            reports,
+        },
+    )
 }
 
 impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
