@@ -8,33 +8,9 @@
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
 use hofcr::solver::{PreparedScene, SolveOptions};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards every call to `System` with the caller's layout; only counts sizes.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        // SAFETY: the caller upholds `GlobalAlloc::alloc`'s contract.
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            let live = LIVE.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-            PEAK.fetch_max(live, Ordering::Relaxed);
-        }
-        p
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) };
-        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
-    }
-}
 
 #[global_allocator]
-static ALLOCATOR: Counting = Counting;
+static ALLOCATOR: hofcr::heap::CountingAllocator = hofcr::heap::CountingAllocator;
 
 fn main() -> hofcr::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -57,10 +33,9 @@ fn main() -> hofcr::Result<()> {
         BasisPair::LinearQuadratic,
         BasisPair::CubicCubic,
     ] {
-        let before = LIVE.load(Ordering::Relaxed);
-        PEAK.store(before, Ordering::Relaxed);
+        let before = hofcr::heap::start_peak();
         let r = prepared.solve(pair, &options, &mut |_| {})?;
-        let peak = PEAK.load(Ordering::Relaxed) - before;
+        let peak = hofcr::heap::peak_heap_bytes() - before;
         let m = r.memory;
         let n = (m.internal + m.leaves) as f64;
         println!(

@@ -19,34 +19,10 @@ use hofcr::display::probe_irradiance;
 use hofcr::reference::{read_reference_probes, relative_surface_error};
 use hofcr::solver::{PreparedScene, SolveOptions, VisibilityKind};
 use hofcr::visibility::ExactVisibility;
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards every call to `System` with the caller's layout; only counts sizes.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        // SAFETY: the caller upholds `GlobalAlloc::alloc`'s contract.
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            let live = LIVE.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-            PEAK.fetch_max(live, Ordering::Relaxed);
-        }
-        p
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) };
-        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
-    }
-}
 
 #[global_allocator]
-static ALLOCATOR: Counting = Counting;
+static ALLOCATOR: hofcr::heap::CountingAllocator = hofcr::heap::CountingAllocator;
 
 fn main() -> hofcr::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -76,14 +52,13 @@ fn main() -> hofcr::Result<()> {
     };
     let prepared =
         PreparedScene::new(&scene, &options, &ClusterWeights::default(), &mut |_, _| {})?;
-    let before = LIVE.load(Ordering::Relaxed);
-    PEAK.store(before, Ordering::Relaxed);
+    let before = hofcr::heap::start_peak();
     let r = if gather {
         prepared.gather(pair, &options, &mut |_| {})?
     } else {
         prepared.solve(pair, &options, &mut |_| {})?
     };
-    let peak = PEAK.load(Ordering::Relaxed).saturating_sub(before);
+    let peak = hofcr::heap::peak_heap_bytes().saturating_sub(before);
     let probes: Vec<_> = reference.iter().map(|p| p.probe).collect();
     let nearest = ExactVisibility::build(&scene, None)?;
     let estimate: Vec<[f64; 3]> = probe_irradiance(&r.map, &nearest, &probes)

@@ -13,6 +13,7 @@ pub mod basis;
 pub mod cluster;
 pub mod display;
 pub mod error;
+pub mod heap;
 pub mod mesh;
 pub mod oracle;
 pub mod output;

@@ -24,7 +24,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[global_allocator]
-static ALLOCATOR: progress::CountingAllocator = progress::CountingAllocator;
+static ALLOCATOR: hofcr::heap::CountingAllocator = hofcr::heap::CountingAllocator;
 
 /// Hierarchical higher-order face cluster radiosity.
 #[derive(Parser)]
