@@ -27,7 +27,7 @@ pub use options::{
     ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };
 pub use shoot::{
-    IterationReport, PreparedScene, ShootingResult, face_keys, largest_emittance,
+    IterationReport, PreparedScene, SceneTotals, ShootingResult, face_keys, largest_emittance,
     largest_object_power, shoot_scene, solve_shooting, solve_shooting_with_oracle,
 };
 pub use stats::SolveStats;

@@ -93,19 +93,16 @@ pub fn solve_shooting(
     visibility: &dyn Visibility,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
-    let oracle = BfaOracle {
-        threshold: options.link_error * largest_object_power(scene),
-        report_self_bound: options.self_transfer == SelfTransfer::Upper,
-    };
-    solve_shooting_with_oracle(
+    let totals = SceneTotals::of(scene);
+    let args = ShootArgs {
         scene,
         hierarchies,
         pair,
         options,
         visibility,
-        &oracle,
-        on_iteration,
-    )
+        totals: &totals,
+    };
+    shoot_with(args, None, on_iteration)
 }
 
 /// [`solve_shooting`] with another refinement rule in place of the report's
@@ -119,36 +116,81 @@ pub fn solve_shooting_with_oracle(
     oracle: &dyn Oracle,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
-    struct Visit<'a, 'b> {
-        oracle: &'a dyn Oracle,
-        scene: &'a Scene,
-        hierarchies: &'a [&'a ClusterHierarchy],
-        pair: BasisPair,
-        options: &'a SolveOptions,
-        visibility: &'a dyn Visibility,
-        on_iteration: &'b mut dyn FnMut(&IterationReport),
-    }
-    impl PairVisitor for Visit<'_, '_> {
-        type Output = Result<ShootingResult>;
-        fn visit<R: SubBasis<E>, E: Basis>(self) -> Self::Output {
-            solve_typed::<R, E>(
-                self.scene,
-                self.hierarchies,
-                self.pair,
-                self.options,
-                self.visibility,
-                self.oracle,
-                self.on_iteration,
-            )
-        }
-    }
-    pair.dispatch(Visit {
-        oracle,
+    let totals = SceneTotals::of(scene);
+    let args = ShootArgs {
         scene,
         hierarchies,
         pair,
         options,
         visibility,
+        totals: &totals,
+    };
+    shoot_with(args, Some(oracle), on_iteration)
+}
+
+/// The sums over every placed triangle a solve needs: each is a pass over the triangles
+/// (30 ms for the largest object power at 1M triangles), so a [`PreparedScene`] makes them
+/// once and its solves do not follow the input size.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneTotals {
+    /// [`largest_object_power`] (W).
+    pub largest_object_power: f64,
+    /// [`largest_emittance`] (W/m²).
+    pub largest_emittance: f64,
+    /// The emitted power, the largest channel (W).
+    pub emitted_power: f64,
+    /// The placed triangles' area (m²).
+    pub total_area: f64,
+}
+
+impl SceneTotals {
+    /// The totals of `scene`.
+    pub fn of(scene: &Scene) -> SceneTotals {
+        SceneTotals {
+            largest_object_power: largest_object_power(scene),
+            largest_emittance: largest_emittance(scene),
+            emitted_power: scene.emitted_power().into_iter().fold(0.0, f64::max),
+            total_area: scene.total_area(),
+        }
+    }
+}
+
+/// What a shooting solve is given.
+#[derive(Clone, Copy)]
+struct ShootArgs<'a> {
+    scene: &'a Scene,
+    hierarchies: &'a [&'a ClusterHierarchy],
+    pair: BasisPair,
+    options: &'a SolveOptions,
+    visibility: &'a dyn Visibility,
+    totals: &'a SceneTotals,
+}
+
+/// A shooting solve with `oracle`, or the report's ([`BfaOracle`], threshold `link_error` ×
+/// the largest object power) when None.
+fn shoot_with(
+    args: ShootArgs<'_>,
+    oracle: Option<&dyn Oracle>,
+    on_iteration: &mut dyn FnMut(&IterationReport),
+) -> Result<ShootingResult> {
+    struct Visit<'a, 'b> {
+        args: ShootArgs<'a>,
+        oracle: &'a dyn Oracle,
+        on_iteration: &'b mut dyn FnMut(&IterationReport),
+    }
+    impl PairVisitor for Visit<'_, '_> {
+        type Output = Result<ShootingResult>;
+        fn visit<R: SubBasis<E>, E: Basis>(self) -> Self::Output {
+            solve_typed::<R, E>(self.args, self.oracle, self.on_iteration)
+        }
+    }
+    let report = BfaOracle {
+        threshold: args.options.link_error * args.totals.largest_object_power,
+        report_self_bound: args.options.self_transfer == SelfTransfer::Upper,
+    };
+    args.pair.dispatch(Visit {
+        args,
+        oracle: oracle.unwrap_or(&report),
         on_iteration,
     })
 }
@@ -278,25 +320,27 @@ struct Shooter<'a, 's, R: SubBasis<E>, E: Basis> {
 }
 
 fn solve_typed<R: SubBasis<E>, E: Basis>(
-    scene: &Scene,
-    hierarchies: &[&ClusterHierarchy],
-    pair: BasisPair,
-    options: &SolveOptions,
-    visibility: &dyn Visibility,
+    args: ShootArgs<'_>,
     oracle: &dyn Oracle,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
+    let ShootArgs {
+        scene,
+        hierarchies,
+        pair,
+        options,
+        visibility,
+        totals,
+    } = args;
     options.validate()?;
     let start = Instant::now();
     let mut tree = ElementTree::<R, E>::new(scene, hierarchies, options.half_space_push)?;
-    let e_max = largest_emittance(scene);
-    let emitted = scene.emitted_power().into_iter().fold(0.0, f64::max);
+    let e_max = totals.largest_emittance;
+    let emitted = totals.emitted_power;
     let max_elements = options
         .max_elements
         .map_or(u64::MAX, |m| m.min(u64::MAX - 1));
-    // O(triangles), so part of the preparation, never of an iteration: the solve must not
-    // follow the input size.
-    let min_area = options.min_area * scene.total_area();
+    let min_area = options.min_area * totals.total_area;
     let preprocess_seconds = start.elapsed().as_secs_f64();
     let solve_start = Instant::now();
     let max_iterations = options.max_iterations.unwrap_or(DEFAULT_MAX_ITERATIONS);
@@ -660,6 +704,7 @@ pub struct PreparedScene<'s> {
     /// Bytes of the visibility structure beyond the hierarchies.
     visibility_bytes: usize,
     cluster_stats: crate::cluster::ClusterStats,
+    totals: SceneTotals,
     seconds: f64,
 }
 
@@ -702,8 +747,14 @@ impl<'s> PreparedScene<'s> {
             visibility,
             visibility_bytes,
             cluster_stats,
+            totals: SceneTotals::of(scene),
             seconds: start.elapsed().as_secs_f64(),
         })
+    }
+
+    /// The scene's sums its solves use (made once, here).
+    pub fn totals(&self) -> &SceneTotals {
+        &self.totals
     }
 
     /// The statistics of the cluster build.
@@ -745,14 +796,16 @@ impl<'s> PreparedScene<'s> {
         options: &SolveOptions,
         on_iteration: &mut dyn FnMut(&IterationReport),
     ) -> Result<ShootingResult> {
-        let mut result = solve_shooting(
-            self.scene,
-            &self.hierarchies(),
+        let hierarchies = self.hierarchies();
+        let args = ShootArgs {
+            scene: self.scene,
+            hierarchies: &hierarchies,
             pair,
             options,
-            self.visibility(),
-            on_iteration,
-        )?;
+            visibility: self.visibility(),
+            totals: &self.totals,
+        };
+        let mut result = shoot_with(args, None, on_iteration)?;
         result.stats.preprocess_seconds += self.seconds;
         result.stats.model_bytes += self.visibility_bytes as u64;
         Ok(result)
