@@ -276,11 +276,7 @@ fn the_same_map_for_any_thread_count() {
     ] {
         let scene = load_scene(name).unwrap();
         let run = |threads: usize| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| gather(&scene, pair, &SolveOptions::default()))
+            common::on_threads(threads, || gather(&scene, pair, &SolveOptions::default()))
         };
         let one = run(1);
         for threads in [2, 3] {

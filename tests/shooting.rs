@@ -610,11 +610,7 @@ fn the_same_map_for_any_thread_count() {
     ] {
         let scene = load_scene(name).unwrap();
         let run = |threads: usize| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| shoot(&scene, pair, &SolveOptions::default()))
+            common::on_threads(threads, || shoot(&scene, pair, &SolveOptions::default()))
         };
         let one = run(1);
         assert!(one.stats.converged, "{name}");
@@ -653,11 +649,9 @@ fn the_element_budget_holds_for_any_thread_count() {
         ..SolveOptions::default()
     };
     let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| shoot(&scene, BasisPair::ConstantLinear, &options))
+        common::on_threads(threads, || {
+            shoot(&scene, BasisPair::ConstantLinear, &options)
+        })
     };
     let (a, b) = (run(1), run(2));
     assert!(a.stats.element_budget_reached);

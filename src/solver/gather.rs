@@ -60,9 +60,7 @@ use super::link::{
     SolveEnd, Tally, finish_solve, mutually_facing,
 };
 use super::options::{SelfTransfer, SolveOptions};
-use super::shoot::{
-    IterationReport, PreparedScene, ShootingResult, largest_emittance, largest_object_power,
-};
+use super::shoot::{IterationReport, PreparedScene, SceneTotals, ShootingResult, SolveArgs};
 use crate::basis::{Basis, BasisPair, PairVisitor, RgbVector, SubBasis, pull};
 use crate::cluster::ClusterHierarchy;
 use crate::error::Result;
@@ -99,35 +97,34 @@ pub fn solve_gathering(
     visibility: &dyn Visibility,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<GatheringResult> {
-    struct Visit<'a, 'b> {
-        scene: &'a Scene,
-        hierarchies: &'a [&'a ClusterHierarchy],
-        pair: BasisPair,
-        options: &'a SolveOptions,
-        visibility: &'a dyn Visibility,
-        on_iteration: &'b mut dyn FnMut(&IterationReport),
-    }
-    impl PairVisitor for Visit<'_, '_> {
-        type Output = Result<GatheringResult>;
-        fn visit<R: SubBasis<E>, E: Basis>(self) -> Self::Output {
-            solve_typed::<R, E>(
-                self.scene,
-                self.hierarchies,
-                self.pair,
-                self.options,
-                self.visibility,
-                self.on_iteration,
-            )
-        }
-    }
-    pair.dispatch(Visit {
+    let totals = SceneTotals::of(scene);
+    let args = SolveArgs {
         scene,
         hierarchies,
         pair,
         options,
         visibility,
-        on_iteration,
-    })
+        totals: &totals,
+    };
+    gather_with(args, on_iteration)
+}
+
+/// A gathering solve of `args`, dispatched on its basis pair.
+fn gather_with(
+    args: SolveArgs<'_>,
+    on_iteration: &mut dyn FnMut(&IterationReport),
+) -> Result<GatheringResult> {
+    struct Visit<'a, 'b> {
+        args: SolveArgs<'a>,
+        on_iteration: &'b mut dyn FnMut(&IterationReport),
+    }
+    impl PairVisitor for Visit<'_, '_> {
+        type Output = Result<GatheringResult>;
+        fn visit<R: SubBasis<E>, E: Basis>(self) -> Self::Output {
+            solve_typed::<R, E>(self.args, self.on_iteration)
+        }
+    }
+    args.pair.dispatch(Visit { args, on_iteration })
 }
 
 impl PreparedScene<'_> {
@@ -139,17 +136,9 @@ impl PreparedScene<'_> {
         options: &SolveOptions,
         on_iteration: &mut dyn FnMut(&IterationReport),
     ) -> Result<GatheringResult> {
-        let mut result = solve_gathering(
-            self.scene(),
-            &self.hierarchies(),
-            pair,
-            options,
-            self.visibility(),
-            on_iteration,
-        )?;
-        result.stats.preprocess_seconds += self.seconds();
-        result.stats.model_bytes += self.visibility_bytes() as u64;
-        Ok(result)
+        let hierarchies = self.hierarchies();
+        let result = gather_with(self.args(&hierarchies, pair, options), on_iteration)?;
+        Ok(self.account(result))
     }
 }
 
@@ -284,23 +273,27 @@ struct Gatherer<'a, 's, R: SubBasis<E>, E: Basis> {
 }
 
 fn solve_typed<R: SubBasis<E>, E: Basis>(
-    scene: &Scene,
-    hierarchies: &[&ClusterHierarchy],
-    pair: BasisPair,
-    options: &SolveOptions,
-    visibility: &dyn Visibility,
+    args: SolveArgs<'_>,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<GatheringResult> {
+    let SolveArgs {
+        scene,
+        hierarchies,
+        pair,
+        options,
+        visibility,
+        totals,
+    } = args;
     options.validate()?;
     let start = Instant::now();
     let mut tree = ElementTree::<R, E>::new(scene, hierarchies, options.half_space_push)?;
-    let threshold = options.link_error * largest_object_power(scene);
+    let threshold = options.link_error * totals.largest_object_power;
     let oracle = BfaOracle {
         threshold,
         report_self_bound: options.self_transfer == SelfTransfer::Upper,
     };
-    let e_max = largest_emittance(scene);
-    let emitted = scene.emitted_power().into_iter().fold(0.0, f64::max);
+    let e_max = totals.largest_emittance;
+    let emitted = totals.emitted_power;
     let max_elements = options.max_elements.unwrap_or(u64::MAX);
     let max_iterations = options.max_iterations.unwrap_or(DEFAULT_MAX_ITERATIONS);
     let top_data: Vec<Arc<ElementData<R, E>>> = tree
@@ -316,7 +309,7 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
             options,
             order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
             near_field: SHOOTING_NEAR_FIELD,
-            min_area: options.min_area * scene.total_area(),
+            min_area: options.min_area * totals.total_area,
         },
         nodes: Vec::new(),
         b: Vec::new(),

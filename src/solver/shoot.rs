@@ -94,7 +94,7 @@ pub fn solve_shooting(
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
     let totals = SceneTotals::of(scene);
-    let args = ShootArgs {
+    let args = SolveArgs {
         scene,
         hierarchies,
         pair,
@@ -117,7 +117,7 @@ pub fn solve_shooting_with_oracle(
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
     let totals = SceneTotals::of(scene);
-    let args = ShootArgs {
+    let args = SolveArgs {
         scene,
         hierarchies,
         pair,
@@ -155,26 +155,26 @@ impl SceneTotals {
     }
 }
 
-/// What a shooting solve is given.
+/// What a hierarchical solve (shooting or gathering) is given.
 #[derive(Clone, Copy)]
-struct ShootArgs<'a> {
-    scene: &'a Scene,
-    hierarchies: &'a [&'a ClusterHierarchy],
-    pair: BasisPair,
-    options: &'a SolveOptions,
-    visibility: &'a dyn Visibility,
-    totals: &'a SceneTotals,
+pub(crate) struct SolveArgs<'a> {
+    pub(crate) scene: &'a Scene,
+    pub(crate) hierarchies: &'a [&'a ClusterHierarchy],
+    pub(crate) pair: BasisPair,
+    pub(crate) options: &'a SolveOptions,
+    pub(crate) visibility: &'a dyn Visibility,
+    pub(crate) totals: &'a SceneTotals,
 }
 
 /// A shooting solve with `oracle`, or the report's ([`BfaOracle`], threshold `link_error` ×
 /// the largest object power) when None.
 fn shoot_with(
-    args: ShootArgs<'_>,
+    args: SolveArgs<'_>,
     oracle: Option<&dyn Oracle>,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
     struct Visit<'a, 'b> {
-        args: ShootArgs<'a>,
+        args: SolveArgs<'a>,
         oracle: &'a dyn Oracle,
         on_iteration: &'b mut dyn FnMut(&IterationReport),
     }
@@ -320,11 +320,11 @@ struct Shooter<'a, 's, R: SubBasis<E>, E: Basis> {
 }
 
 fn solve_typed<R: SubBasis<E>, E: Basis>(
-    args: ShootArgs<'_>,
+    args: SolveArgs<'_>,
     oracle: &dyn Oracle,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
-    let ShootArgs {
+    let SolveArgs {
         scene,
         hierarchies,
         pair,
@@ -797,18 +797,34 @@ impl<'s> PreparedScene<'s> {
         on_iteration: &mut dyn FnMut(&IterationReport),
     ) -> Result<ShootingResult> {
         let hierarchies = self.hierarchies();
-        let args = ShootArgs {
+        let result = shoot_with(self.args(&hierarchies, pair, options), None, on_iteration)?;
+        Ok(self.account(result))
+    }
+
+    /// The arguments of a solve on the prepared scene (its totals made once, in
+    /// [`PreparedScene::new`]).
+    pub(crate) fn args<'a>(
+        &'a self,
+        hierarchies: &'a [&'a ClusterHierarchy],
+        pair: BasisPair,
+        options: &'a SolveOptions,
+    ) -> SolveArgs<'a> {
+        SolveArgs {
             scene: self.scene,
-            hierarchies: &hierarchies,
+            hierarchies,
             pair,
             options,
             visibility: self.visibility(),
             totals: &self.totals,
-        };
-        let mut result = shoot_with(args, None, on_iteration)?;
+        }
+    }
+
+    /// Adds the preparation's seconds and the visibility structure's bytes to a solve's
+    /// statistics.
+    pub(crate) fn account(&self, mut result: ShootingResult) -> ShootingResult {
         result.stats.preprocess_seconds += self.seconds;
         result.stats.model_bytes += self.visibility_bytes as u64;
-        Ok(result)
+        result
     }
 }
 

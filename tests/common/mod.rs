@@ -91,3 +91,12 @@ pub fn dense_map(
         .unwrap()
         .0
 }
+
+/// Runs `f` on a rayon pool of `threads` threads (the determinism tests).
+pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
