@@ -15,10 +15,8 @@
 
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
-use hofcr::display::probe_irradiance;
-use hofcr::reference::{read_reference_probes, relative_surface_error};
+use hofcr::reference::{Yardstick, read_reference_probes};
 use hofcr::solver::{PreparedScene, SolveOptions, VisibilityKind};
-use hofcr::visibility::ExactVisibility;
 use std::path::Path;
 
 #[global_allocator]
@@ -59,16 +57,8 @@ fn main() -> hofcr::Result<()> {
         prepared.solve(pair, &options, &mut |_| {})?
     };
     let peak = hofcr::heap::peak_heap_bytes().saturating_sub(before);
-    let probes: Vec<_> = reference.iter().map(|p| p.probe).collect();
-    let nearest = ExactVisibility::build(&scene, None)?;
-    let estimate: Vec<[f64; 3]> = probe_irradiance(&r.map, &nearest, &probes)
-        .into_iter()
-        .map(|c| c.0.map(f64::from))
-        .collect();
-    let truth: Vec<[f64; 3]> = reference.iter().map(|p| p.irradiance).collect();
-    let err = relative_surface_error(&truth, &estimate)?;
-    let mean = |v: &[[f64; 3]]| v.iter().map(hofcr::reference::luminance).sum::<f64>();
-    let ratio = mean(&estimate) / mean(&truth);
+    let measured = Yardstick::new(&scene, &reference)?.error(&r.map)?;
+    let (err, ratio) = (measured.relative, measured.mean_ratio);
     let s = &r.stats;
     println!(
         "{} {} {pair} link error {link_error:e} {visibility}: error {:.2}% (mean ratio {ratio:.3}), \

@@ -23,3 +23,6 @@ pub use probe_data::{
     ReferenceProbe, StdErrorSummary, parse_reference_probes, read_reference_probes,
     std_error_summary, write_reference_probes,
 };
+pub mod yardstick;
+
+pub use yardstick::{MapError, Yardstick};
