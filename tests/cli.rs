@@ -55,30 +55,24 @@ fn bad_input_is_one_line_naming_the_file_with_status_1() {
 #[test]
 fn unbuilt_machinery_exits_2_with_not_implemented() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("o.csv");
-    let stats = dir.path().join("s.json");
-    for args in [
-        vec![
-            "render",
-            "m.irrmap",
-            "--scene",
-            "builtin:plates",
-            "--out",
-            "i.png",
-            "--renderer",
-            "gpu",
-        ],
-        vec!["chart", "--anything"],
-    ] {
-        let o = hofcr(&args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
-        assert!(
-            stderr(&o).contains("not implemented yet: "),
-            "{args:?}: {}",
-            stderr(&o)
-        );
-    }
-    assert!(!out.exists() && !stats.exists(), "no output written");
+    let out = dir.path().join("i.png");
+    let o = hofcr(&[
+        "render",
+        "m.irrmap",
+        "--scene",
+        "builtin:plates",
+        "--out",
+        out.to_str().unwrap(),
+        "--renderer",
+        "gpu",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not implemented yet: "),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists(), "no output written");
 }
 
 #[test]

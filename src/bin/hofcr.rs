@@ -2,6 +2,8 @@
 
 #[path = "hofcr/bake_cmd.rs"]
 mod bake_cmd;
+#[path = "hofcr/chart/mod.rs"]
+mod chart;
 #[path = "hofcr/cluster_cmd.rs"]
 mod cluster_cmd;
 #[path = "hofcr/demo_cmd.rs"]
@@ -50,12 +52,8 @@ enum Command {
     Reference(ReferenceArgs),
     /// Re-render a vector irradiance map against its scene.
     Render(RenderArgs),
-    /// The speed/accuracy charts.
-    Chart {
-        /// Arguments of the chart command.
-        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-        args: Vec<String>,
-    },
+    /// The speed/accuracy charts and tables (PNG, SVG, CSV, Markdown).
+    Chart(Box<chart::ChartArgs>),
     /// Describe a scene, a .hfc model file or a .irrmap vector irradiance map.
     Info {
         /// MODEL.hfc, SCENE (path or builtin:NAME[:TRIANGLES]) or MAP.irrmap.
@@ -342,9 +340,10 @@ fn run(cli: Cli) -> hofcr::Result<Outcome> {
             check_out_extensions(std::slice::from_ref(&args.out), &["png", "exr", "hdr"])?;
             render_cmd::run(&args)
         }
-        Command::Chart { .. } => Ok(Outcome::NotImplemented(
-            "the speed/accuracy charts (issue on speed against accuracy)".into(),
-        )),
+        Command::Chart(args) => {
+            set_threads(args.threads)?;
+            chart::run(&args)
+        }
         Command::Info { target } => info::run(&target),
     }
 }

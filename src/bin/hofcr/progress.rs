@@ -21,3 +21,13 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
 }
 
 pub use hofcr::heap::peak_heap_bytes;
+
+/// Prints a line above the bar, or to stderr when the bar is hidden (where indicatif's own
+/// `println` prints nothing), so logs of non-interactive runs keep every line.
+pub fn say(bar: &ProgressBar, line: impl AsRef<str>) {
+    if bar.is_hidden() {
+        eprintln!("{}", line.as_ref());
+    } else {
+        bar.println(line);
+    }
+}

@@ -1,0 +1,346 @@
+//! The two tables: the report's §4 experiment beside its own figures, and the error
+//! decomposition of DESIGN §6 (each report approximation switched on alone, then all).
+
+use super::measure::{Run, bytes, measure};
+use super::reference::{VENUS_ROOM, load_benches};
+use super::table::{Table, write_text};
+use super::{Bench, ChartArgs};
+use crate::progress::{progress, say};
+use hofcr::basis::{BasisPair, HalfSpaceRule};
+use hofcr::cluster::ClusterWeights;
+use hofcr::display::{automatic_camera, automatic_exposure, render, write_image};
+use hofcr::solver::{
+    ClusterNormal, EmitterEstimate, PreparedScene, SelfTransfer, SolveOptions, VisibilityKind,
+};
+use std::time::Instant;
+
+/// What report §4 states for one of its four solutions (Figs. 4.2 and 4.3; Pentium III
+/// 1.13 GHz, four shooting iterations).
+struct ReportFigure {
+    pair: BasisPair,
+    link_error: f64,
+    leaves: usize,
+    storage: &'static str,
+    seconds: f64,
+}
+
+const REPORT: [ReportFigure; 4] = [
+    ReportFigure {
+        pair: BasisPair::ConstantConstant,
+        link_error: 1e-3,
+        leaves: 2403,
+        storage: "165 KB",
+        seconds: 8.0,
+    },
+    ReportFigure {
+        pair: BasisPair::ConstantConstant,
+        link_error: 1e-4,
+        leaves: 16676,
+        storage: "1.54 MB",
+        seconds: 120.0,
+    },
+    ReportFigure {
+        pair: BasisPair::ConstantLinear,
+        link_error: 1e-3,
+        leaves: 2370,
+        storage: "545 KB",
+        seconds: 8.0,
+    },
+    ReportFigure {
+        pair: BasisPair::ConstantLinear,
+        link_error: 1e-4,
+        leaves: 16654,
+        storage: "3.8 MB",
+        seconds: 122.0,
+    },
+];
+
+/// The report's iterations: "four shooting iterations".
+const REPORT_ITERATIONS: u32 = 4;
+
+/// Image size of the report's renderings here.
+const IMAGE: (u32, u32) = (640, 360);
+
+/// The report's experiment on the Venus room: writes `report.md`, `report.csv` and one image
+/// per solution. Skipped, with a message, when the Venus mesh is absent.
+pub fn report(args: &ChartArgs) -> hofcr::Result<()> {
+    let venus = ChartArgs {
+        scene: vec![VENUS_ROOM.spec.to_string()],
+        probes: None,
+        ..args.clone()
+    };
+    let benches = match load_benches(&venus) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("chart report: skipped, the Venus room does not load: {e}");
+            return Ok(());
+        }
+    };
+    let bench = &benches[0];
+    let t = Instant::now();
+    let prepared = PreparedScene::new(
+        &bench.scene,
+        &SolveOptions::default(),
+        &ClusterWeights::default(),
+        &mut |_, _| {},
+    )?;
+    let prepare_seconds = t.elapsed().as_secs_f64();
+    let model_bytes = prepared.cluster_stats().model_bytes + prepared.visibility_bytes();
+    let camera = bench
+        .scene
+        .camera
+        .unwrap_or_else(|| automatic_camera(&bench.scene));
+    let bar = progress(REPORT.len() as u64, "report");
+    let mut table = Table::new(&[
+        "pair",
+        "link error",
+        "leaves (report)",
+        "elements",
+        "solution (formula; report)",
+        "solve s, 2 cores (report, PIII)",
+        "surface error",
+        "mean ratio",
+        "image",
+    ]);
+    let mut csv = Table::new(&[
+        "pair",
+        "link_error",
+        "leaves",
+        "report_leaves",
+        "elements",
+        "solution_bytes",
+        "formula_bytes",
+        "report_storage",
+        "solve_seconds",
+        "report_seconds",
+        "error",
+        "mean_ratio",
+        "iterations",
+    ]);
+    for f in &REPORT {
+        let options = SolveOptions {
+            link_error: f.link_error,
+            max_iterations: Some(REPORT_ITERATIONS),
+            // Never met in four iterations: the report ran exactly four.
+            tolerance: 1e-12,
+            ..SolveOptions::default()
+        };
+        let (run, map) = measure(&prepared, &bench.yardstick, f.pair, &options)?;
+        say(&bar, run.line(&bench.name));
+        let image_name = format!(
+            "report-{}-{:e}.png",
+            f.pair.to_string().replace('/', "-"),
+            f.link_error
+        );
+        let image = render(&bench.scene, &map, &camera, IMAGE.0, IMAGE.1)?;
+        write_image(
+            &args.out.join(&image_name),
+            &image,
+            automatic_exposure(&image),
+        )?;
+        table.push(vec![
+            f.pair.to_string(),
+            format!("{:e}", f.link_error),
+            format!("{} ({})", run.leaves, f.leaves),
+            run.elements.to_string(),
+            format!(
+                "{} ({}; {})",
+                bytes(run.solution_bytes),
+                bytes(run.formula_bytes),
+                f.storage
+            ),
+            format!("{:.2} ({:.0})", run.solve_seconds, f.seconds),
+            format!("{:.1}%", 100.0 * run.error),
+            format!("{:.3}", run.mean_ratio),
+            format!("![{image_name}]({image_name})"),
+        ]);
+        csv.push(vec![
+            f.pair.to_string(),
+            format!("{:e}", f.link_error),
+            run.leaves.to_string(),
+            f.leaves.to_string(),
+            run.elements.to_string(),
+            run.solution_bytes.to_string(),
+            run.formula_bytes.to_string(),
+            f.storage.to_string(),
+            format!("{:.4}", run.solve_seconds),
+            format!("{}", f.seconds),
+            format!("{:.6}", run.error),
+            format!("{:.4}", run.mean_ratio),
+            run.iterations.to_string(),
+        ]);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let stem = args.out.join("report");
+    csv.write_csv(&stem)?;
+    let text = format!(
+        "# The report's experiment (§4, Figs. 4.2–4.3) on `{}`\n\n\
+         Four shooting iterations, link error × the emitter's power, multiresolution \
+         visibility, the DESIGN §3 corrections on. Preprocessing (hierarchies and \
+         visibility) {prepare_seconds:.2} s here against the report's 23 s; model {} against \
+         its 24 MB. Surface error: against the Monte Carlo probes of \
+         `tests/data/venus-room-probes.csv` (DESIGN §6). The report's 165 KB does not match \
+         its own formula (≈ 221 KB for 2 403 constant/constant leaves); \"formula\" is the \
+         report's formula (§4) for our elements.\n\n{}",
+        bench.spec,
+        bytes(model_bytes as u64),
+        table.markdown()
+    );
+    write_text(&stem.with_extension("md"), &text)?;
+    println!("{text}");
+    Ok(())
+}
+
+/// One configuration of the decomposition.
+struct Config {
+    name: &'static str,
+    apply: fn(SolveOptions) -> SolveOptions,
+}
+
+const CONFIGS: [Config; 7] = [
+    Config {
+        name: "DESIGN defaults",
+        apply: |o| o,
+    },
+    Config {
+        name: "--emitter-estimate mean",
+        apply: |o| SolveOptions {
+            emitter_estimate: EmitterEstimate::Mean,
+            ..o
+        },
+    },
+    Config {
+        name: "--cluster-normal unit",
+        apply: |o| SolveOptions {
+            cluster_normal: ClusterNormal::Unit,
+            ..o
+        },
+    },
+    Config {
+        name: "--self-transfer upper",
+        apply: |o| SolveOptions {
+            self_transfer: SelfTransfer::Upper,
+            ..o
+        },
+    },
+    Config {
+        name: "--half-space-push off",
+        apply: |o| SolveOptions {
+            half_space_push: HalfSpaceRule::Off,
+            ..o
+        },
+    },
+    Config {
+        name: "--visibility exact",
+        apply: |o| SolveOptions {
+            visibility: VisibilityKind::Exact,
+            ..o
+        },
+    },
+    Config {
+        name: "--paper-literal",
+        apply: SolveOptions::paper_literal,
+    },
+];
+
+/// The pairs of the decomposition: the default and a higher-order one.
+const DECOMPOSITION_PAIRS: [BasisPair; 2] = [BasisPair::ConstantLinear, BasisPair::LinearQuadratic];
+
+/// Writes `decomposition.md` and `.csv`.
+pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
+    let mut table = Table::new(&[
+        "scene",
+        "pair",
+        "configuration",
+        "surface error",
+        "change",
+        "mean ratio",
+        "solve s",
+        "time ratio",
+        "leaves",
+    ]);
+    let mut csv = Table::new(&[
+        "scene",
+        "pair",
+        "configuration",
+        "error",
+        "mean_ratio",
+        "solve_seconds",
+        "leaves",
+        "iterations",
+    ]);
+    for bench in benches {
+        let bar = progress(
+            (CONFIGS.len() * DECOMPOSITION_PAIRS.len()) as u64,
+            &format!("decomposition {}", bench.name),
+        );
+        let mut prepared: Vec<(VisibilityKind, PreparedScene)> = Vec::new();
+        for kind in [VisibilityKind::Multires, VisibilityKind::Exact] {
+            let options = SolveOptions {
+                visibility: kind,
+                ..SolveOptions::default()
+            };
+            prepared.push((
+                kind,
+                PreparedScene::new(
+                    &bench.scene,
+                    &options,
+                    &ClusterWeights::default(),
+                    &mut |_, _| {},
+                )?,
+            ));
+        }
+        for pair in DECOMPOSITION_PAIRS {
+            let mut baseline: Option<Run> = None;
+            for c in &CONFIGS {
+                let options = (c.apply)(SolveOptions::default());
+                let p = prepared
+                    .iter()
+                    .find(|(k, _)| *k == options.visibility)
+                    .map(|(_, p)| p)
+                    .ok_or_else(|| hofcr::Error::Option("no prepared visibility".into()))?;
+                let (run, _) = measure(p, &bench.yardstick, pair, &options)?;
+                say(&bar, format!("{} [{}]", run.line(&bench.name), c.name));
+                bar.inc(1);
+                let base = baseline.get_or_insert_with(|| run.clone());
+                table.push(vec![
+                    bench.name.clone(),
+                    pair.to_string(),
+                    format!("`{}`", c.name),
+                    format!("{:.2}%", 100.0 * run.error),
+                    format!("{:+.2} pp", 100.0 * (run.error - base.error)),
+                    format!("{:.3}", run.mean_ratio),
+                    format!("{:.3}", run.solve_seconds),
+                    format!("{:.2}", run.solve_seconds / base.solve_seconds.max(1e-9)),
+                    run.leaves.to_string(),
+                ]);
+                csv.push(vec![
+                    bench.name.clone(),
+                    pair.to_string(),
+                    c.name.to_string(),
+                    format!("{:.6}", run.error),
+                    format!("{:.4}", run.mean_ratio),
+                    format!("{:.4}", run.solve_seconds),
+                    run.leaves.to_string(),
+                    run.iterations.to_string(),
+                ]);
+            }
+        }
+        bar.finish_and_clear();
+    }
+    let stem = args.out.join("decomposition");
+    csv.write_csv(&stem)?;
+    let text = format!(
+        "# Error decomposition (DESIGN §6)\n\n\
+         Each of the report's approximations switched on alone over the DESIGN defaults \
+         (link error 1e-3, shooting), then `--paper-literal` (the emitter estimate, the \
+         cluster normal and the self-transfer bound all the report's; the half-space push \
+         rule is on in both). \"change\" is the surface error minus the defaults'; \"time \
+         ratio\" the solve time over the defaults'.\n\n{}",
+        table.markdown()
+    );
+    write_text(&stem.with_extension("md"), &text)?;
+    println!("{text}");
+    Ok(())
+}
