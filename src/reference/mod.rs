@@ -25,4 +25,4 @@ pub use probe_data::{
 };
 pub mod yardstick;
 
-pub use yardstick::{MapError, Yardstick};
+pub use yardstick::{InstanceError, MapError, Yardstick};

@@ -14,6 +14,23 @@ pub struct Yardstick {
     nearest: ExactVisibility,
     probes: Vec<Probe>,
     truth: Vec<[f64; 3]>,
+    /// The instance of each probe's nearest surface point.
+    instances: Vec<Option<u32>>,
+}
+
+/// One instance's part of a map's error (the error decomposed by object).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InstanceError {
+    /// The instance (index into `Scene::instances`).
+    pub instance: u32,
+    /// Probes on it (∝ its area: the probes are uniform by area).
+    pub probes: usize,
+    /// Its share of Σ (Y_est − Y_ref)² over all probes: the shares sum to 1.
+    pub squared_share: f64,
+    /// √(mean over its probes of (Y_est − Y_ref)²) / its mean reference luminance.
+    pub relative: f64,
+    /// Σ Y_est / Σ Y_ref over its probes.
+    pub mean_ratio: f64,
 }
 
 /// How far a map is from the reference.
@@ -33,10 +50,21 @@ impl Yardstick {
         if reference.is_empty() {
             return Err(Error::Option("the reference holds no probes".into()));
         }
+        let nearest = ExactVisibility::build(scene, None)?;
+        let mut counters = crate::visibility::RayCounters::default();
+        let instances = reference
+            .iter()
+            .map(|p| {
+                nearest
+                    .nearest_point(p.probe.position, &mut counters)
+                    .map(|n| n.instance)
+            })
+            .collect();
         Ok(Yardstick {
-            nearest: ExactVisibility::build(scene, None)?,
+            nearest,
             probes: reference.iter().map(|p| p.probe).collect(),
             truth: reference.iter().map(|p| p.irradiance).collect(),
+            instances,
         })
     }
 
@@ -63,6 +91,40 @@ impl Yardstick {
         self.error_of(&self.estimate(map))
     }
 
+    /// The error of an estimate split by the instance each probe lies on, in instance order
+    /// (instances without probes left out).
+    pub fn error_by_instance(&self, estimate: &[[f64; 3]]) -> Result<Vec<InstanceError>> {
+        if estimate.len() != self.truth.len() {
+            return Err(Error::Option(format!(
+                "surface error: {} reference values against {} estimates",
+                self.truth.len(),
+                estimate.len()
+            )));
+        }
+        // Per instance: probes, Σ squared difference, Σ Y_ref, Σ Y_est.
+        let mut sums: std::collections::BTreeMap<u32, (usize, f64, f64, f64)> =
+            Default::default();
+        let mut total = 0.0;
+        for ((t, e), i) in self.truth.iter().zip(estimate).zip(&self.instances) {
+            let (yr, ye) = (luminance(t), luminance(e));
+            total += (ye - yr).powi(2);
+            if let Some(i) = i {
+                let s = sums.entry(*i).or_default();
+                *s = (s.0 + 1, s.1 + (ye - yr).powi(2), s.2 + yr, s.3 + ye);
+            }
+        }
+        Ok(sums
+            .into_iter()
+            .map(|(instance, (n, sq, yr, ye))| InstanceError {
+                instance,
+                probes: n,
+                squared_share: if total > 0.0 { sq / total } else { 0.0 },
+                relative: (sq / n as f64).sqrt() / (yr / n as f64),
+                mean_ratio: ye / yr,
+            })
+            .collect())
+    }
+
     /// The error of any per-probe estimate (another Monte Carlo run, say), in probe order.
     pub fn error_of(&self, estimate: &[[f64; 3]]) -> Result<MapError> {
         let relative = relative_surface_error(&self.truth, estimate)?;
@@ -71,5 +133,43 @@ impl Yardstick {
             relative,
             mean_ratio: sum(estimate) / sum(&self.truth),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::display::Probe;
+
+    #[test]
+    fn the_error_by_instance_sums_to_the_whole() {
+        // Two plates: probes on both, an estimate wrong on one of them only.
+        let scene = crate::mesh::load_scene("builtin:plates").unwrap();
+        let probes = crate::reference::surface_probes(&scene, 200, 3);
+        let reference: Vec<ReferenceProbe> = probes
+            .iter()
+            .map(|p| ReferenceProbe {
+                probe: Probe {
+                    position: p.position,
+                    normal: p.normal,
+                },
+                irradiance: [1.0; 3],
+                std_error: [0.0; 3],
+            })
+            .collect();
+        let y = Yardstick::new(&scene, &reference).unwrap();
+        let first = y.instances[0].unwrap();
+        let estimate: Vec<[f64; 3]> = y
+            .instances
+            .iter()
+            .map(|i| if *i == Some(first) { [1.5; 3] } else { [1.0; 3] })
+            .collect();
+        let parts = y.error_by_instance(&estimate).unwrap();
+        assert_eq!(parts.iter().map(|p| p.probes).sum::<usize>(), 200);
+        let share: f64 = parts.iter().map(|p| p.squared_share).sum();
+        assert!((share - 1.0).abs() < 1e-12, "{share}");
+        let wrong = parts.iter().find(|p| p.instance == first).unwrap();
+        assert!((wrong.squared_share - 1.0).abs() < 1e-12);
+        assert!((wrong.relative - 0.5).abs() < 1e-12 && (wrong.mean_ratio - 1.5).abs() < 1e-12);
     }
 }

@@ -270,6 +270,15 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
         "leaves",
         "iterations",
     ]);
+    let mut by_object = Table::new(&[
+        "scene",
+        "pair",
+        "object",
+        "probes (∝ area)",
+        "share of the squared error",
+        "its own relative error",
+        "mean ratio",
+    ]);
     for bench in benches {
         let bar = progress(
             (CONFIGS.len() * DECOMPOSITION_PAIRS.len()) as u64,
@@ -300,8 +309,22 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
                     .find(|(k, _)| *k == options.visibility)
                     .map(|(_, p)| p)
                     .ok_or_else(|| hofcr::Error::Option("no prepared visibility".into()))?;
-                let (run, _) = measure(p, &bench.yardstick, pair, &options)?;
+                let (run, map) = measure(p, &bench.yardstick, pair, &options)?;
                 say(&bar, format!("{} [{}]", run.line(&bench.name), c.name));
+                if baseline.is_none() {
+                    let estimate = bench.yardstick.estimate(&map);
+                    for part in bench.yardstick.error_by_instance(&estimate)? {
+                        by_object.push(vec![
+                            bench.name.clone(),
+                            pair.to_string(),
+                            bench.scene.instances[part.instance as usize].name.clone(),
+                            part.probes.to_string(),
+                            format!("{:.1}%", 100.0 * part.squared_share),
+                            format!("{:.1}%", 100.0 * part.relative),
+                            format!("{:.3}", part.mean_ratio),
+                        ]);
+                    }
+                }
                 bar.inc(1);
                 let base = baseline.get_or_insert_with(|| run.clone());
                 table.push(vec![
@@ -337,8 +360,13 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
          (link error 1e-3, shooting), then `--paper-literal` (the emitter estimate, the \
          cluster normal and the self-transfer bound all the report's; the half-space push \
          rule is on in both). \"change\" is the surface error minus the defaults'; \"time \
-         ratio\" the solve time over the defaults'.\n\n{}",
-        table.markdown()
+         ratio\" the solve time over the defaults'.\n\n{}\n\
+         ## Where the error is, at the defaults\n\n\
+         The surface error's squared differences summed per object (the probes are uniform \
+         by area, so an object's probe count is its share of the area), and each object's \
+         own relative error (against its own mean luminance).\n\n{}",
+        table.markdown(),
+        by_object.markdown()
     );
     write_text(&stem.with_extension("md"), &text)?;
     println!("{text}");
