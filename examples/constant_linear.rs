@@ -1,0 +1,14 @@
+//! Constant radiosity and linear irradiance: bakes a scene, prints its time, elements,
+//! memory and error against the yardstick, and writes an image (see `examples/pair/mod.rs`).
+//!
+//! ```text
+//! cargo run --release --example constant_linear -- [SCENE] [PROBES.csv] [--link-error F] [--out IMAGE.png]
+//! ```
+
+mod pair;
+
+use hofcr::basis::{Constant, Linear};
+
+fn main() -> hofcr::Result<()> {
+    pair::run::<Constant, Linear>()
+}
