@@ -1,8 +1,14 @@
-//! Basis benchmarks (issue 4): push-pull matrix computation per pair and domain, the fixed
-//! triangle matrices, evaluation throughput, and storing a cluster child's push-pull matrix
-//! against recomputing it (or pushing without one).
+//! Basis benchmarks (issue 4), the push-pull's "sizes" being the basis pairs and families:
 //!
-//! `cargo bench --bench basis -- --warm-up-time 1 --measurement-time 3`
+//! * `push_pull_matrix`: for every pair of `BasisPair::ALL`, a cluster child's rectangle
+//!   matrix by cubature, the four fixed triangle-child matrices, and the copy of one out of
+//!   the process cache;
+//! * `eval`: evaluation throughput (1 024 points) of every family on both domains;
+//! * `push_irradiance`: for every family, pushing a vector irradiance through a stored
+//!   push-pull matrix, recomputing the matrix at each push, or pushing without one.
+//!
+//! `cargo bench --bench basis -- --warm-up-time 1 --measurement-time 3` (one group:
+//! `cargo bench --bench basis -- push_pull_matrix`).
 
 use std::hint::black_box;
 

@@ -1,49 +1,43 @@
 //! The Jacobi gathering solver over stored links against the linkless shooting solver
 //! (issue 10): a whole solve after the cluster hierarchies and the visibility structure are
-//! built, on 1 and 2 threads, for `builtin:cornell` and the Venus room
-//! (`scenes/venus-room.toml`, skipped with a message when `../shared/data/venus.ply` is
-//! absent), constant/linear at link errors 1e-3 (the default) and 1e-4.
+//! built, on 1 and 2 threads, constant/linear (10 samples each):
+//!
+//! * `builtin:cornell` and the Venus room (`scenes/venus-room.toml`, skipped with a message
+//!   when `../shared/data/venus.ply` is absent) at link errors 1e-3 (the default) and 1e-4;
+//! * `builtin:sculpture` at 10K and 100K triangles (and 1M with `HOFCR_BENCH_1M=1`: its
+//!   preparation alone takes tens of seconds) at the default link error 1e-3.
 //!
 //! Before each case it prints the leaves, the links evaluated and stored, and the bytes of
 //! the stored links of one solve.
 //!
 //! `cargo bench --bench gather -- --warm-up-time 1 --measurement-time 5` (one scene:
-//! `cargo bench --bench gather -- cornell`).
+//! `cargo bench --bench gather -- cornell`, `cargo bench --bench gather -- sculpture_10k`).
+
+mod common;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use hofcr::basis::BasisPair;
-use hofcr::cluster::ClusterWeights;
 use hofcr::mesh::load_scene;
-use hofcr::solver::{PreparedScene, SolveOptions};
+use hofcr::solver::SolveOptions;
 use std::hint::black_box;
-use std::path::Path;
 use std::time::Duration;
 
 const THREADS: [usize; 2] = [1, 2];
 
-fn bench_scene(c: &mut Criterion, name: &str, spec: &str) {
+fn bench_scene(c: &mut Criterion, name: &str, spec: &str, link_errors: &[f64]) {
     let scene = load_scene(spec).unwrap();
-    let prepared = PreparedScene::new(
-        &scene,
-        &SolveOptions::default(),
-        &ClusterWeights::default(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let prepared = common::prepare(&scene);
     let mut g = c.benchmark_group("gather");
     g.sample_size(10);
     g.measurement_time(Duration::from_secs(5));
-    for link_error in [1e-3, 1e-4] {
+    for &link_error in link_errors {
         let options = SolveOptions {
             link_error,
             ..SolveOptions::default()
         };
         for solver in ["gather", "shoot"] {
             for threads in THREADS {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap();
+                let pool = common::pool(threads);
                 let solve = || {
                     pool.install(|| {
                         let pair = BasisPair::ConstantLinear;
@@ -78,14 +72,14 @@ fn bench_scene(c: &mut Criterion, name: &str, spec: &str) {
 }
 
 fn gather(c: &mut Criterion) {
-    bench_scene(c, "cornell", "builtin:cornell");
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    if !root.join("../shared/data/venus.ply").exists() {
-        println!("venus: skipped, ../shared/data/venus.ply is absent");
-        return;
+    bench_scene(c, "cornell", "builtin:cornell", &[1e-3, 1e-4]);
+    if let Some(spec) = common::venus_room("gather/venus") {
+        bench_scene(c, "venus", &spec, &[1e-3, 1e-4]);
     }
-    let spec = root.join("scenes/venus-room.toml");
-    bench_scene(c, "venus", spec.to_str().unwrap());
+    for n in common::gated_sizes("gather") {
+        let name = format!("sculpture_{}", common::label(n));
+        bench_scene(c, &name, &common::sculpture(n), &[1e-3]);
+    }
 }
 
 criterion_group!(benches, gather);

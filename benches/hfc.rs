@@ -1,6 +1,7 @@
 //! The `.hfc` model file (issue 9): opening a model file, and preparing + solving
 //! `builtin:sculpture:N` with the statue's hierarchy built (as `bake builtin:…` does) or
-//! opened from a `.hfc` (the same model, so the same solve). Run with
+//! opened from a `.hfc` (the same model, so the same solve), at N = 100K and 1M triangles
+//! (10 samples each). Run with
 //! `cargo bench --bench hfc -- --warm-up-time 1 --measurement-time 5` (the 1M build takes
 //! ~10 s a sample; `cargo bench --bench hfc -- '/100000$'` for the 100K case alone).
 

@@ -1,4 +1,6 @@
-//! Scene input: generating the sculpture, loading PLY scans and OBJ files.
+//! Scene input: generating the sculpture surface at 10K, 100K and 1M triangles, loading
+//! `builtin:sculpture:1000000`, reading the PLY scans (bunny, Venus, dragon) and a 100K
+//! OBJ (10 samples each).
 //!
 //! `cargo bench --bench mesh` (scans under `../shared/data` are skipped when absent).
 

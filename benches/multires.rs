@@ -1,10 +1,15 @@
-//! Multiresolution against exact visibility: rays per second (transmittance of random
-//! segments between surface points, fixed seed, one thread) on `builtin:sculpture` at 100K
-//! and 1M triangles and on `scenes/venus-room.toml` when `../shared/data/venus.ply` exists.
-//! Before each group it prints the work per ray (node and triangle tests) and the mean
-//! |τ_multires − τ_exact| over the segments.
+//! Multiresolution against exact visibility: rays per second (transmittance of 20 000
+//! random segments between surface points, fixed seed, one thread; exact and multires at
+//! node spacings 0.05 and 0.2 |x − y|) on `builtin:sculpture` at 10K, 100K and 1M triangles
+//! (groups `sculpture_10k`, `sculpture_100k`, `sculpture_1000k`) and on
+//! `scenes/venus-room.toml` when `../shared/data/venus.ply` exists (skipped with a message
+//! otherwise). Before each group it prints the work per ray (node and triangle tests) and
+//! the mean |τ_multires − τ_exact| over the segments.
 //!
-//! `cargo bench --bench multires -- --warm-up-time 1 --measurement-time 3`
+//! `cargo bench --bench multires -- --warm-up-time 1 --measurement-time 3` (one size:
+//! `cargo bench --bench multires -- sculpture_100k`).
+
+mod common;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
@@ -95,17 +100,13 @@ fn bench_scene(c: &mut Criterion, label: &str, scene: &Scene) {
 }
 
 fn rays(c: &mut Criterion) {
-    for n in [100_000usize, 1_000_000] {
-        let scene = load_scene(&format!("builtin:sculpture:{n}")).unwrap();
-        bench_scene(c, &format!("sculpture_{}k", n / 1000), &scene);
+    for n in common::ALL_SIZES {
+        let scene = load_scene(&common::sculpture(n)).unwrap();
+        bench_scene(c, &format!("sculpture_{}", common::label(n)), &scene);
     }
-    let venus = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/venus.ply");
-    if venus.exists() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/venus-room.toml");
-        let scene = load_scene(&path.to_string_lossy()).unwrap();
+    if let Some(spec) = common::venus_room("venus_room") {
+        let scene = load_scene(&spec).unwrap();
         bench_scene(c, "venus_room", &scene);
-    } else {
-        eprintln!("venus_room: skipped ({} not found)", venus.display());
     }
 }
 

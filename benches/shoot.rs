@@ -5,7 +5,9 @@
 //! * `shoot`: `builtin:cornell` and `builtin:sculpture` (100K triangles) at the default
 //!   settings, constant/linear and linear/quadratic;
 //! * `scale`: `builtin:sculpture` at 10K and 1M triangles, constant/linear, default settings
-//!   (the report's claim that the solve's cost does not follow the input size);
+//!   (the report's claim that the solve's cost does not follow the input size; the 100K case
+//!   is the `shoot` group's `builtin:sculpture`). The 1M preparation (hierarchies and BVH)
+//!   takes tens of seconds before its samples;
 //! * `venus`: the Venus room (`scenes/venus-room.toml`, skipped with a message when
 //!   `../shared/data/venus.ply` is absent): constant/linear at the defaults, and the report's
 //!   Fig. 4.2 runs (constant/constant, four iterations, link error 1e-3 and 1e-4; 1e-4 gives
@@ -13,16 +15,19 @@
 //!
 //! Before each case it prints the leaves, links and rays of one solve.
 //!
+//! Every case takes 10 samples. Memory per element is `benches/memory.rs`.
+//!
 //! `cargo bench --bench shoot -- --warm-up-time 1 --measurement-time 5` (a group alone:
 //! `cargo bench --bench shoot -- venus`).
 
+mod common;
+
+use common::prepare;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use hofcr::basis::BasisPair;
-use hofcr::cluster::ClusterWeights;
 use hofcr::mesh::load_scene;
 use hofcr::solver::{PreparedScene, SolveOptions};
 use std::hint::black_box;
-use std::path::Path;
 use std::time::Duration;
 
 const THREADS: [usize; 2] = [1, 2];
@@ -40,10 +45,7 @@ fn cases(
     g.measurement_time(Duration::from_secs(5));
     for (label, pair, options) in runs {
         for threads in THREADS {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
+            let pool = common::pool(threads);
             let solve = || pool.install(|| prepared.solve(*pair, options, &mut |_| {}).unwrap());
             if threads == 1 {
                 let r = solve();
@@ -61,16 +63,6 @@ fn cases(
         }
     }
     g.finish();
-}
-
-fn prepare<'s>(scene: &'s hofcr::mesh::Scene) -> PreparedScene<'s> {
-    PreparedScene::new(
-        scene,
-        &SolveOptions::default(),
-        &ClusterWeights::default(),
-        &mut |_, _| {},
-    )
-    .unwrap()
 }
 
 fn defaults(pair: BasisPair) -> (&'static str, BasisPair, SolveOptions) {
@@ -94,13 +86,14 @@ fn shoot(c: &mut Criterion) {
 }
 
 fn scale(c: &mut Criterion) {
-    for name in ["builtin:sculpture:10000", "builtin:sculpture:1000000"] {
-        let scene = load_scene(name).unwrap();
+    for n in [10_000, 1_000_000] {
+        let name = common::sculpture(n);
+        let scene = load_scene(&name).unwrap();
         let prepared = prepare(&scene);
         cases(
             c,
             "scale",
-            name,
+            &name,
             &prepared,
             &[defaults(BasisPair::ConstantLinear)],
         );
@@ -108,12 +101,10 @@ fn scale(c: &mut Criterion) {
 }
 
 fn venus(c: &mut Criterion) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    if !root.join("../shared/data/venus.ply").exists() {
-        println!("venus: skipped, ../shared/data/venus.ply is absent");
+    let Some(spec) = common::venus_room("venus") else {
         return;
-    }
-    let scene = load_scene(root.join("scenes/venus-room.toml").to_str().unwrap()).unwrap();
+    };
+    let scene = load_scene(&spec).unwrap();
     let prepared = prepare(&scene);
     let fig = |link_error: f64| SolveOptions {
         link_error,

@@ -1,11 +1,15 @@
-//! Coupling evaluations per second per basis pair (a far and a near pair of triangles),
-//! and the dense solver on the furnace.
+//! Coupling evaluations per second for every basis pair (the "size" of a coupling is its
+//! pair: N_e × N_b coefficients, cubature order from the irradiance basis) between a
+//! receiving triangle and three emitters: a far triangle, a near (edge-sharing,
+//! perpendicular) triangle and a far cluster-sized rectangle (group `coupling`, ids
+//! `far|near|far_rect/<pair>`); and the dense solver on the furnace at 192 elements for
+//! constant/linear and cubic/cubic (group `dense_furnace_192`, 10 samples).
 //!
-//! `cargo bench --bench transport`
+//! `cargo bench --bench transport` (one pair: `cargo bench --bench transport -- cubic/cubic`).
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::{DVec3, Vec3};
-use hofcr::basis::{Basis, BasisPair, PairVisitor, SubBasis};
+use hofcr::basis::{Basis, BasisPair, PairVisitor, RectFrame, SubBasis};
 use hofcr::mesh::load_scene;
 use hofcr::solver::{SolveOptions, solve_dense};
 use hofcr::transport::{InnerIntegral, Patch, coupling};
@@ -50,11 +54,21 @@ fn couplings(c: &mut Criterion) {
         DVec3::new(1.0, 0.0, 3.0),
     ]);
     let near = tri([DVec3::ZERO, DVec3::new(0.0, 0.0, 1.0), DVec3::Y]);
+    // A cluster's rectangle facing the receiver, tilted and larger than it.
+    let far_rect = Patch::rectangle(
+        RectFrame::new(
+            DVec3::new(0.3, 0.3, 3.0),
+            DVec3::new(1.0, 0.0, 0.2).normalize(),
+            -DVec3::Y,
+            [1.5, 1.0],
+        )
+        .expect("orthonormal axes and positive extents make a valid frame"),
+    );
     let mut g = c.benchmark_group("coupling");
     g.measurement_time(Duration::from_secs(2))
         .warm_up_time(Duration::from_millis(500));
     for pair in BasisPair::ALL {
-        for (name, emitter) in [("far", &far), ("near", &near)] {
+        for (name, emitter) in [("far", &far), ("near", &near), ("far_rect", &far_rect)] {
             g.bench_with_input(
                 BenchmarkId::new(name, pair.to_string()),
                 &pair,

@@ -1,8 +1,14 @@
 //! Exact visibility and the Monte Carlo reference: BVH build time, rays per second (any-hit
-//! segments and closest-hit rays between random surface points) on `builtin:sculpture` at
-//! 100K and 1M triangles, and Monte Carlo samples per second.
+//! segments and closest-hit rays, 20 000 between random surface points, one thread) on
+//! `builtin:sculpture` at 10K, 100K and 1M triangles (groups `exact_11k`, `exact_100k`,
+//! `exact_1003k`: thousands of the whole room's triangles; 10 samples each), and Monte
+//! Carlo samples per second on `builtin:cornell` and the 100K sculpture. Multiresolution
+//! visibility is `benches/multires.rs`.
 //!
-//! `cargo bench --bench visibility -- --warm-up-time 1 --measurement-time 3`
+//! `cargo bench --bench visibility -- --warm-up-time 1 --measurement-time 3` (one size:
+//! `cargo bench --bench visibility -- exact_100k`).
+
+mod common;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
@@ -31,8 +37,8 @@ fn segments(scene: &Scene, vis: &ExactVisibility) -> Vec<(Vec3, Vec3)> {
 }
 
 fn rays(c: &mut Criterion) {
-    for n in [100_000usize, 1_000_000] {
-        let scene = load_scene(&format!("builtin:sculpture:{n}")).unwrap();
+    for n in common::ALL_SIZES {
+        let scene = load_scene(&common::sculpture(n)).unwrap();
         let tris = scene.triangle_count();
         let mut g = c.benchmark_group(format!("exact_{}k", tris / 1000));
         g.sample_size(10).measurement_time(Duration::from_secs(3));
