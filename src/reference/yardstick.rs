@@ -102,8 +102,7 @@ impl Yardstick {
             )));
         }
         // Per instance: probes, Σ squared difference, Σ Y_ref, Σ Y_est.
-        let mut sums: std::collections::BTreeMap<u32, (usize, f64, f64, f64)> =
-            Default::default();
+        let mut sums: std::collections::BTreeMap<u32, (usize, f64, f64, f64)> = Default::default();
         let mut total = 0.0;
         for ((t, e), i) in self.truth.iter().zip(estimate).zip(&self.instances) {
             let (yr, ye) = (luminance(t), luminance(e));
@@ -162,7 +161,13 @@ mod tests {
         let estimate: Vec<[f64; 3]> = y
             .instances
             .iter()
-            .map(|i| if *i == Some(first) { [1.5; 3] } else { [1.0; 3] })
+            .map(|i| {
+                if *i == Some(first) {
+                    [1.5; 3]
+                } else {
+                    [1.0; 3]
+                }
+            })
             .collect();
         let parts = y.error_by_instance(&estimate).unwrap();
         assert_eq!(parts.iter().map(|p| p.probes).sum::<usize>(), 200);
