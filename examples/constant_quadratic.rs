@@ -9,6 +9,6 @@ mod pair;
 
 use hofcr::basis::{Constant, Quadratic};
 
-fn main() -> hofcr::Result<()> {
+fn main() -> std::process::ExitCode {
     pair::run::<Constant, Quadratic>()
 }

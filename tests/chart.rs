@@ -25,7 +25,7 @@ fn assert_chart(stem: &Path, legend: &str) {
     let img = image::open(stem.with_extension("png"))
         .unwrap_or_else(|e| panic!("{}: {e}", stem.display()))
         .to_rgb8();
-    assert_eq!(img.dimensions(), (960, 640));
+    assert_eq!(img.dimensions(), (1200, 640));
     let ink = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
     assert!(
         ink > 5_000,
@@ -131,7 +131,11 @@ fn convergence_scaling_and_decomposition_write_their_files() {
     // (the probes are uniform by area, so both hold some) for each pair.
     let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| plates")).collect();
     assert_eq!(rows.iter().filter(|l| l.contains(" pp |")).count(), 14);
-    assert_eq!(rows.iter().filter(|l| !l.contains(" pp |")).count(), 4, "{md}");
+    assert_eq!(
+        rows.iter().filter(|l| !l.contains(" pp |")).count(),
+        4,
+        "{md}"
+    );
     assert!(md.contains("`--paper-literal`"));
     let r = hofcr(&[
         "chart",

@@ -304,13 +304,21 @@ impl fmt::Display for Report {
 }
 
 /// An example's `main`: parses the process's arguments, bakes and prints the report.
-pub fn run<R: SubBasis<E>, E: Basis>() -> Result<()> {
+pub fn run<R: SubBasis<E>, E: Basis>() -> std::process::ExitCode {
     if std::env::args().any(|a| a == "-h" || a == "--help") {
         println!("{}", usage::<R, E>());
-        return Ok(());
+        return std::process::ExitCode::SUCCESS;
     }
-    let args = Args::parse::<R, E>(std::env::args().skip(1))?;
-    let report = bake::<R, E>(&args)?;
-    println!("{report}");
-    Ok(())
+    let result = Args::parse::<R, E>(std::env::args().skip(1)).and_then(|a| bake::<R, E>(&a));
+    match result {
+        Ok(report) => {
+            println!("{report}");
+            std::process::ExitCode::SUCCESS
+        }
+        Err(e) => {
+            // The one-line message of the error, as `hofcr` prints it (not its Debug form).
+            eprintln!("error: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
 }

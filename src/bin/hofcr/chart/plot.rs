@@ -16,7 +16,10 @@ static FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 /// Pixels of the PNG (and user units of the SVG).
-pub const SIZE: (u32, u32) = (960, 640);
+pub const SIZE: (u32, u32) = (1200, 640);
+
+/// The strip right of the plot that holds the legend, so it never covers a curve.
+const LEGEND_WIDTH: u32 = 300;
 
 /// The colour index of the Monte Carlo reference curves (black).
 pub const MONTE_CARLO: usize = usize::MAX;
@@ -216,6 +219,7 @@ impl Chart {
         let mut chart = ChartBuilder::on(&root)
             .caption(&self.title, (FAMILY, 22))
             .margin(16)
+            .margin_right(16 + LEGEND_WIDTH)
             .x_label_area_size(48)
             .y_label_area_size(72)
             .build_cartesian_2d(x, y)?;
@@ -235,35 +239,50 @@ impl Chart {
         for (s, points) in self.series.iter().zip(self.plotted()) {
             let color = color(s.color);
             let style = ShapeStyle::from(color).stroke_width(2);
-            let legend = match s.stroke {
+            match s.stroke {
                 Stroke::Solid => {
-                    chart.draw_series(LineSeries::new(points.iter().copied(), style))?
+                    chart.draw_series(LineSeries::new(points.iter().copied(), style))?;
                 }
                 Stroke::Dashed => {
-                    chart.draw_series(DashedLineSeries::new(points.iter().copied(), 8, 5, style))?
+                    chart.draw_series(DashedLineSeries::new(
+                        points.iter().copied(),
+                        8,
+                        5,
+                        style,
+                    ))?;
                 }
-            };
-            let dashed = s.stroke == Stroke::Dashed;
-            legend.label(&s.name).legend(move |(x, y)| {
-                let mut path = vec![(x, y), (x + 20, y)];
-                if dashed {
-                    path = vec![(x, y), (x + 8, y)];
-                }
-                PathElement::new(path, color.stroke_width(2))
-            });
+            }
             chart.draw_series(
                 points
                     .iter()
                     .map(|&p| Circle::new(p, 3, ShapeStyle::from(color).filled())),
             )?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FAMILY, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        // The legend, by hand in the strip on the right: a sample of each line, its name.
+        let (plot_x, plot_y) = chart.plotting_area().get_pixel_range();
+        let x = plot_x.end + 24;
+        for (k, s) in self.series.iter().enumerate() {
+            let y = plot_y.start + 8 + 22 * k as i32;
+            let color = color(s.color);
+            let style = ShapeStyle::from(color).stroke_width(2);
+            match s.stroke {
+                Stroke::Solid => root.draw(&PathElement::new(vec![(x, y), (x + 28, y)], style))?,
+                Stroke::Dashed => {
+                    root.draw(&PathElement::new(vec![(x, y), (x + 7, y)], style))?;
+                    root.draw(&PathElement::new(vec![(x + 21, y), (x + 28, y)], style))?;
+                }
+            }
+            root.draw(&Circle::new(
+                (x + 14, y),
+                3,
+                ShapeStyle::from(color).filled(),
+            ))?;
+            root.draw(&Text::new(
+                s.name.clone(),
+                (x + 36, y - 8),
+                (FAMILY, 14).into_font().color(&BLACK),
+            ))?;
+        }
         root.present()?;
         Ok(())
     }
