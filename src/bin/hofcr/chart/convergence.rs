@@ -75,7 +75,9 @@ pub fn convergence(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
         }
         let stem = args.out.join(format!("convergence-{}", bench.name));
         table.write_csv(&stem)?;
-        let series = |value: &dyn Fn(&hofcr::solver::IterationReport) -> f64| -> Vec<Series> {
+        let series = |value: &dyn Fn(&hofcr::solver::IterationReport) -> f64,
+                      gather_note: &str|
+         -> Vec<Series> {
             runs.iter()
                 .map(|r| Series {
                     name: format!(
@@ -83,7 +85,7 @@ pub fn convergence(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
                         r.solver,
                         r.pair,
                         if r.solver == SolverKind::Gather {
-                            " (sweep change)"
+                            gather_note
                         } else {
                             ""
                         }
@@ -112,14 +114,14 @@ pub fn convergence(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
             ),
             x: Axis::linear("iteration (shooting) or sweep (gathering)"),
             y: Axis::log("unshot power / emitted power"),
-            series: series(&|it| it.unshot_power / emitted),
+            series: series(&|it| it.unshot_power / emitted, " (sweep change)"),
         }
         .write(&stem)?;
         Chart {
             title: format!("{}: residual ‖ΔB‖∞ / max emittance", bench.spec),
             x: Axis::linear("iteration (shooting) or sweep (gathering)"),
             y: Axis::log("residual"),
-            series: series(&|it| it.residual),
+            series: series(&|it| it.residual, ""),
         }
         .write(&args.out.join(format!("residual-{}", bench.name)))?;
     }
