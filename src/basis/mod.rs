@@ -29,5 +29,7 @@ pub use push_pull::{
     Affine2, ChildMap, Coefficient, HalfSpaceRule, PushPull, PushedIrradiance, RgbVector,
     UnknownHalfSpaceRule, pull, push_direct, push_matrix_f64,
 };
+/// The (a, b) exponents of the ten monomials s^a t^b in basis order (both domains).
+pub use rect::EXPONENTS as MONOMIAL_EXPONENTS;
 pub use rect::{FrameError, RectFrame};
 pub use triangle::TriangleChild;

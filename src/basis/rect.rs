@@ -7,7 +7,7 @@ use super::Affine2;
 
 /// The (a, b) exponents of s^a t^b for the ten monomials, in basis order (DESIGN §3
 /// "Bases"); shared with the triangle, which orthonormalises the same monomials.
-pub(crate) const EXPONENTS: [(u32, u32); 10] = [
+pub const EXPONENTS: [(u32, u32); 10] = [
     (0, 0),
     (1, 0),
     (0, 1),

@@ -4,6 +4,7 @@
 
 mod csv;
 mod export;
+mod gpu_scene;
 mod irradiance_map;
 mod irrmap;
 mod render;
@@ -14,6 +15,9 @@ pub use csv::{
     default_probes_out, parse_probes, read_probes, write_probe_csv, write_vertex_csv,
 };
 pub use export::{vertex_exposure, write_glb, write_radiosity_ply};
+pub use gpu_scene::{
+    GpuScene, GpuVertex, LEAF_SLOTS, MONOMIALS, NO_LEAF, evaluate_polynomial, gpu_scene,
+};
 pub use irradiance_map::{IrradianceMap, LeafData, MapElement, probe_irradiance};
 pub use irrmap::{
     IRRMAP_MAGIC, IRRMAP_VERSION, IrrmapFile, read_irrmap, scene_geometry_hash, write_irrmap,

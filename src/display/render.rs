@@ -50,7 +50,7 @@ pub fn automatic_camera(scene: &Scene) -> Camera {
 /// The per-instance, per-face-corner shading normals: at each corner, the area-weighted
 /// normal of the faces around that vertex whose normals are within [`CREASE_COS`] of this
 /// face's (so smooth scans shade smoothly and a box edge keeps its flat faces).
-fn corner_normals(scene: &Scene) -> Vec<Vec<[Vec3; 3]>> {
+pub(crate) fn corner_normals(scene: &Scene) -> Vec<Vec<[Vec3; 3]>> {
     scene
         .instances
         .iter()
