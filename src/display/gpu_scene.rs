@@ -113,13 +113,12 @@ pub fn gpu_scene(scene: &Scene, map: &IrradianceMap) -> Result<GpuScene> {
     let mut leaf_index = std::collections::HashMap::<u32, u32>::new();
     for (ii, inst) in scene.instances.iter().enumerate() {
         let mesh = &scene.model_of(inst).mesh;
-        for t in 0..mesh.triangle_count() {
+        for (t, &cn) in normals[ii].iter().enumerate() {
             let face = mesh.corners(t).map(|p| inst.transform.point(p).as_dvec3());
             let emittance = scene.material(inst, t).emittance.0;
             let corner = |x: DVec3, leaf: u32, local: [f64; 2]| {
                 let [u, v] = barycentric(&face, x);
                 let w = [1.0 - u - v, u, v];
-                let cn = normals[ii][t];
                 let n = (cn[0] * w[0] as f32 + cn[1] * w[1] as f32 + cn[2] * w[2] as f32)
                     .normalize_or_zero();
                 GpuVertex {
@@ -162,8 +161,8 @@ pub fn gpu_scene(scene: &Scene, map: &IrradianceMap) -> Result<GpuScene> {
                     // A sub-face leaf: its own triangle, domain corners (0,0), (1,0), (0,1).
                     ElementShape::Triangle(c) => {
                         let locals = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
-                        for k in 0..3 {
-                            out.vertices.push(corner(c[k], gpu_leaf, locals[k]));
+                        for (x, local) in c.iter().zip(locals) {
+                            out.vertices.push(corner(*x, gpu_leaf, local));
                         }
                     }
                     // A cluster leaf covering the whole face: the face, its corners projected.
