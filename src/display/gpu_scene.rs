@@ -37,7 +37,8 @@ pub struct GpuVertex {
     pub position: [f32; 3],
     /// The leaf covering the piece ([`NO_LEAF`] for none).
     pub leaf: u32,
-    /// Shading normal: the face's crease-split vertex normal interpolated at this corner.
+    /// Shading normal: the face's crease-split vertex normals interpolated at this corner
+    /// (unnormalised; normalised per fragment).
     pub normal: [f32; 3],
     /// The leaf's domain coordinates (s, t) ∈ [−1, 1]² or (u, v) of its triangle, here.
     pub local: [f32; 2],
@@ -119,8 +120,9 @@ pub fn gpu_scene(scene: &Scene, map: &IrradianceMap) -> Result<GpuScene> {
             let corner = |x: DVec3, leaf: u32, local: [f64; 2]| {
                 let [u, v] = barycentric(&face, x);
                 let w = [1.0 - u - v, u, v];
-                let n = (cn[0] * w[0] as f32 + cn[1] * w[1] as f32 + cn[2] * w[2] as f32)
-                    .normalize_or_zero();
+                // Not normalised: the shader normalises the interpolated normal, so a
+                // piece's normal is the face's interpolation exactly (as the software renderer).
+                let n = cn[0] * w[0] as f32 + cn[1] * w[1] as f32 + cn[2] * w[2] as f32;
                 GpuVertex {
                     position: x.as_vec3().to_array(),
                     leaf,

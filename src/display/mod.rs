@@ -4,6 +4,8 @@
 
 mod csv;
 mod export;
+#[cfg(feature = "gpu")]
+pub mod gpu;
 mod gpu_scene;
 mod irradiance_map;
 mod irrmap;

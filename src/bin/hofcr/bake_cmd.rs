@@ -18,8 +18,77 @@ use hofcr::solver::{
 use hofcr::visibility::{ExactVisibility, MultiresVisibility};
 use std::time::Instant;
 
+/// Which renderer draws image outputs (`--renderer`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Renderer {
+    /// The per-pixel software rasteriser.
+    Software,
+    /// wgpu and WGSL (feature `gpu`).
+    Gpu,
+}
+
+impl Renderer {
+    /// The renderer of `--renderer NAME`, or the "not built" outcome for `gpu` in a build
+    /// without the `gpu` feature.
+    pub fn parse(name: &str) -> Result<Renderer, Outcome> {
+        match name {
+            "gpu" if cfg!(feature = "gpu") => Ok(Renderer::Gpu),
+            "gpu" => Err(Outcome::NotImplemented(
+                "--renderer gpu in this build: build with `cargo build --release --features gpu` \
+                 (wgpu; no GPU needed, Mesa's lavapipe or llvmpipe do); --renderer software works"
+                    .into(),
+            )),
+            _ => Ok(Renderer::Software),
+        }
+    }
+}
+
+/// Renders `map` on `scene` with `renderer`, printing the time (and the adapter).
+pub fn render_with(
+    renderer: Renderer,
+    scene: &Scene,
+    map: &IrradianceMap,
+    camera: &Camera,
+    size: [u32; 2],
+) -> hofcr::Result<hofcr::display::Image> {
+    let t = Instant::now();
+    let image = match renderer {
+        Renderer::Software => render(scene, map, camera, size[0], size[1])?,
+        #[cfg(feature = "gpu")]
+        Renderer::Gpu => {
+            let gpu = hofcr::display::gpu::GpuRenderer::new()?;
+            let (image, timings) = gpu.render(scene, map, camera, size[0], size[1])?;
+            println!(
+                "render (gpu: {}): {} pieces, upload built in {:.3} s, drawn and read back in {:.3} s",
+                gpu.adapter(),
+                timings.pieces,
+                timings.prepare_seconds,
+                timings.gpu_seconds
+            );
+            image
+        }
+        #[cfg(not(feature = "gpu"))]
+        Renderer::Gpu => {
+            return Err(hofcr::Error::Option(
+                "--renderer gpu: this build has no GPU renderer (feature gpu)".into(),
+            ));
+        }
+    };
+    println!(
+        "render: {}x{} in {:.3} s",
+        size[0],
+        size[1],
+        t.elapsed().as_secs_f64()
+    );
+    Ok(image)
+}
+
 /// Runs `hofcr bake`.
 pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
+    let renderer = match Renderer::parse(&args.renderer) {
+        Ok(r) => r,
+        Err(outcome) => return Ok(outcome),
+    };
     let options = args.solve_options()?;
     let weights = match &args.cluster_weights {
         Some(w) => w.parse::<ClusterWeights>()?,
@@ -68,6 +137,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         &args.out,
         &camera,
         [args.width, args.height],
+        renderer,
     )?;
     if let (Some(path), Some(probes)) = (&args.probes, &probes) {
         // Nearest-point queries use the exact structure whatever the solve's visibility.
@@ -198,6 +268,7 @@ pub fn write_outputs(
     outs: &[std::path::PathBuf],
     camera: &Camera,
     size: [u32; 2],
+    renderer: Renderer,
 ) -> hofcr::Result<()> {
     let table = VertexTable::new(scene);
     let irr = map.vertex_irradiance(&table);
@@ -231,15 +302,7 @@ pub fn write_outputs(
             continue;
         }
         if image.is_none() {
-            let t = Instant::now();
-            let img = render(scene, map, camera, size[0], size[1])?;
-            println!(
-                "render: {}x{} in {:.3} s",
-                size[0],
-                size[1],
-                t.elapsed().as_secs_f64()
-            );
-            image = Some(img);
+            image = Some(render_with(renderer, scene, map, camera, size)?);
         }
         if let Some(img) = &image {
             write_image(o, img, automatic_exposure(img))?;

@@ -2,7 +2,7 @@
 //! the shooting solver for constant/linear and linear/quadratic, write an image of each, a
 //! `.ply` and a `.glb` of the first, and print what it cost.
 
-use crate::bake_cmd::{camera_for, write_outputs};
+use crate::bake_cmd::{Renderer, camera_for, write_outputs};
 use crate::progress::{peak_heap_bytes, progress};
 use crate::{Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
@@ -50,7 +50,15 @@ pub fn run(out: &Path) -> hofcr::Result<Outcome> {
             outs.push(out.join(format!("{name}.glb")));
         }
         let t = Instant::now();
-        write_outputs(&scene, SCENE, &r.map, &outs, &camera, [1280, 720])?;
+        write_outputs(
+            &scene,
+            SCENE,
+            &r.map,
+            &outs,
+            &camera,
+            [1280, 720],
+            Renderer::Software,
+        )?;
         let s = &r.stats;
         println!(
             "{pair}: solve {:.3} s ({} iterations, {}), {} elements, {} leaves, {} links, \
