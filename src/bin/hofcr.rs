@@ -357,6 +357,9 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // Ctrl-C (or SIGTERM, SIGHUP) while an output is being written removes its temporary
+    // file before the process ends (DESIGN §4: nothing half-written is left behind).
+    hofcr::output::remove_temporaries_on_interrupt();
     let cli = Cli::parse();
     match run(cli) {
         Ok(Outcome::Done) => ExitCode::SUCCESS,
