@@ -1198,3 +1198,53 @@ fn interrupted_bake_leaves_no_file_behind() {
         );
     }
 }
+
+/// A mesh too large to cluster in the memory there is: `bake builtin:sculpture:3000000`
+/// under an address-space limit of 1.5 GB (it needs ~2.1 GB at the measured 670 bytes per
+/// triangle) is refused with one line before the hierarchy is built. Measured before
+/// `Scene::check_clustering_memory`: the bake aborted after 31 s of clustering with
+/// "memory allocation of 479999840 bytes failed" and a backtrace (SIGABRT, status 134).
+#[cfg(unix)]
+#[test]
+fn a_mesh_too_large_for_memory_is_refused_before_clustering() {
+    use std::os::unix::process::CommandExt;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.csv");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hofcr"));
+    cmd.args([
+        "bake",
+        "builtin:sculpture:3000000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // SAFETY: setrlimit is async-signal-safe; the closure allocates nothing.
+    unsafe {
+        cmd.pre_exec(|| {
+            let lim = libc::rlimit {
+                rlim_cur: 1_500_000_000,
+                rlim_max: 1_500_000_000,
+            };
+            if libc::setrlimit(libc::RLIMIT_AS, &lim) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let t = std::time::Instant::now();
+    let o = cmd.output().unwrap();
+    let e = stderr(&o);
+    println!(
+        "too large: {:?} in {:.2} s: {e}",
+        o.status,
+        t.elapsed().as_secs_f64()
+    );
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.starts_with("error: builtin:sculpture:3000000")
+            && e.contains("GB of memory is available"),
+        "{e}"
+    );
+    assert!(!out.exists());
+    assert!(t.elapsed().as_secs_f64() < 20.0);
+}

@@ -18,7 +18,10 @@ pub use material::{
 };
 pub use obj::{ObjFile, read_obj, write_obj};
 pub use ply::{PlyEncoding, read_ply, write_ply};
-pub use scene::{Camera, Instance, Model, Scene, Similarity, VertexBlock};
+pub use scene::{
+    CLUSTERING_BYTES_PER_TRIANGLE, Camera, Instance, Model, Scene, Similarity, VertexBlock,
+    available_memory_bytes,
+};
 pub use toml_scene::read_toml_scene;
 pub(crate) use trimesh::StoredMesh;
 pub use trimesh::{Aabb, DEGENERATE_RELATIVE_AREA, Mesh, MeshParts};

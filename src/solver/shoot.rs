@@ -719,6 +719,7 @@ impl<'s> PreparedScene<'s> {
     ) -> Result<Self> {
         use crate::visibility::{ExactVisibility, MultiresVisibility};
         let start = Instant::now();
+        scene.check_clustering_memory()?;
         let (hierarchies, cluster_stats) =
             crate::cluster::build_scene(scene, weights, cluster_progress)?;
         let keys = face_keys(&hierarchies.iter().collect::<Vec<_>>());

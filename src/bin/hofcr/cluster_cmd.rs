@@ -22,6 +22,7 @@ pub fn run(args: &ClusterArgs) -> hofcr::Result<Outcome> {
         .iter()
         .map(|m| m.mesh.triangle_count())
         .sum::<usize>() as u64;
+    scene.check_clustering_memory()?;
     let bar = progress(total, "clustering");
     let (hierarchies, stats) = build_scene(&scene, &weights, &mut |done, _| {
         bar.set_position(done as u64)
