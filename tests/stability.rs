@@ -113,9 +113,11 @@ fn box_toml(rho: f64, e: f64, sub: u32, ceiling_x: f64) -> String {
 // 1. ρ → 1: terminates within --max-iterations, reports converged: false and its residual.
 
 /// A closed box with ρ = 0.999 (b = e/(1 − ρ) = 1000 at convergence) stopped at 20
-/// iterations by the binary. Measured: 20 iterations, converged false, residual 0.208
-/// (shoot) / 0.268 (gather), largest vertex radiosity 4.83 / 4.73 W/m² (of 1000 at
-/// convergence).
+/// iterations by the binary (link error 1e-2: at the default 1e-3 the refinement grows
+/// with the circulating power, 1/(1 − ρ) times the emitted one, and 30 shooting
+/// iterations at ρ = 0.99 took 8.3 s, 4 250 elements, 463 k links). Measured: 20
+/// iterations, converged false, residual 0.181 (shoot) / 0.263 (gather), largest vertex
+/// radiosity 4.48 / 4.73 W/m² (of 1000 at convergence).
 #[test]
 fn rho_0999_box_stops_at_max_iterations_and_says_so() {
     let dir = tempfile::tempdir().unwrap();
@@ -124,7 +126,14 @@ fn rho_0999_box_stops_at_max_iterations_and_says_so() {
         let b = bake(
             dir.path(),
             toml.to_str().unwrap(),
-            &["--solver", solver, "--max-iterations", "20"],
+            &[
+                "--solver",
+                solver,
+                "--max-iterations",
+                "20",
+                "--link-error",
+                "1e-2",
+            ],
         );
         let s = &b.stats;
         println!(
@@ -151,11 +160,12 @@ fn rho_0999_box_stops_at_max_iterations_and_says_so() {
     }
 }
 
-/// The same box at ρ = 0.99 through the library, shooting and gathering, 50 iterations:
+/// The same box at ρ = 0.99 through the library, shooting and gathering, 30 iterations
+/// at link error 1e-2:
 /// absorbed ≤ emitted (the floor emits 1 W) and total power = emitted + ρ/(1 − ρ)·absorbed
-/// ≤ emitted/(1 − ρ) = 100 W. Measured: shoot residual 0.133, absorbed 0.4072 W, total
-/// 41.3 W; gather residual 0.160, absorbed 0.3994 W, total 40.5 W (50 bounces of a
-/// closed ρ = 0.99 box would absorb 1 − 0.99⁵⁰ = 0.395 W).
+/// ≤ emitted/(1 − ρ) = 100 W. Measured: shoot residual 0.139, absorbed 0.2505 W, total
+/// 25.8 W; gather residual 0.180, absorbed 0.2647 W, total 27.2 W (30 bounces of a
+/// closed ρ = 0.99 box would absorb 1 − 0.99³⁰ = 0.260 W).
 #[test]
 fn rho_099_box_energy_stays_bounded_when_stopped_early() {
     let dir = tempfile::tempdir().unwrap();
@@ -164,7 +174,8 @@ fn rho_099_box_energy_stays_bounded_when_stopped_early() {
     let emitted = scene.emitted_power()[0];
     assert!((emitted - 1.0).abs() < 1e-6);
     let options = SolveOptions {
-        max_iterations: Some(50),
+        max_iterations: Some(30),
+        link_error: 1e-2,
         ..SolveOptions::default()
     };
     let pair = BasisPair::ConstantLinear;
@@ -177,7 +188,7 @@ fn rho_099_box_energy_stays_bounded_when_stopped_early() {
             "rho 0.99 {name}: {} iterations, converged {}, residual {:.4e}, absorbed {absorbed:.4} W, total {total:.3} W",
             stats.iterations, stats.converged, stats.residual
         );
-        assert!(!stats.converged && stats.iterations == 50, "{name}");
+        assert!(!stats.converged && stats.iterations == 30, "{name}");
         assert!(stats.residual.is_finite() && stats.residual > options.tolerance);
         assert!(absorbed.is_finite() && absorbed > 0.0);
         assert!(absorbed <= emitted, "{name}: absorbed {absorbed}");
@@ -189,8 +200,8 @@ fn rho_099_box_energy_stays_bounded_when_stopped_early() {
 }
 
 /// ρ ≥ 1, negative and NaN reflectance refused at load where mesh_validation.rs does not
-/// already look: a TOML override of exactly 1.0, −0.1 and NaN, a TOML light's reflectance,
-/// an MTL `Kd nan`; PLY colours (sRGB bytes, white = 1.0 linear) clamped to 0.95 with a
+/// already look: a TOML override of exactly 1.0, −0.1 and NaN, one that rounds to 1.0 in
+/// f32, a TOML light's reflectance, an MTL `Kd nan`, NaN emittance (TOML, MTL); PLY colours (sRGB bytes, white = 1.0 linear) clamped to 0.95 with a
 /// warning — never ≥ 1.
 #[test]
 fn reflectance_one_negative_or_nan_is_refused() {
@@ -217,6 +228,40 @@ fn reflectance_one_negative_or_nan_is_refused() {
         assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
         assert!(!out.exists());
     }
+    // 0.9999999999 rounds to 1.0 in f32, the type reflectance is stored in: refused too.
+    let p = write(
+        dir.path(),
+        "f32.toml",
+        &format!("[[object]]\n{rect}\nmaterial = {{ reflectance = [0.9999999999, 0.5, 0.5] }}\n"),
+    );
+    let e = load_scene(p.to_str().unwrap())
+        .expect_err("rounds to 1")
+        .to_string();
+    assert!(e.contains("[0, 1)"), "{e}");
+    // NaN emittance through a TOML override and an MTL `Ke` (negative is covered).
+    let p = write(
+        dir.path(),
+        "en.toml",
+        &format!("[[object]]\n{rect}\nmaterial = {{ emittance = [nan, 1, 1] }}\n"),
+    );
+    let e = load_scene(p.to_str().unwrap())
+        .expect_err("emittance NaN")
+        .to_string();
+    assert!(e.contains("en.toml") && e.contains("emittance NaN"), "{e}");
+    write(
+        dir.path(),
+        "en.mtl",
+        "newmtl m\nKd 0.5 0.5 0.5\nKe nan 1 1\n",
+    );
+    let p = write(
+        dir.path(),
+        "en.obj",
+        "mtllib en.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n",
+    );
+    let e = load_scene(p.to_str().unwrap())
+        .expect_err("Ke nan")
+        .to_string();
+    assert!(e.contains("en.mtl") && e.contains("emittance NaN"), "{e}");
     let p = write(
         dir.path(),
         "l.toml",
