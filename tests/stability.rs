@@ -1293,3 +1293,111 @@ fn a_mesh_too_large_for_memory_is_refused_before_clustering() {
     assert!(!out.exists());
     assert!(t.elapsed().as_secs_f64() < 20.0);
 }
+
+/// The walls `(corner, edge_u, edge_v)` as one OBJ mesh (one model, so one cluster
+/// hierarchy mixes them), each an `n` × `n` grid of triangle pairs facing edge_u × edge_v.
+fn walls_obj(walls: &[([f64; 3], [f64; 3], [f64; 3])], n: usize) -> String {
+    let mut s = String::new();
+    let mut base = 0;
+    for (c, u, v) in walls {
+        for j in 0..=n {
+            for i in 0..=n {
+                let (a, b) = (i as f64 / n as f64, j as f64 / n as f64);
+                let p: Vec<f64> = (0..3).map(|k| c[k] + a * u[k] + b * v[k]).collect();
+                s += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                let k = |i: usize, j: usize| base + j * (n + 1) + i + 1;
+                s += &format!(
+                    "f {} {} {}\nf {} {} {}\n",
+                    k(i, j),
+                    k(i + 1, j),
+                    k(i + 1, j + 1),
+                    k(i, j),
+                    k(i + 1, j + 1),
+                    k(i, j + 1)
+                );
+            }
+        }
+        base += (n + 1) * (n + 1);
+    }
+    s
+}
+
+/// The two rooms of `thin_wall_leak_exact_and_multires` as ONE mesh (so the multires
+/// visibility's clusters mix the 1 mm wall with the floors and ceilings around it), lit by
+/// a 0.4 m ceiling light (10 W/m²) in the lit room. Measured (constant/linear, lit room
+/// mean vertex irradiance 0.461 W/m² shooting, 0.459 gathering): **shooting leaks** — the
+/// dark room's mean is 2.53e-3 W/m² (0.55% of the lit room's), its largest 5.63e-3
+/// (1.2%) — with exact and multiresolution visibility alike, so the leak is not
+/// visibility but face clusters straddling the 1 mm wall, whose reflected light a cluster
+/// emitter sends to both sides; gathering (another hierarchy) leaks exactly 0. Not fixed:
+/// bounded at 1.5 × measured.
+#[test]
+fn thin_wall_leak_in_one_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let room = |o: f64| {
+        let w: [([f64; 3], [f64; 3], [f64; 3]); 6] = [
+            ([0., 0., 0.], [1., 0., 0.], [0., 1., 0.]),
+            ([0., 0., 1.], [0., 1., 0.], [1., 0., 0.]),
+            ([0., 0., 0.], [0., 1., 0.], [0., 0., 1.]),
+            ([1., 0., 0.], [0., 0., 1.], [0., 1., 0.]),
+            ([0., 0., 0.], [0., 0., 1.], [1., 0., 0.]),
+            ([0., 1., 0.], [1., 0., 0.], [0., 0., 1.]),
+        ];
+        w.map(|(c, u, v)| ([c[0] + o, c[1], c[2]], u, v))
+    };
+    let mut walls = room(0.0).to_vec();
+    walls.extend(room(1.001));
+    write(dir.path(), "rooms.obj", &walls_obj(&walls, 4));
+    let toml = write(
+        dir.path(),
+        "rooms.toml",
+        "[[object]]\nmesh = \"rooms.obj\"\nmaterial = { reflectance = [0.5, 0.5, 0.5] }\n\
+         [[light]]\ncorner = [0.3, 0.3, 0.999]\nedge_u = [0.0, 0.4, 0.0]\nedge_v = [0.4, 0.0, 0.0]\nemittance = [10.0, 10.0, 10.0]\n",
+    );
+    for vis in ["exact", "multires"] {
+        for solver in ["shoot", "gather"] {
+            let b = bake(
+                dir.path(),
+                toml.to_str().unwrap(),
+                &["--visibility", vis, "--solver", solver],
+            );
+            assert_sane(&b.rows, vis);
+            // The mesh's rows (the first block), by side of the wall.
+            let mesh = &b.rows[..walls.len() * 25];
+            let lit: Vec<f64> = mesh
+                .iter()
+                .filter(|r| r[1] < 1.0005)
+                .map(|r| r[7])
+                .collect();
+            let dark: Vec<f64> = mesh
+                .iter()
+                .filter(|r| r[1] > 1.0005)
+                .map(|r| r[7])
+                .collect();
+            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+            let max_dark = dark.iter().copied().fold(0.0, f64::max);
+            println!(
+                "one-mesh thin wall {vis} {solver}: lit mean {:.4}, dark mean {:.3e} max {max_dark:.3e} (relative {:.3e} / {:.3e})",
+                mean(&lit),
+                mean(&dark),
+                mean(&dark) / mean(&lit),
+                max_dark / mean(&lit)
+            );
+            assert!(mean(&lit) > 0.3, "{vis} {solver}");
+            let (mean_bound, max_bound) = if solver == "shoot" {
+                (8.2e-3, 1.83e-2)
+            } else {
+                (1e-6, 1e-6)
+            };
+            assert!(
+                mean(&dark) <= mean_bound * mean(&lit) && max_dark <= max_bound * mean(&lit),
+                "{vis} {solver}: leak {} / {max_dark}",
+                mean(&dark)
+            );
+        }
+    }
+}
