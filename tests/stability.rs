@@ -1333,7 +1333,9 @@ fn walls_obj(walls: &[([f64; 3], [f64; 3], [f64; 3])], n: usize) -> String {
 /// dark room's mean is 2.53e-3 W/m² (0.55% of the lit room's), its largest 5.63e-3
 /// (1.2%) — with exact and multiresolution visibility alike, so the leak is not
 /// visibility but face clusters straddling the 1 mm wall, whose reflected light a cluster
-/// emitter sends to both sides; gathering (another hierarchy) leaks exactly 0. Not fixed:
+/// emitter sends to both sides; gathering (another hierarchy) leaks exactly 0. At link
+/// error 1e-4 (checked by hand, not here: slower) shooting's leak falls tenfold, to a
+/// mean 2.4e-4 W/m² (0.05%), max 5.3e-4: it goes as the link error goes to 0. Not fixed:
 /// bounded at 1.5 × measured.
 #[test]
 fn thin_wall_leak_in_one_mesh() {
