@@ -2,15 +2,11 @@
 //! Markdown, a reference computed for a scene without one is cached and reused, and bad
 //! options are refused before any work.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn hofcr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hofcr"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use common::hofcr;
+use std::path::Path;
+use std::process::Output;
 
 fn text(o: &Output) -> String {
     format!(

@@ -3,18 +3,7 @@
 
 mod common;
 
-use std::process::{Command, Output};
-
-fn hofcr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hofcr"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{hofcr, stderr};
 
 #[test]
 fn info_describes_a_builtin_scene() {

@@ -12,24 +12,13 @@
 
 mod common;
 
-use common::write;
+use common::{hofcr, stderr, write};
 use hofcr::basis::{BasisPair, HalfSpaceRule};
 use hofcr::display::{IrradianceMap, VertexTable};
 use hofcr::mesh::{Scene, load_scene};
 use hofcr::solver::{SolveOptions, VisibilityKind};
 use std::path::Path;
 use std::process::{Command, Output};
-
-fn hofcr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hofcr"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// What `hofcr bake` wrote: its stats JSON and its per-vertex CSV rows (13 numbers each).
 struct Baked {

@@ -2,6 +2,20 @@
 #![allow(dead_code)]
 
 use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// Runs the `hofcr` binary with `args`.
+pub fn hofcr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hofcr"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// A run's standard error, as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
 
 /// The path of a scan in `../shared/data`, or `None` (with a printed reason) when absent.
 pub fn shared_mesh(name: &str) -> Option<PathBuf> {

@@ -8,8 +8,7 @@ use super::table::Table;
 use super::{Bench, ChartArgs};
 use crate::progress::{progress, say};
 use hofcr::basis::BasisPair;
-use hofcr::cluster::ClusterWeights;
-use hofcr::solver::{PreparedScene, SolveOptions, SolverKind};
+use hofcr::solver::{SolveOptions, SolverKind};
 
 /// The solves charted: the default pair and a higher-order one, by both solvers.
 const CURVES: [(SolverKind, BasisPair); 4] = [
@@ -26,12 +25,7 @@ const MAX_ITERATIONS: u32 = 30;
 /// Writes `convergence-SCENE` (unshot power) and `residual-SCENE` for every scene.
 pub fn convergence(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
     for bench in benches {
-        let prepared = PreparedScene::new(
-            &bench.scene,
-            &SolveOptions::default(),
-            &ClusterWeights::default(),
-            &mut |_, _| {},
-        )?;
+        let prepared = bench.prepare(&SolveOptions::default())?;
         let emitted = prepared.totals().emitted_power.max(f64::MIN_POSITIVE);
         let bar = progress(CURVES.len() as u64, &format!("convergence {}", bench.name));
         let mut runs: Vec<Run> = Vec::new();

@@ -18,6 +18,19 @@ pub struct Bench {
     pub yardstick: Yardstick,
 }
 
+impl Bench {
+    /// The scene prepared for solves with `options` (its visibility kind and κ), the
+    /// default cluster weights, no progress.
+    pub fn prepare(&self, options: &SolveOptions) -> hofcr::Result<PreparedScene<'_>> {
+        PreparedScene::new(
+            &self.scene,
+            options,
+            &hofcr::cluster::ClusterWeights::default(),
+            &mut |_, _| {},
+        )
+    }
+}
+
 /// What one solve measured.
 #[derive(Clone, Debug)]
 pub struct Run {

@@ -7,7 +7,6 @@ use super::table::{Table, write_text};
 use super::{Bench, ChartArgs};
 use crate::progress::{progress, say};
 use hofcr::basis::{BasisPair, HalfSpaceRule};
-use hofcr::cluster::ClusterWeights;
 use hofcr::display::{automatic_camera, automatic_exposure, render, write_image};
 use hofcr::solver::{
     ClusterNormal, EmitterEstimate, PreparedScene, SelfTransfer, SolveOptions, VisibilityKind,
@@ -78,12 +77,7 @@ pub fn report(args: &ChartArgs) -> hofcr::Result<()> {
     };
     let bench = &benches[0];
     let t = Instant::now();
-    let prepared = PreparedScene::new(
-        &bench.scene,
-        &SolveOptions::default(),
-        &ClusterWeights::default(),
-        &mut |_, _| {},
-    )?;
+    let prepared = bench.prepare(&SolveOptions::default())?;
     let prepare_seconds = t.elapsed().as_secs_f64();
     let model_bytes = prepared.cluster_stats().model_bytes + prepared.visibility_bytes();
     let camera = bench
@@ -290,15 +284,7 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
                 visibility: kind,
                 ..SolveOptions::default()
             };
-            prepared.push((
-                kind,
-                PreparedScene::new(
-                    &bench.scene,
-                    &options,
-                    &ClusterWeights::default(),
-                    &mut |_, _| {},
-                )?,
-            ));
+            prepared.push((kind, bench.prepare(&options)?));
         }
         for pair in DECOMPOSITION_PAIRS {
             let mut baseline: Option<Run> = None;

@@ -8,10 +8,9 @@ use super::table::Table;
 use super::{Bench, ChartArgs};
 use crate::progress::{progress, say};
 use hofcr::basis::BasisPair;
-use hofcr::cluster::ClusterWeights;
 use hofcr::display::VertexTable;
 use hofcr::reference::{McOptions, MonteCarlo};
-use hofcr::solver::{PreparedScene, SolveOptions, SolverKind};
+use hofcr::solver::{SolveOptions, SolverKind};
 use std::time::Instant;
 
 /// A seed unlike the reference's, so the curve measures an independent run.
@@ -39,12 +38,7 @@ pub fn error_time(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
     let link_errors = args.link_error_list()?;
     let mc_samples = args.mc_sample_list()?;
     for bench in benches {
-        let prepared = PreparedScene::new(
-            &bench.scene,
-            &SolveOptions::default(),
-            &ClusterWeights::default(),
-            &mut |_, _| {},
-        )?;
+        let prepared = bench.prepare(&SolveOptions::default())?;
         let bar = progress(
             (curves.len() * link_errors.len() + mc_samples.len()) as u64,
             &format!("error-time {}", bench.name),
