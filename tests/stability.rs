@@ -18,7 +18,7 @@ use hofcr::display::{IrradianceMap, VertexTable};
 use hofcr::mesh::{Scene, load_scene};
 use hofcr::solver::{SolveOptions, VisibilityKind};
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
 /// What `hofcr bake` wrote: its stats JSON and its per-vertex CSV rows (13 numbers each).
 struct Baked {
