@@ -577,6 +577,36 @@ pub fn read_hfc(path: &Path) -> Result<HfcFile> {
     // map: `hofcr` itself only ever replaces a model file by renaming a new one over it,
     // which leaves this mapping's file intact). See `crate::storage`.
     let map = Arc::new(unsafe { Mmap::map(&file) }.map_err(|e| Error::read(path, e))?);
+    open_mapped(path, map)
+}
+
+/// Checks the bytes of a whole `.hfc` file (CRC included) as [`read_hfc`] does and returns
+/// its model; `path` names it in errors and in [`HfcFile::path`]. The bytes are copied into
+/// an anonymous read-only mapping, so the tables are formed exactly as from a file: this is
+/// the same code as [`read_hfc`] after the file is mapped, for the fuzz target and for
+/// files held in memory.
+pub fn parse_hfc(path: &Path, bytes: &[u8]) -> Result<HfcFile> {
+    little_endian_only(path)?;
+    if bytes.is_empty() {
+        return Err(Error::invalid(
+            &Source::path(path),
+            format!("truncated: 0 bytes, the header needs {TABLE_END}"),
+        ));
+    }
+    let mut anon = memmap2::MmapOptions::new()
+        .len(bytes.len())
+        .map_anon()
+        .map_err(|e| Error::read(path, e))?;
+    anon.copy_from_slice(bytes);
+    let map = Arc::new(anon.make_read_only().map_err(|e| Error::read(path, e))?);
+    open_mapped(path, map)
+}
+
+/// The checks and tables of [`read_hfc`] on the mapping of the whole file.
+fn open_mapped(path: &Path, map: Arc<Mmap>) -> Result<HfcFile> {
+    let source = Source::path(path);
+    let bad = |m: String| Error::invalid(&source, m);
+    let len = map.len() as u64;
     let data: &[u8] = &map;
     let (version, n) = check_header(data).map_err(bad)?;
     let sections = check_sections(data, &n).map_err(bad)?;

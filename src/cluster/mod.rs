@@ -33,7 +33,9 @@ mod quadric;
 mod tables;
 
 pub use build::MergeTree;
-pub use hfc::{HFC_MAGIC, HFC_VERSION, HfcFile, HfcSection, hfc_model, read_hfc, write_hfc};
+pub use hfc::{
+    HFC_MAGIC, HFC_VERSION, HfcFile, HfcSection, hfc_model, parse_hfc, read_hfc, write_hfc,
+};
 pub use obb::{Obb, P2, Rect2, convex_hull, min_area_rect, rect_along};
 pub use projected_area::ProjectedArea;
 pub use quadric::CostTerms;

@@ -406,11 +406,13 @@ impl Reader<'_> {
 /// error names `path`.
 pub fn read_irrmap(path: &Path) -> Result<IrrmapFile> {
     let data = std::fs::read(path).map_err(|e| Error::read(path, e))?;
-    decode(path, &data)
+    parse_irrmap(path, &data)
 }
 
-/// Decodes the bytes of a `.irrmap` file read from `path`.
-fn decode(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
+/// Decodes the bytes of a `.irrmap` file (the whole file, checksum included) with the
+/// checks of [`read_irrmap`]; `path` names it in errors and in [`IrrmapFile::path`]. This is
+/// what [`read_irrmap`] runs once the file is read, and what the fuzz target feeds.
+pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
     let source = Source::path(path);
     let bad = |m: String| Error::invalid(&source, m);
     if data.len() < IRRMAP_MAGIC.len() && IRRMAP_MAGIC.starts_with(data) {

@@ -16,7 +16,8 @@ pub use csv::{
 pub use export::{vertex_exposure, write_glb, write_radiosity_ply};
 pub use irradiance_map::{IrradianceMap, LeafData, MapElement, probe_irradiance};
 pub use irrmap::{
-    IRRMAP_MAGIC, IRRMAP_VERSION, IrrmapFile, read_irrmap, scene_geometry_hash, write_irrmap,
+    IRRMAP_MAGIC, IRRMAP_VERSION, IrrmapFile, parse_irrmap, read_irrmap, scene_geometry_hash,
+    write_irrmap,
 };
 pub use render::{CREASE_COS, Image, automatic_camera, automatic_exposure, render, write_image};
 pub use vertex_table::{FaceRef, VertexRow, VertexTable};

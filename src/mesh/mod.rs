@@ -16,10 +16,10 @@ pub use builtin::{BUILTIN_NAMES, builtin_scene, sculpture_surface};
 pub use material::{
     DEFAULT_REFLECTANCE, MAX_VERTEX_REFLECTANCE, Material, Rgb, linear_to_srgb8, srgb_to_linear,
 };
-pub use obj::{ObjFile, read_obj, write_obj};
-pub use ply::{PlyEncoding, read_ply, write_ply};
+pub use obj::{ObjFile, parse_mtl, parse_obj, read_mtl, read_obj, write_obj};
+pub use ply::{PlyEncoding, parse_ply, read_ply, write_ply};
 pub use scene::{Camera, Instance, Model, Scene, Similarity, VertexBlock};
-pub use toml_scene::read_toml_scene;
+pub use toml_scene::{parse_toml_scene, read_toml_scene};
 pub(crate) use trimesh::StoredMesh;
 pub use trimesh::{Aabb, DEGENERATE_RELATIVE_AREA, Mesh, MeshParts};
 

@@ -10,7 +10,7 @@ use super::trimesh::{Mesh, MeshParts};
 use crate::error::{Error, Result, Source};
 use crate::output::{io_err, write_atomic};
 use glam::Vec3;
-use std::io::BufReader;
+use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 /// An OBJ file as loaded: one mesh per object, each with the map from its vertices to the
@@ -56,9 +56,19 @@ pub fn read_obj(path: &Path) -> Result<ObjFile> {
 /// (refused outside [0, 1)), Ke the emittance in W/m² (refused when negative).
 pub fn read_mtl(path: &Path) -> Result<Vec<Material>> {
     let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
-    let source = Source::path(path);
-    let (mats, _) = tobj::load_mtl_buf(&mut BufReader::new(file))
-        .map_err(|e| Error::invalid(&source, format!("cannot parse the material file: {e:?}")))?;
+    parse_mtl(&Source::path(path), BufReader::new(file))
+}
+
+/// Parses MTL data with `tobj` and validates its materials as [`read_mtl`] does; `source`
+/// names it in errors.
+pub fn parse_mtl(source: &Source, mut reader: impl BufRead) -> Result<Vec<Material>> {
+    let mut bytes = Vec::new();
+    reader
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::invalid(source, format!("cannot read the material file: {e}")))?;
+    check_mtl_colours(source, &String::from_utf8_lossy(&bytes))?;
+    let (mats, _) = tobj::load_mtl_buf(&mut bytes.as_slice())
+        .map_err(|e| Error::invalid(source, format!("cannot parse the material file: {e:?}")))?;
     mats.into_iter()
         .map(|m| {
             let mat = Material {
@@ -66,10 +76,30 @@ pub fn read_mtl(path: &Path) -> Result<Vec<Material>> {
                 reflectance: Rgb(m.diffuse.unwrap_or([super::DEFAULT_REFLECTANCE; 3])),
                 emittance: Rgb(m.emissive.unwrap_or([0.0; 3])),
             };
-            mat.validate(&source)?;
+            mat.validate(source)?;
             Ok(mat)
         })
         .collect()
+}
+
+/// Refuses a colour statement (`Ka`, `Kd`, `Ks`, `Ke`) with fewer than three values, naming
+/// the line: `tobj` 4.0 panics on those (its `parse_float3` unwraps a short list). Lines are
+/// split and the keyword found as `tobj` does.
+fn check_mtl_colours(source: &Source, text: &str) -> Result<()> {
+    for (lineno, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if let Some(k @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() {
+            let n = words.take(3).count();
+            if n < 3 {
+                return Err(Error::syntax(
+                    source,
+                    lineno + 1,
+                    format!("{k} needs 3 values (r g b), got {n}"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Parses OBJ text. `load_mtl` reads a named MTL library.

@@ -13,7 +13,7 @@ use crate::error::{Error, Result, Source};
 use crate::output::{io_err, write_atomic};
 use glam::Vec3;
 use serde::Deserialize;
-use serde::de::{Deserializer, IgnoredAny, Visitor};
+use serde::de::{Deserializer, Visitor};
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 
@@ -62,6 +62,10 @@ struct PlyFace {
     vertex_indices: Vec<i64>,
 }
 
+/// A row of an element we do not use, its properties read and dropped.
+#[derive(Deserialize)]
+struct SkippedRow {}
+
 /// Reads a PLY mesh; returns the mesh and the warnings raised (no material, clamped
 /// colours). The mesh keeps every vertex in file order, used or not.
 pub fn read_ply(path: &Path) -> Result<(Mesh, Vec<String>)> {
@@ -84,6 +88,17 @@ pub fn parse_ply(source: &Source, reader: impl BufRead) -> Result<(Mesh, Vec<Str
     let mut vertices: Option<Vec<PlyVertex>> = None;
     let mut faces: Option<Vec<PlyFace>> = None;
     while let Some(el) = reader.current_element() {
+        // A row of no properties takes no bytes, so nothing would bound a loop over the
+        // header's row count.
+        if el.properties.is_empty() && el.count > 0 {
+            return Err(Error::invalid(
+                source,
+                format!(
+                    "the {} element has {} rows but no properties",
+                    el.name, el.count
+                ),
+            ));
+        }
         match el.name.as_str() {
             "vertex" => {
                 for p in ["x", "y", "z"] {
@@ -106,7 +121,8 @@ pub fn parse_ply(source: &Source, reader: impl BufRead) -> Result<(Mesh, Vec<Str
                 faces = Some(reader.next_element().map_err(bad)?);
             }
             _ => {
-                let _: Vec<IgnoredAny> = reader.next_element().map_err(bad)?;
+                // Each row as a map of ignored values (a row is a map, not a single value).
+                let _: Vec<SkippedRow> = reader.next_element().map_err(bad)?;
             }
         }
     }

@@ -129,7 +129,14 @@ const MAX_SUBDIVISIONS: u32 = 4096;
 /// Reads a TOML scene file; mesh paths are relative to its folder.
 pub fn read_toml_scene(path: &Path) -> Result<Scene> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
-    let source = Source::path(path);
+    let dir = path.parent().unwrap_or(Path::new("."));
+    parse_toml_scene(&Source::path(path), &text, dir)
+}
+
+/// Parses the text of a TOML scene; `source` names it in errors, and the objects' mesh
+/// paths are relative to `dir` (the folder of the file, for [`read_toml_scene`]).
+pub fn parse_toml_scene(source: &Source, text: &str, dir: &Path) -> Result<Scene> {
+    let source = source.clone();
     let file: SceneFile = toml::from_str(&text).map_err(|e| {
         let line = e
             .span()
@@ -137,8 +144,7 @@ pub fn read_toml_scene(path: &Path) -> Result<Scene> {
             .unwrap_or(1);
         Error::syntax(&source, line, e.message().replace('\n', " "))
     })?;
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let order = table_order(&text);
+    let order = table_order(text);
     let mut scene = Scene::default();
     let mut cache: BTreeMap<PathBuf, LoadedFile> = BTreeMap::new();
     let (mut objects, mut lights) = (file.object.iter(), file.light.iter());
