@@ -137,7 +137,7 @@ pub fn read_toml_scene(path: &Path) -> Result<Scene> {
 /// paths are relative to `dir` (the folder of the file, for [`read_toml_scene`]).
 pub fn parse_toml_scene(source: &Source, text: &str, dir: &Path) -> Result<Scene> {
     let source = source.clone();
-    let file: SceneFile = toml::from_str(&text).map_err(|e| {
+    let file: SceneFile = toml::from_str(text).map_err(|e| {
         let line = e
             .span()
             .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
