@@ -217,59 +217,57 @@ fn reflectance_one_negative_or_nan_is_refused() {
         assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
         assert!(!out.exists());
     }
-    // 0.9999999999 rounds to 1.0 in f32, the type reflectance is stored in: refused too.
-    let p = write(
-        dir.path(),
-        "f32.toml",
-        &format!("[[object]]\n{rect}\nmaterial = {{ reflectance = [0.9999999999, 0.5, 0.5] }}\n"),
-    );
-    let e = load_scene(p.to_str().unwrap())
-        .expect_err("rounds to 1")
-        .to_string();
-    assert!(e.contains("[0, 1)"), "{e}");
-    // NaN emittance through a TOML override and an MTL `Ke` (negative is covered).
-    let p = write(
-        dir.path(),
-        "en.toml",
-        &format!("[[object]]\n{rect}\nmaterial = {{ emittance = [nan, 1, 1] }}\n"),
-    );
-    let e = load_scene(p.to_str().unwrap())
-        .expect_err("emittance NaN")
-        .to_string();
-    assert!(e.contains("en.toml") && e.contains("emittance NaN"), "{e}");
-    write(
-        dir.path(),
-        "en.mtl",
-        "newmtl m\nKd 0.5 0.5 0.5\nKe nan 1 1\n",
-    );
-    let p = write(
-        dir.path(),
-        "en.obj",
-        "mtllib en.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n",
-    );
-    let e = load_scene(p.to_str().unwrap())
-        .expect_err("Ke nan")
-        .to_string();
-    assert!(e.contains("en.mtl") && e.contains("emittance NaN"), "{e}");
-    let p = write(
-        dir.path(),
-        "l.toml",
-        "[[light]]\ncorner = [0,0,0]\nedge_u = [1,0,0]\nedge_v = [0,1,0]\nemittance = [1, 1, 1]\nreflectance = [1.0, 0.2, 0.2]\n",
-    );
-    let e = load_scene(p.to_str().unwrap())
-        .expect_err("light ρ = 1")
-        .to_string();
-    assert!(e.contains("l.toml") && e.contains("reflectance"), "{e}");
-    write(dir.path(), "n.mtl", "newmtl m\nKd nan 0.5 0.5\n");
-    let p = write(
-        dir.path(),
-        "n.obj",
-        "mtllib n.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n",
-    );
-    let e = load_scene(p.to_str().unwrap())
-        .expect_err("Kd nan")
-        .to_string();
-    assert!(e.contains("n.mtl") && e.contains("reflectance"), "{e}");
+    // Each: the files written (the scene is the last), the loader's words it must contain.
+    let triangle_obj =
+        |mtl: &str| format!("mtllib {mtl}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n");
+    let cases: [(&[(&str, String)], &[&str]); 5] = [
+        // 0.9999999999 rounds to 1.0 in f32, the type reflectance is stored in.
+        (
+            &[(
+                "f32.toml",
+                format!("[[object]]\n{rect}\nmaterial = {{ reflectance = [0.9999999999, 0.5, 0.5] }}\n"),
+            )],
+            &["[0, 1)"],
+        ),
+        // NaN emittance through a TOML override and an MTL `Ke` (negative is covered).
+        (
+            &[(
+                "en.toml",
+                format!("[[object]]\n{rect}\nmaterial = {{ emittance = [nan, 1, 1] }}\n"),
+            )],
+            &["en.toml", "emittance NaN"],
+        ),
+        (
+            &[
+                ("en.mtl", "newmtl m\nKd 0.5 0.5 0.5\nKe nan 1 1\n".into()),
+                ("en.obj", triangle_obj("en.mtl")),
+            ],
+            &["en.mtl", "emittance NaN"],
+        ),
+        // A light's own reflectance of 1.
+        (
+            &[(
+                "l.toml",
+                "[[light]]\ncorner = [0,0,0]\nedge_u = [1,0,0]\nedge_v = [0,1,0]\nemittance = [1, 1, 1]\nreflectance = [1.0, 0.2, 0.2]\n".into(),
+            )],
+            &["l.toml", "reflectance"],
+        ),
+        (
+            &[
+                ("n.mtl", "newmtl m\nKd nan 0.5 0.5\n".into()),
+                ("n.obj", triangle_obj("n.mtl")),
+            ],
+            &["n.mtl", "reflectance"],
+        ),
+    ];
+    for (files, says) in cases {
+        let paths: Vec<_> = files.iter().map(|(n, t)| write(dir.path(), n, t)).collect();
+        let scene = paths.last().expect("a scene file");
+        let e = load_scene(scene.to_str().unwrap())
+            .expect_err("refused")
+            .to_string();
+        assert!(says.iter().all(|w| e.contains(w)), "{says:?}: {e}");
+    }
     // PLY: white vertices are linear 1.0, clamped to 0.95 with a warning.
     let p = write(
         dir.path(),
