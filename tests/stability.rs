@@ -192,6 +192,9 @@ fn rho_099_box_energy_stays_bounded_when_stopped_early() {
 /// already look: a TOML override of exactly 1.0, −0.1 and NaN, one that rounds to 1.0 in
 /// f32, a TOML light's reflectance, an MTL `Kd nan`, NaN emittance (TOML, MTL); PLY colours (sRGB bytes, white = 1.0 linear) clamped to 0.95 with a
 /// warning — never ≥ 1.
+/// Files to write (name, text; the scene last) and the words its refusal must contain.
+type RefusedCase<'a> = (&'a [(&'a str, String)], &'a [&'a str]);
+
 #[test]
 fn reflectance_one_negative_or_nan_is_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -220,7 +223,7 @@ fn reflectance_one_negative_or_nan_is_refused() {
     // Each: the files written (the scene is the last), the loader's words it must contain.
     let triangle_obj =
         |mtl: &str| format!("mtllib {mtl}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n");
-    let cases: [(&[(&str, String)], &[&str]); 5] = [
+    let cases: [RefusedCase; 5] = [
         // 0.9999999999 rounds to 1.0 in f32, the type reflectance is stored in.
         (
             &[(
