@@ -568,6 +568,33 @@ fn cube_toml(
     s
 }
 
+/// The irradiance (column 7) of the CSV rows on either side of the wall at x = 1: x < 1.0005
+/// is the lit room, x > 1.0005 the dark one.
+struct WallSides {
+    lit_mean: f64,
+    dark_mean: f64,
+    dark_max: f64,
+    lit_count: usize,
+    dark_count: usize,
+}
+
+impl WallSides {
+    fn of(rows: &[Vec<f64>]) -> WallSides {
+        let side = |keep: fn(f64) -> bool| -> Vec<f64> {
+            rows.iter().filter(|r| keep(r[1])).map(|r| r[7]).collect()
+        };
+        let (lit, dark) = (side(|x| x < 1.0005), side(|x| x > 1.0005));
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        WallSides {
+            lit_mean: mean(&lit),
+            dark_mean: mean(&dark),
+            dark_max: dark.iter().copied().fold(0.0, f64::max),
+            lit_count: lit.len(),
+            dark_count: dark.len(),
+        }
+    }
+}
+
 /// A lit room x ∈ [0, 1] (its floor emits 10 W/m², ρ = 0.5) beside a dark one
 /// x ∈ [1.001, 2.001]: the wall between them is two back-to-back rectangles 1 mm apart.
 /// The dark room's vertex irradiance is the leak. Measured (constant/linear, shoot): lit
@@ -584,29 +611,13 @@ fn thin_wall_leak_exact_and_multires() {
     for vis in ["exact", "multires"] {
         let b = bake(dir.path(), toml.to_str().unwrap(), &["--visibility", vis]);
         assert_sane(&b.rows, vis);
-        let lit: Vec<f64> = b
-            .rows
-            .iter()
-            .filter(|r| r[1] < 1.0005)
-            .map(|r| r[7])
-            .collect();
-        let dark: Vec<f64> = b
-            .rows
-            .iter()
-            .filter(|r| r[1] > 1.0005)
-            .map(|r| r[7])
-            .collect();
-        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-        let max_dark = dark.iter().copied().fold(0.0, f64::max);
+        let w = WallSides::of(&b.rows);
         println!(
-            "thin wall {vis}: lit mean irr {:.4}, dark mean irr {:.3e} max {max_dark:.3e} ({} / {} vertices)",
-            mean(&lit),
-            mean(&dark),
-            lit.len(),
-            dark.len()
+            "thin wall {vis}: lit mean irr {:.4}, dark mean irr {:.3e} max {:.3e} ({} / {} vertices)",
+            w.lit_mean, w.dark_mean, w.dark_max, w.lit_count, w.dark_count
         );
-        assert!(mean(&lit) > 1.0, "{vis}");
-        leaks.push((mean(&dark) / mean(&lit), max_dark / mean(&lit)));
+        assert!(w.lit_mean > 1.0, "{vis}");
+        leaks.push((w.dark_mean / w.lit_mean, w.dark_max / w.lit_mean));
     }
     println!("thin wall leaks (mean, max relative to the lit room's mean): {leaks:?}");
     assert_eq!(leaks[0], (0.0, 0.0), "exact visibility leaks");
@@ -1360,35 +1371,22 @@ fn thin_wall_leak_in_one_mesh() {
             assert_sane(&b.rows, vis);
             // The mesh's rows (the first block), by side of the wall.
             let mesh = &b.rows[..walls.len() * 25];
-            let lit: Vec<f64> = mesh
-                .iter()
-                .filter(|r| r[1] < 1.0005)
-                .map(|r| r[7])
-                .collect();
-            let dark: Vec<f64> = mesh
-                .iter()
-                .filter(|r| r[1] > 1.0005)
-                .map(|r| r[7])
-                .collect();
-            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-            let max_dark = dark.iter().copied().fold(0.0, f64::max);
+            let w = WallSides::of(mesh);
+            let (lit_mean, dark_mean, max_dark) = (w.lit_mean, w.dark_mean, w.dark_max);
             println!(
-                "one-mesh thin wall {vis} {solver}: lit mean {:.4}, dark mean {:.3e} max {max_dark:.3e} (relative {:.3e} / {:.3e})",
-                mean(&lit),
-                mean(&dark),
-                mean(&dark) / mean(&lit),
-                max_dark / mean(&lit)
+                "one-mesh thin wall {vis} {solver}: lit mean {lit_mean:.4}, dark mean {dark_mean:.3e} max {max_dark:.3e} (relative {:.3e} / {:.3e})",
+                dark_mean / lit_mean,
+                max_dark / lit_mean
             );
-            assert!(mean(&lit) > 0.3, "{vis} {solver}");
+            assert!(lit_mean > 0.3, "{vis} {solver}");
             let (mean_bound, max_bound) = if solver == "shoot" {
                 (8.2e-3, 1.83e-2)
             } else {
                 (1e-6, 1e-6)
             };
             assert!(
-                mean(&dark) <= mean_bound * mean(&lit) && max_dark <= max_bound * mean(&lit),
-                "{vis} {solver}: leak {} / {max_dark}",
-                mean(&dark)
+                dark_mean <= mean_bound * lit_mean && max_dark <= max_bound * lit_mean,
+                "{vis} {solver}: leak {dark_mean} / {max_dark}"
             );
         }
     }

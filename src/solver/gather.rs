@@ -60,7 +60,7 @@ use super::link::{
     SolveEnd, Tally, finish_solve, mutually_facing,
 };
 use super::options::{SelfTransfer, SolveOptions};
-use super::shoot::{IterationReport, PreparedScene, SceneTotals, ShootingResult, SolveArgs};
+use super::shoot::{IterationReport, PreparedScene, ShootingResult, SolveArgs};
 use crate::basis::{Basis, BasisPair, PairVisitor, RgbVector, SubBasis, pull};
 use crate::cluster::ClusterHierarchy;
 use crate::error::Result;
@@ -97,16 +97,9 @@ pub fn solve_gathering(
     visibility: &dyn Visibility,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<GatheringResult> {
-    let totals = SceneTotals::of(scene);
-    let args = SolveArgs {
-        scene,
-        hierarchies,
-        pair,
-        options,
-        visibility,
-        totals: &totals,
-    };
-    gather_with(args, on_iteration)
+    SolveArgs::unprepared(scene, hierarchies, pair, options, visibility, |args| {
+        gather_with(args, on_iteration)
+    })
 }
 
 /// A gathering solve of `args`, dispatched on its basis pair.

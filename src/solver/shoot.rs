@@ -93,16 +93,9 @@ pub fn solve_shooting(
     visibility: &dyn Visibility,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
-    let totals = SceneTotals::of(scene);
-    let args = SolveArgs {
-        scene,
-        hierarchies,
-        pair,
-        options,
-        visibility,
-        totals: &totals,
-    };
-    shoot_with(args, None, on_iteration)
+    SolveArgs::unprepared(scene, hierarchies, pair, options, visibility, |args| {
+        shoot_with(args, None, on_iteration)
+    })
 }
 
 /// [`solve_shooting`] with another refinement rule in place of the report's
@@ -116,16 +109,9 @@ pub fn solve_shooting_with_oracle(
     oracle: &dyn Oracle,
     on_iteration: &mut dyn FnMut(&IterationReport),
 ) -> Result<ShootingResult> {
-    let totals = SceneTotals::of(scene);
-    let args = SolveArgs {
-        scene,
-        hierarchies,
-        pair,
-        options,
-        visibility,
-        totals: &totals,
-    };
-    shoot_with(args, Some(oracle), on_iteration)
+    SolveArgs::unprepared(scene, hierarchies, pair, options, visibility, |args| {
+        shoot_with(args, Some(oracle), on_iteration)
+    })
 }
 
 /// The sums over every placed triangle a solve needs: each is a pass over the triangles
@@ -164,6 +150,30 @@ pub(crate) struct SolveArgs<'a> {
     pub(crate) options: &'a SolveOptions,
     pub(crate) visibility: &'a dyn Visibility,
     pub(crate) totals: &'a SceneTotals,
+}
+
+impl<'a> SolveArgs<'a> {
+    /// Runs `solve` on the arguments of a scene that was not prepared: its
+    /// [`SceneTotals`] are made here, for this one solve (a [`PreparedScene`] makes them
+    /// once for all its solves).
+    pub(crate) fn unprepared<T>(
+        scene: &'a Scene,
+        hierarchies: &'a [&'a ClusterHierarchy],
+        pair: BasisPair,
+        options: &'a SolveOptions,
+        visibility: &'a dyn Visibility,
+        solve: impl FnOnce(SolveArgs<'_>) -> T,
+    ) -> T {
+        let totals = SceneTotals::of(scene);
+        solve(SolveArgs {
+            scene,
+            hierarchies,
+            pair,
+            options,
+            visibility,
+            totals: &totals,
+        })
+    }
 }
 
 /// A shooting solve with `oracle`, or the report's ([`BfaOracle`], threshold `link_error` ×

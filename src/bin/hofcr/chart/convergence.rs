@@ -3,7 +3,7 @@
 //! the same scale; both: the residual ‖ΔB‖∞ / max emittance the stopping rule uses.
 
 use super::measure::{Run, measure};
-use super::plot::{Axis, Chart, Series, Stroke};
+use super::plot::{Axis, Chart, Series, Stroke, pair_color};
 use super::table::Table;
 use super::{Bench, ChartArgs};
 use crate::progress::{progress, say};
@@ -89,10 +89,7 @@ pub fn convergence(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
                         .iter()
                         .map(|it| (f64::from(it.iteration), value(it)))
                         .collect(),
-                    color: BasisPair::ALL
-                        .iter()
-                        .position(|&p| p == r.pair)
-                        .unwrap_or(0),
+                    color: pair_color(r.pair),
                     stroke: if r.solver == SolverKind::Gather {
                         Stroke::Dashed
                     } else {

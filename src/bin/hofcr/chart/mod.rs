@@ -221,7 +221,7 @@ pub fn run(args: &ChartArgs) -> hofcr::Result<Outcome> {
         Vec::new()
     };
     if all || args.which == Which::Report {
-        report::report(args)?;
+        report::report(args, &benches)?;
     }
     if all || args.which == Which::Decomposition {
         report::decomposition(args, &benches)?;

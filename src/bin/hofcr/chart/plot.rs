@@ -44,6 +44,15 @@ const PALETTE: [RGBColor; 15] = [
     RGBColor(127, 127, 127),
 ];
 
+/// The palette index of a basis pair's curves, the same in every chart (a solver's curves
+/// share their pair's colour and differ by stroke).
+pub fn pair_color(pair: hofcr::basis::BasisPair) -> usize {
+    hofcr::basis::BasisPair::ALL
+        .iter()
+        .position(|&p| p == pair)
+        .unwrap_or(0)
+}
+
 /// How a series is drawn.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Stroke {

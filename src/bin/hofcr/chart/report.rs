@@ -61,21 +61,28 @@ const REPORT_ITERATIONS: u32 = 4;
 const IMAGE: (u32, u32) = (640, 360);
 
 /// The report's experiment on the Venus room: writes `report.md`, `report.csv` and one image
-/// per solution. Skipped, with a message, when the Venus mesh is absent.
-pub fn report(args: &ChartArgs) -> hofcr::Result<()> {
-    let venus = ChartArgs {
-        scene: vec![VENUS_ROOM.spec.to_string()],
-        probes: None,
-        ..args.clone()
-    };
-    let benches = match load_benches(&venus) {
-        Ok(b) => b,
-        Err(e) => {
-            eprintln!("chart report: skipped, the Venus room does not load: {e}");
-            return Ok(());
+/// per solution. The Venus room of `loaded` when it is there (`chart all`), else loaded
+/// here; skipped, with a message, when its mesh is absent.
+pub fn report(args: &ChartArgs, loaded: &[Bench]) -> hofcr::Result<()> {
+    let own;
+    let bench = match loaded.iter().find(|b| b.spec == VENUS_ROOM.spec) {
+        Some(b) => b,
+        None => {
+            let venus = ChartArgs {
+                scene: vec![VENUS_ROOM.spec.to_string()],
+                probes: None,
+                ..args.clone()
+            };
+            own = match load_benches(&venus) {
+                Ok(b) => b,
+                Err(e) => {
+                    eprintln!("chart report: skipped, the Venus room does not load: {e}");
+                    return Ok(());
+                }
+            };
+            &own[0]
         }
     };
-    let bench = &benches[0];
     let t = Instant::now();
     let prepared = bench.prepare(&SolveOptions::default())?;
     let prepare_seconds = t.elapsed().as_secs_f64();

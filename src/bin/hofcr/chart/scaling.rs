@@ -3,7 +3,7 @@
 //! should follow N, the solve and its memory should not (report §4, DESIGN §8 "ratio ≤ 1.5").
 
 use super::ChartArgs;
-use super::plot::{Axis, Chart, MONTE_CARLO, Series, Stroke};
+use super::plot::{Axis, Chart, MONTE_CARLO, Series, Stroke, pair_color};
 use super::table::Table;
 use crate::progress::{progress, say};
 use hofcr::basis::BasisPair;
@@ -152,7 +152,7 @@ pub fn scaling(args: &ChartArgs) -> hofcr::Result<()> {
         },
     ];
     for (k, pair) in PAIRS.iter().enumerate() {
-        let color = BasisPair::ALL.iter().position(|p| p == pair).unwrap_or(0);
+        let color = pair_color(*pair);
         time.push(Series {
             name: format!("solve {pair}"),
             points: along(&|p| p.solves[k].0),

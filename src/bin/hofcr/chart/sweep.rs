@@ -3,7 +3,7 @@
 //! estimator's own error against its time, at the probes and extrapolated to every vertex.
 
 use super::measure::{Run, measure};
-use super::plot::{Axis, Chart, MONTE_CARLO, Series, Stroke};
+use super::plot::{Axis, Chart, MONTE_CARLO, Series, Stroke, pair_color};
 use super::table::Table;
 use super::{Bench, ChartArgs};
 use crate::progress::{progress, say};
@@ -117,11 +117,6 @@ fn monte_carlo_curve(
     Ok(points)
 }
 
-/// The palette index of a curve: a pair keeps its colour; gathering shares its pair's.
-fn color_of(pair: BasisPair) -> usize {
-    BasisPair::ALL.iter().position(|&p| p == pair).unwrap_or(0)
-}
-
 fn write_sweep(
     args: &ChartArgs,
     bench: &Bench,
@@ -188,7 +183,7 @@ fn write_sweep(
         Series {
             name: format!("{} {}", first.solver, first.pair),
             points: r.iter().map(f).collect(),
-            color: color_of(first.pair),
+            color: pair_color(first.pair),
             stroke: if first.solver == SolverKind::Gather {
                 Stroke::Dashed
             } else {
