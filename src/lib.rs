@@ -11,6 +11,7 @@
 
 pub mod basis;
 pub mod cluster;
+pub mod container;
 pub mod display;
 pub mod error;
 pub mod heap;
@@ -19,9 +20,12 @@ pub mod oracle;
 pub mod output;
 mod prefetch;
 pub mod reference;
+pub mod rgb;
+pub mod solution;
 pub mod solver;
 pub mod storage;
 pub mod transport;
 pub mod visibility;
 
 pub use error::{Error, Result};
+pub use rgb::Rgb;

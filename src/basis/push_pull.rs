@@ -8,7 +8,7 @@ use glam::{DVec3, Vec3};
 
 use super::cubature::for_each_node;
 use super::{ArrayItem, Basis, Cubic, Domain, RectFrame, SubBasis, TriangleChild};
-use crate::mesh::Rgb;
+use crate::rgb::Rgb;
 
 /// An affine map p ↦ linear · p + offset of the plane, from a child's domain coordinates to
 /// its parent's.

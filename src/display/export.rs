@@ -2,10 +2,10 @@
 //! in MeshLab), and binary glTF 2.0 (`.glb`) with linear COLOR_0. Every instance is written in world space, one vertex per model vertex per
 //! instance, its values taken from the per-vertex table (DESIGN §3 "Vertex radiosity").
 
-use super::vertex_table::VertexTable;
 use crate::error::{Error, Result};
 use crate::mesh::{Rgb, Scene, linear_to_srgb8};
 use crate::output::{io_err, write_atomic};
+use crate::solution::VertexTable;
 use std::path::Path;
 
 /// The row of `table` holding each instance's vertices: row = block start + source index.

@@ -11,11 +11,11 @@
 //! module is independent of any graphics API (tested on the CPU against
 //! [`IrradianceMap::irradiance_vector`]); `display::gpu` (feature `gpu`) uploads it.
 
-use super::IrradianceMap;
 use super::render::corner_normals;
 use crate::basis::{Basis, Cubic, Domain, MONOMIAL_EXPONENTS};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
+use crate::solution::IrradianceMap;
 use crate::transport::{ElementShape, barycentric};
 use glam::{DVec3, Vec3};
 

@@ -4,11 +4,11 @@
 //! the interpolated vertex normal split at creases, so a wall of two triangles still shows its
 //! sub-face shadows. Exposure and sRGB tone mapping; PNG, OpenEXR and Radiance HDR output.
 
-use super::IrradianceMap;
 use super::export::exposure_for;
 use crate::error::{Error, Result};
 use crate::mesh::{Camera, Rgb, Scene, linear_to_srgb8};
 use crate::output::write_atomic;
+use crate::solution::IrradianceMap;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::path::Path;

@@ -25,9 +25,9 @@
 //! picks a face with probability A_f / Σ A_f and estimates E_f at v moved a relative
 //! 10⁻³ of the way towards f's centroid (inside f, so the ray leaves f's interior).
 
-use crate::display::{FaceRef, Probe, VertexTable};
 use crate::error::{Error, Result};
 use crate::mesh::{Rgb, Scene};
+use crate::solution::{FaceRef, Probe, VertexTable};
 use crate::visibility::{ExactVisibility, Exclusion, ExclusionItem, RayCounters};
 use glam::Vec3;
 use rayon::prelude::*;

@@ -4,8 +4,8 @@
 //! irr_se_g,irr_se_b`, read back with full f32 positions and normals.
 
 use super::surface_error::luminance;
-use crate::display::{PROBE_CSV_HEADER, Probe, STANDARD_ERROR_COLUMNS};
 use crate::error::{Error, Result, Source};
+use crate::solution::{PROBE_CSV_HEADER, Probe, STANDARD_ERROR_COLUMNS};
 use glam::Vec3;
 use std::path::Path;
 
@@ -214,11 +214,11 @@ pub fn write_reference_probes(
         .iter()
         .map(|e| (e.irradiance_rgb(), e.std_error_rgb()))
         .unzip();
-    crate::display::write_probe_csv(
+    crate::solution::write_probe_csv(
         path,
         probes,
         &irr,
-        Some(crate::display::ExtraColumns {
+        Some(crate::solution::ExtraColumns {
             names: STANDARD_ERROR_COLUMNS,
             values: &se,
         }),
@@ -229,8 +229,8 @@ pub fn write_reference_probes(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::display::{ExtraColumns, write_probe_csv};
     use crate::mesh::Rgb;
+    use crate::solution::{ExtraColumns, write_probe_csv};
 
     const HEADER: &str = "probe,x,y,z,nx,ny,nz,irr_r,irr_g,irr_b,irr_se_r,irr_se_g,irr_se_b";
 

@@ -3,9 +3,9 @@
 //! luminance.
 
 use super::monte_carlo::SplitMix64;
-use crate::display::Probe;
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
+use crate::solution::Probe;
 
 /// Rec. 709 luminance Y = 0.2126 R + 0.7152 G + 0.0722 B.
 pub fn luminance(c: &[f64; 3]) -> f64 {

@@ -3,9 +3,9 @@
 
 use super::probe_data::ReferenceProbe;
 use super::surface_error::{luminance, relative_surface_error};
-use crate::display::{IrradianceMap, Probe, probe_irradiance};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
+use crate::solution::{IrradianceMap, Probe, probe_irradiance};
 use crate::visibility::ExactVisibility;
 
 /// Reference irradiance at probes of one scene, with the nearest-point structure that finds
@@ -138,7 +138,7 @@ impl Yardstick {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::display::Probe;
+    use crate::solution::Probe;
 
     #[test]
     fn the_error_by_instance_sums_to_the_whole() {

@@ -3,11 +3,14 @@
 //! every pair of elements is coupled with (3.9) and exact visibility, and the linear system
 //! (3.10)–(3.11) is solved by Gauss–Seidel to machine precision.
 
+use super::element::ElementMemory;
+use super::leaf_table::{LeafData, LeafTable};
+use super::prepared::Solved;
 use super::{SolveOptions, SolveStats};
 use crate::basis::{Basis, BasisPair, PairVisitor, RgbVector, SubBasis};
-use crate::display::{IrradianceMap, LeafData};
 use crate::error::{Error, Result};
-use crate::mesh::{Rgb, Scene};
+use crate::mesh::Scene;
+use crate::rgb::Rgb;
 use crate::transport::{
     ElementShape, InnerIntegral, Patch, barycentric, coupling, triangle_children,
 };
@@ -101,14 +104,15 @@ fn behind(a: &Element, b: &Element) -> bool {
         .all(|&p| (p - a.corners[0]).dot(a.normal) <= 1e-12 * a.area.sqrt())
 }
 
-/// Solves `scene` with the dense Galerkin method for `pair`; returns the irradiance map and
-/// the statistics.
-pub fn solve_dense(
+/// Solves `scene` with the dense Galerkin method for `pair`, with `visibility` keyed by
+/// mesh face; returns the leaves and the statistics (no iteration reports: its
+/// Gauss–Seidel sweeps are not reported one by one).
+pub(crate) fn solve_dense(
     scene: &Scene,
     pair: BasisPair,
     options: &SolveOptions,
     visibility: &dyn Visibility,
-) -> Result<(IrradianceMap, SolveStats)> {
+) -> Result<Solved> {
     struct Visit<'a> {
         scene: &'a Scene,
         pair: BasisPair,
@@ -116,7 +120,7 @@ pub fn solve_dense(
         visibility: &'a dyn Visibility,
     }
     impl PairVisitor for Visit<'_> {
-        type Output = Result<(IrradianceMap, SolveStats)>;
+        type Output = Result<Solved>;
         fn visit<R: SubBasis<E>, E: Basis>(self) -> Self::Output {
             solve_typed::<R, E>(self.scene, self.pair, self.options, self.visibility)
         }
@@ -134,7 +138,7 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
     pair: BasisPair,
     options: &SolveOptions,
     visibility: &dyn Visibility,
-) -> Result<(IrradianceMap, SolveStats)> {
+) -> Result<Solved> {
     let start = Instant::now();
     let triangles = scene.triangle_count() as u64;
     let budget = options.max_elements.unwrap_or(DEFAULT_DENSE_ELEMENTS);
@@ -261,7 +265,7 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
     }
 
     // The irradiance map: every element's E coefficients from the converged radiosity.
-    let mut map = IrradianceMap::new(pair, scene);
+    let mut map = LeafTable::new(pair, scene);
     let mut leaf_coeffs: Vec<Vec<RgbVector>> = (0..n)
         .into_par_iter()
         .map(|i| {
@@ -304,20 +308,25 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
         peak_heap_bytes: 0,
         ..SolveStats::default()
     };
-    Ok((map, stats))
+    Ok(Solved {
+        leaves: map,
+        stats,
+        memory: ElementMemory::default(),
+        iterations: Vec::new(),
+    })
 }
 
 /// Adds every face's sub-face tree to the map: children before parents, each group of four
 /// siblings consecutive, leaves in the order [`elements`] produced them.
 fn build_map(
-    map: &mut IrradianceMap,
+    map: &mut LeafTable,
     scene: &Scene,
     els: &[Element],
     coeffs: &mut [Vec<RgbVector>],
     level: u32,
 ) -> Result<()> {
     let mut next = 0usize;
-    let mut leaf = |map: &mut IrradianceMap, next: &mut usize| -> Result<u32> {
+    let mut leaf = |map: &mut LeafTable, next: &mut usize| -> Result<u32> {
         let e = &els[*next];
         let idx = map.add_leaf(
             LeafData {
@@ -335,12 +344,12 @@ fn build_map(
     // Adds the four children of `corners` (at `depth`) and everything below them; returns
     // the index of the first child.
     fn group(
-        map: &mut IrradianceMap,
+        map: &mut LeafTable,
         corners: &[DVec3; 3],
         depth: u32,
         level: u32,
         next: &mut usize,
-        leaf: &mut dyn FnMut(&mut IrradianceMap, &mut usize) -> Result<u32>,
+        leaf: &mut dyn FnMut(&mut LeafTable, &mut usize) -> Result<u32>,
     ) -> Result<u32> {
         let children = triangle_children(corners);
         if depth == level {

@@ -54,28 +54,18 @@
 //! holds that many elements nothing is refined further (the documented stop); a sweep's
 //! refinement may overshoot the budget by what it splits.
 
-use super::elements::{ElementData, ElementGeometry, ElementNode, ElementTree, NONE};
-use super::link::{
-    DEFAULT_MAX_ITERATIONS, Linker, MIN_LINK_ORDER, Reflector, SHOOTING_NEAR_FIELD, Scratch,
-    SolveEnd, Tally, finish_solve, mutually_facing,
-};
-use super::options::{SelfTransfer, SolveOptions};
-use super::shoot::{IterationReport, PreparedScene, ShootingResult, SolveArgs};
-use crate::basis::{Basis, BasisPair, PairVisitor, RgbVector, SubBasis, pull};
-use crate::cluster::ClusterHierarchy;
+use super::driver::{Held, Sweep, SweepEnd};
+use super::element::{ElementData, ElementGeometry, ElementNode, NONE};
+use super::linker::{Linker, Scratch, mutually_facing};
+use super::reflector::Reflector;
+use super::tally::Tally;
+use crate::basis::{Basis, RgbVector, SubBasis, pull};
 use crate::error::Result;
-use crate::mesh::{Rgb, Scene};
-use crate::oracle::{BfaOracle, Decision, SelfLink, link_error};
-use crate::visibility::Visibility;
+use crate::oracle::{Decision, SelfLink};
+use crate::rgb::Rgb;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::sync::Arc;
-use std::time::Instant;
-
-/// What a gathering solve returns: the map, the statistics (with `links_stored` and
-/// `link_bytes`), the element memory and one report per sweep (`unshot_power` there is the
-/// sweep's change Σ_leaves A |B′_0 − B_0|).
-pub type GatheringResult = ShootingResult;
 
 /// Bytes one stored link takes for N_b radiosity and N_e irradiance coefficients:
 /// 4 (emitter id) + 4 (ΔFA) + 12 N_e N_b (the coupling's f32 3-vectors).
@@ -85,72 +75,6 @@ pub fn stored_link_bytes(radiosity_count: usize, irradiance_count: usize) -> usi
 
 /// Recursion levels of one refinement that still split their children into tasks.
 const PARALLEL_REFINE_DEPTH: u32 = 6;
-
-/// Solves `scene` by hierarchical Jacobi gathering for `pair` (see the module docs), with one
-/// cluster hierarchy per model and a visibility oracle keyed by
-/// [`super::face_keys`]. `on_iteration` is called after every sweep.
-pub fn solve_gathering(
-    scene: &Scene,
-    hierarchies: &[&ClusterHierarchy],
-    pair: BasisPair,
-    options: &SolveOptions,
-    visibility: &dyn Visibility,
-    on_iteration: &mut dyn FnMut(&IterationReport),
-) -> Result<GatheringResult> {
-    SolveArgs::unprepared(scene, hierarchies, pair, options, visibility, |args| {
-        gather_with(args, on_iteration)
-    })
-}
-
-/// A gathering solve of `args`, dispatched on its basis pair.
-fn gather_with(
-    args: SolveArgs<'_>,
-    on_iteration: &mut dyn FnMut(&IterationReport),
-) -> Result<GatheringResult> {
-    struct Visit<'a, 'b> {
-        args: SolveArgs<'a>,
-        on_iteration: &'b mut dyn FnMut(&IterationReport),
-    }
-    impl PairVisitor for Visit<'_, '_> {
-        type Output = Result<GatheringResult>;
-        fn visit<R: SubBasis<E>, E: Basis>(self) -> Self::Output {
-            solve_typed::<R, E>(self.args, self.on_iteration)
-        }
-    }
-    args.pair.dispatch(Visit { args, on_iteration })
-}
-
-impl PreparedScene<'_> {
-    /// [`solve_gathering`] on the prepared scene; the statistics include the preparation's
-    /// seconds and the visibility structure's bytes in `model_bytes`.
-    pub fn gather(
-        &self,
-        pair: BasisPair,
-        options: &SolveOptions,
-        on_iteration: &mut dyn FnMut(&IterationReport),
-    ) -> Result<GatheringResult> {
-        let hierarchies = self.hierarchies();
-        let result = gather_with(self.args(&hierarchies, pair, options), on_iteration)?;
-        Ok(self.account(result))
-    }
-}
-
-/// Everything `hofcr bake --solver gather` does: [`PreparedScene::new`], then one
-/// gathering solve.
-pub fn gather_scene(
-    scene: &Scene,
-    pair: BasisPair,
-    options: &SolveOptions,
-    weights: &crate::cluster::ClusterWeights,
-    cluster_progress: &mut dyn FnMut(usize, usize),
-    on_iteration: &mut dyn FnMut(&IterationReport),
-) -> Result<GatheringResult> {
-    PreparedScene::new(scene, options, weights, cluster_progress)?.gather(
-        pair,
-        options,
-        on_iteration,
-    )
-}
 
 /// The stored links of all elements, grouped by receiver (compressed rows: the links of
 /// element i are `start[i]..start[i + 1]`, in the order they were made; see the module
@@ -254,146 +178,90 @@ enum Work {
     SelfLink(u32),
 }
 
-/// The solver's state.
-struct Gatherer<'a, 's, R: SubBasis<E>, E: Basis> {
-    linker: Linker<'a, 's, E>,
+/// The gathering solver's sweep and state.
+pub(crate) struct Gathering<'l, 'a, 's, R: SubBasis<E>, E: Basis> {
+    linker: &'l Linker<'a, 's, E>,
     nodes: Vec<Node<R, E>>,
     /// B per element.
     b: Vec<R::Array<Rgb>>,
     links: Links,
-    /// The re-check threshold (the oracle's, W).
-    threshold: f64,
+    /// E per element after the last sweep's gather and push.
+    irradiance: Vec<E::Array<RgbVector>>,
+    /// The number of top-level elements (arena ids 0..top).
+    top: usize,
 }
 
-fn solve_typed<R: SubBasis<E>, E: Basis>(
-    args: SolveArgs<'_>,
-    on_iteration: &mut dyn FnMut(&IterationReport),
-) -> Result<GatheringResult> {
-    let SolveArgs {
-        scene,
-        hierarchies,
-        pair,
-        options,
-        visibility,
-        totals,
-    } = args;
-    options.validate()?;
-    let start = Instant::now();
-    let mut tree = ElementTree::<R, E>::new(scene, hierarchies, options.half_space_push)?;
-    let threshold = options.link_error * totals.largest_object_power;
-    let oracle = BfaOracle {
-        threshold,
-        report_self_bound: options.self_transfer == SelfTransfer::Upper,
-    };
-    let e_max = totals.largest_emittance;
-    let emitted = totals.emitted_power;
-    let max_elements = options.max_elements.unwrap_or(u64::MAX);
-    let max_iterations = options.max_iterations.unwrap_or(DEFAULT_MAX_ITERATIONS);
-    let top_data: Vec<Arc<ElementData<R, E>>> = tree
-        .top_level()
-        .iter()
-        .map(|t| Arc::clone(t.data()))
-        .collect();
-    let mut g = Gatherer {
-        linker: Linker {
-            ctx: tree.context(),
-            oracle: &oracle,
-            visibility,
-            options,
-            order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
-            near_field: SHOOTING_NEAR_FIELD,
-            min_area: options.min_area * totals.total_area,
-        },
-        nodes: Vec::new(),
-        b: Vec::new(),
-        links: Links::default(),
-        threshold,
-    };
-    for d in &top_data {
-        let b = d.emission();
-        g.push_node(Arc::clone(d), b);
+impl<'l, 'a, 's, R: SubBasis<E>, E: Basis> Gathering<'l, 'a, 's, R, E> {
+    /// The solver over the top-level elements `top`, each with B = its emittance.
+    pub(crate) fn new(linker: &'l Linker<'a, 's, E>, top: &[ElementNode<R, E>]) -> Self {
+        let mut g = Gathering {
+            linker,
+            nodes: Vec::new(),
+            b: Vec::new(),
+            links: Links::default(),
+            irradiance: Vec::new(),
+            top: top.len(),
+        };
+        for t in top {
+            let b = t.data().emission();
+            g.push_node(Arc::clone(t.data()), b);
+        }
+        g
     }
-    let preprocess_seconds = start.elapsed().as_secs_f64();
-    let solve_start = Instant::now();
-    let mut reports = Vec::new();
-    let mut total = Tally::default();
-    let (mut iterations, mut residual, mut converged) = (0u32, 0.0f64, false);
-    let mut irradiance: Vec<E::Array<RgbVector>> = Vec::new();
-    if e_max <= 0.0 {
-        // Nothing emits: the answer is zero everywhere, with nothing to iterate.
-        converged = true;
-        irradiance = vec![E::Array::<RgbVector>::default(); g.nodes.len()];
-    }
-    while !converged && iterations < max_iterations {
-        iterations += 1;
-        let t = Instant::now();
+}
+
+impl<R: SubBasis<E>, E: Basis> Sweep<R, E> for Gathering<'_, '_, '_, R, E> {
+    const SOLVER: &'static str = "gather";
+
+    fn sweep(&mut self, _top: &mut [ElementNode<R, E>], iteration: u32) -> Result<SweepEnd> {
+        let max_elements = self.linker.options.max_elements.unwrap_or(u64::MAX);
         let mut tally = Tally::default();
-        let refinable = (g.nodes.len() as u64) < max_elements;
+        let refinable = (self.nodes.len() as u64) < max_elements;
         if !refinable {
             tally.budget_reached = true;
         }
-        // The leaves as the sweep began: the residual compares B′ and B on them (a leaf
+        // The leaves as the sweep began: the change compares B′ and B on them (a leaf
         // split in this sweep by its pulled B′), not on the elements the sweep created.
-        let leaves: Vec<u32> = (0..g.nodes.len() as u32)
-            .filter(|&id| g.nodes[id as usize].children == 0)
+        let leaves: Vec<u32> = (0..self.nodes.len() as u32)
+            .filter(|&id| self.nodes[id as usize].children == 0)
             .collect();
-        let changed = g.refine(iterations == 1, refinable, &mut tally);
-        irradiance = g.gather();
-        let next = g.push_pull(&mut irradiance, &mut tally);
-        let (change, power) = g.change(&next, &leaves);
-        g.b = next;
-        total.add(&tally);
-        residual = change / e_max;
-        let report = IterationReport {
-            iteration: iterations,
-            unshot_power: power,
-            residual,
-            elements: g.nodes.len(),
-            leaves: g.nodes.iter().filter(|n| n.children == 0).count(),
-            links: tally.links,
-            rays: tally.counters.rays,
-            seconds: t.elapsed().as_secs_f64(),
-        };
-        on_iteration(&report);
-        reports.push(report);
-        converged =
-            !changed && residual < options.tolerance && power <= options.tolerance * emitted;
+        let changed = self.refine(iteration == 1, refinable, &mut tally);
+        let mut irradiance = self.gather();
+        let next = self.push_pull(&mut irradiance, &mut tally);
+        let (change, power) = self.change(&next, &leaves);
+        self.b = next;
+        self.irradiance = irradiance;
+        Ok(SweepEnd {
+            tally,
+            change,
+            power,
+            elements: self.nodes.len(),
+            leaves: self.nodes.iter().filter(|n| n.children == 0).count(),
+            settled: !changed,
+        })
     }
-    let solve_seconds = solve_start.elapsed().as_secs_f64();
-    let links_stored = g.links.len() as u64;
-    // The link arrays, and the rest of the arena: ids, cached leaf updates and B.
-    let link_bytes = g.links.bytes() as u64;
-    let arena_rest = (g.nodes.capacity() * std::mem::size_of::<Node<R, E>>()
-        + g.b.capacity() * std::mem::size_of::<R::Array<Rgb>>()) as u64;
-    let top = (0..top_data.len() as u32)
-        .map(|id| g.assemble(id, &irradiance))
-        .collect();
-    drop(g);
-    tree.replace_top(top);
-    finish_solve(
-        scene,
-        hierarchies,
-        pair,
-        &tree,
-        SolveEnd {
-            solver: "gather",
-            preprocess_seconds,
-            solve_seconds,
-            iterations,
-            converged,
-            residual,
-            total,
+
+    fn finish(self, top: &mut Vec<ElementNode<R, E>>) -> Held {
+        let links_stored = self.links.len() as u64;
+        // The link arrays, and the rest of the arena: ids, cached leaf updates and B.
+        let link_bytes = self.links.bytes() as u64;
+        let arena_rest = (self.nodes.capacity() * std::mem::size_of::<Node<R, E>>()
+            + self.b.capacity() * std::mem::size_of::<R::Array<Rgb>>())
+            as u64;
+        *top = (0..self.top as u32)
+            .map(|id| self.assemble(id, &self.irradiance))
+            .collect();
+        Held {
             links_stored,
             link_bytes,
             // The elements as the shooting solver would hold them, the solver's own arena
             // beyond that (ids, cached leaf updates, B), and the links.
             extra_bytes: arena_rest + link_bytes,
-            reports,
-        },
-    )
+        }
+    }
 }
 
-impl<R: SubBasis<E>, E: Basis> Gatherer<'_, '_, R, E> {
+impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
     /// Appends an element with radiosity `b` and returns its id.
     fn push_node(&mut self, data: Arc<ElementData<R, E>>, b: R::Array<Rgb>) -> u32 {
         let geo = data.geometry(self.linker.ctx);
@@ -527,12 +395,12 @@ impl<R: SubBasis<E>, E: Basis> Gatherer<'_, '_, R, E> {
             }
             for l in self.links.of(id as usize) {
                 let (j, gap) = (self.links.emitters[l], self.links.gaps[l]);
-                let error = link_error(
-                    self.b[j as usize].as_ref()[0],
-                    node.reflectance_max,
-                    f64::from(gap),
-                );
-                if error > self.threshold {
+                let b0 = self.b[j as usize].as_ref()[0];
+                if self
+                    .linker
+                    .oracle
+                    .recheck(b0, node.reflectance_max, f64::from(gap))
+                {
                     work.push(Work::Link(id, j));
                     rechecked.push((id, j));
                 }
@@ -695,7 +563,7 @@ impl<R: SubBasis<E>, E: Basis> Gatherer<'_, '_, R, E> {
                 let gap = if verdict.at_floor {
                     0.0
                 } else {
-                    let exact = self.linker.gap::<R>(&r.geo, scratch);
+                    let exact = verdict.gap;
                     let g = exact as f32;
                     if f64::from(g) > exact {
                         g.next_down()

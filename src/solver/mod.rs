@@ -1,33 +1,42 @@
-//! Solvers (report §3.4, Algorithm 1; DESIGN §3 "Shooting", "Gathering"): the element
-//! hierarchy over the face clusters, the linkless shooting solver, the Jacobi gathering
-//! solver, the dense Galerkin reference solver, convergence and statistics.
+//! Solvers (report §3.4): the element hierarchy over the face clusters, the linkless
+//! shooting solver, the Jacobi gathering solver and the dense Galerkin ground truth.
 //!
-//! Built: the options ([`SolveOptions`]), the statistics ([`SolveStats`]), the element
-//! hierarchy ([`ElementTree`]), the linkless shooting solver ([`solve_shooting`]), the
-//! Jacobi gathering solver over stored links ([`solve_gathering`]) and the dense Galerkin
-//! ground truth ([`solve_dense`]). The two hierarchical solvers share the link computation,
-//! the facing test and the leaf update (`link`).
+//! Prepare a scene once ([`PreparedScene::new`]: cluster hierarchies and visibility), then
+//! solve it through the one front door, [`PreparedScene::run`], for any [`BasisPair`],
+//! [`SolverKind`] and [`SolveOptions`], with the report's oracle or one of your own
+//! ([`crate::oracle::Oracle`]). A solve returns [`Solved`]: its [`LeafTable`] (make an
+//! [`IrradianceMap`](crate::solution::IrradianceMap) of it), its [`SolveStats`] and a report
+//! per iteration. Inside, one driver owns the loop and each hierarchical solver supplies
+//! one sweep; the math is in `docs/MATH.md` ("Shooting", "Gathering").
+//!
+//! [`BasisPair`]: crate::basis::BasisPair
 
 mod dense;
-mod elements;
+mod driver;
+mod element;
 mod gather;
-mod link;
+mod leaf_table;
+mod linker;
 mod options;
+mod prepared;
+mod reflector;
 mod shoot;
 mod stats;
+mod tally;
+mod totals;
 
-pub use dense::{DEFAULT_DENSE_ELEMENTS, DENSE_TOLERANCE, MAX_DENSE_MATRIX_BYTES, solve_dense};
-pub use elements::{
+pub use dense::{DEFAULT_DENSE_ELEMENTS, DENSE_TOLERANCE, MAX_DENSE_MATRIX_BYTES};
+pub use driver::{DEFAULT_MAX_ITERATIONS, IterationReport};
+pub use element::{
     ElementData, ElementGeometry, ElementMemory, ElementNode, ElementTree, Snapshot, SnapshotEntry,
     TreeContext,
 };
-pub use gather::{GatheringResult, gather_scene, solve_gathering, stored_link_bytes};
-pub use link::{DEFAULT_MAX_ITERATIONS, MIN_LINK_ORDER, SHOOTING_NEAR_FIELD};
+pub use gather::stored_link_bytes;
+pub use leaf_table::{LeafData, LeafTable, MapElement};
+pub use linker::{MIN_LINK_ORDER, SHOOTING_NEAR_FIELD};
 pub use options::{
     ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };
-pub use shoot::{
-    IterationReport, PreparedScene, SceneTotals, ShootingResult, face_keys, largest_emittance,
-    largest_object_power, shoot_scene, solve_shooting, solve_shooting_with_oracle,
-};
+pub use prepared::{FaceKeys, PreparedScene, Solved, face_keys};
 pub use stats::SolveStats;
+pub use totals::{SceneTotals, largest_emittance, largest_object_power};

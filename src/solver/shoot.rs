@@ -1,259 +1,92 @@
-//! The linkless hierarchical shooting solver (report §3.4.1, Algorithm 1) with the
-//! corrections of DESIGN §3:
-//!
-//! * ASSIGN-SHOOTER(i, j) tests the **shooter** j (ΔB_j ≠ 0, j faces i, and i faces j): the
-//!   printed algorithm tests ΔB_i, a typo the prose of §3.4.1 contradicts;
-//! * the cluster normal of (3.11) and ΔB′ is Σ A_k n_k / A ([`ClusterNormal::Sum`]);
-//! * the emitter's projected area is the energy-preserving estimate
-//!   ([`EmitterEstimate::Energy`]);
-//! * ΔB′ = (1 − F_ii) ρ n·ΔE at leaves with F_ii the midpoint of the corrected bounds
-//!   ([`SelfTransfer::Midpoint`]); self-link refinement keeps their spread below the
-//!   threshold where it matters;
-//! * b_0 < 0 is clamped to 0 (and the higher coefficients of that channel zeroed), counted.
+//! The linkless hierarchical shooting sweep (report §3.4.1, Algorithm 1) with the
+//! corrections of `docs/MATH.md` "Shooting": ASSIGN-SHOOTER tests the **shooter** j
+//! (ΔB_j ≠ 0 and the two face each other; the printed algorithm tests ΔB_i, a typo its
+//! prose contradicts); b_0 < 0 is clamped to 0 and counted.
 //!
 //! Each iteration every top-level element gets the other top-level elements that can shoot
 //! to it, then its hierarchy is traversed top-down: the unshot irradiance ΔE of an element is
 //! the push of its parent's plus what its own shooter list brings; a shooter list is
 //! consumed link by link, the oracle deciding to accept (ΔE += K ΔB_j), to hand j to the
 //! receiver's children, or to put j's children into the list. At a leaf E += ΔE and
-//! ΔB′ = (1 − F_ii) ρ n·ΔE; an internal element pulls ΔB′ from its children. The iteration
-//! ends with ΔB ← ΔB′, and the solve when ‖ΔB‖∞ < tolerance × the largest emittance or at
-//! the iteration cap.
+//! ΔB′ = (1 − F_ii) ρ n·ΔE; an internal element pulls ΔB′ from its children; the iteration
+//! ends with ΔB ← ΔB′.
 //!
-//! Parallel and deterministic (DESIGN §3): every shooter is read from a [`Snapshot`] of the
-//! tree taken when the iteration began; each top-level element's subtree, and below it each
-//! child's, is solved by its own task (rayon), writing only what it owns; every
-//! floating-point sum runs in a fixed order, so the result is bit-identical for any thread
-//! count. With `--max-elements` the traversal runs in sequence so that the budget is spent
-//! in one fixed order.
+//! Parallel and deterministic: every shooter is read from a [`Snapshot`] of the tree taken
+//! when the iteration began; each top-level element's subtree, and below it each child's, is
+//! solved by its own task (rayon), writing only what it owns; every floating-point sum runs
+//! in a fixed order, so the result is bit-identical for any thread count. With
+//! `max_elements` the traversal runs in sequence so that the budget is spent in one fixed
+//! order.
 
-use super::elements::{
-    ElementData, ElementGeometry, ElementMemory, ElementNode, ElementTree, NONE, Snapshot,
-    TreeContext,
+use super::driver::{Held, Sweep, SweepEnd};
+use super::element::{
+    ElementData, ElementGeometry, ElementNode, NONE, Snapshot, TreeContext, census, swap_unshot,
 };
-use super::link::{
-    DEFAULT_MAX_ITERATIONS, Linker, MIN_LINK_ORDER, SHOOTING_NEAR_FIELD, Scratch, SolveEnd, Tally,
-    finish_solve, mutually_facing,
-};
-use super::options::{SelfTransfer, SolveOptions};
-use super::stats::SolveStats;
-use crate::basis::{Basis, BasisPair, PairVisitor, RgbVector, SubBasis};
-use crate::cluster::ClusterHierarchy;
-use crate::display::IrradianceMap;
+use super::linker::{Linker, Scratch, mutually_facing};
+use super::options::SolveOptions;
+use super::tally::Tally;
+use crate::basis::{Basis, RgbVector, SubBasis};
 use crate::error::Result;
-use crate::mesh::{Rgb, Scene};
-use crate::oracle::{BfaOracle, Decision, Oracle, SelfLink};
-use crate::visibility::Visibility;
+use crate::oracle::{Decision, SelfLink};
+use crate::rgb::Rgb;
 use rayon::prelude::*;
-use std::time::Instant;
 
-/// What one iteration did (the log line of `hofcr bake`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct IterationReport {
-    /// The iteration, from 1.
-    pub iteration: u32,
-    /// Σ_leaves A ΔB_0 after the iteration (W), the largest channel.
-    pub unshot_power: f64,
-    /// ‖ΔB‖∞ / max emittance after the iteration.
-    pub residual: f64,
-    /// Elements after the iteration.
-    pub elements: usize,
-    /// Leaves after the iteration.
-    pub leaves: usize,
-    /// Links evaluated in this iteration.
-    pub links: u64,
-    /// Rays traced in this iteration.
-    pub rays: u64,
-    /// Seconds this iteration took.
-    pub seconds: f64,
+/// The shooting solver's sweep.
+pub(crate) struct Shooting<'l, 'a, 's, E: Basis> {
+    linker: &'l Linker<'a, 's, E>,
+    /// Elements when the iteration begins (the budget's start).
+    elements: usize,
 }
 
-/// What a shooting solve returns besides the map: the statistics and the element memory.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ShootingResult {
-    /// The vector irradiance map.
-    pub map: IrradianceMap,
-    /// The statistics (DESIGN §4 keys).
-    pub stats: SolveStats,
-    /// The element hierarchy's bytes, formula and rest.
-    pub memory: ElementMemory,
-    /// The reports of every iteration.
-    pub iterations: Vec<IterationReport>,
-}
-
-/// Solves `scene` by hierarchical shooting for `pair`, with one cluster hierarchy per model
-/// (`hierarchies[m]` for `scene.models[m]`) and a visibility oracle whose keys are the
-/// hierarchies' depth-first face positions (see [`face_keys`]). `on_iteration` is called
-/// after every iteration.
-pub fn solve_shooting(
-    scene: &Scene,
-    hierarchies: &[&ClusterHierarchy],
-    pair: BasisPair,
-    options: &SolveOptions,
-    visibility: &dyn Visibility,
-    on_iteration: &mut dyn FnMut(&IterationReport),
-) -> Result<ShootingResult> {
-    SolveArgs::unprepared(scene, hierarchies, pair, options, visibility, |args| {
-        shoot_with(args, None, on_iteration)
-    })
-}
-
-/// [`solve_shooting`] with another refinement rule in place of the report's
-/// ([`BfaOracle`] with threshold `link_error` × [`largest_object_power`]).
-pub fn solve_shooting_with_oracle(
-    scene: &Scene,
-    hierarchies: &[&ClusterHierarchy],
-    pair: BasisPair,
-    options: &SolveOptions,
-    visibility: &dyn Visibility,
-    oracle: &dyn Oracle,
-    on_iteration: &mut dyn FnMut(&IterationReport),
-) -> Result<ShootingResult> {
-    SolveArgs::unprepared(scene, hierarchies, pair, options, visibility, |args| {
-        shoot_with(args, Some(oracle), on_iteration)
-    })
-}
-
-/// The sums over every placed triangle a solve needs: each is a pass over the triangles
-/// (30 ms for the largest object power at 1M triangles), so a [`PreparedScene`] makes them
-/// once and its solves do not follow the input size.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SceneTotals {
-    /// [`largest_object_power`] (W).
-    pub largest_object_power: f64,
-    /// [`largest_emittance`] (W/m²).
-    pub largest_emittance: f64,
-    /// The emitted power, the largest channel (W).
-    pub emitted_power: f64,
-    /// The placed triangles' area (m²).
-    pub total_area: f64,
-}
-
-impl SceneTotals {
-    /// The totals of `scene`.
-    pub fn of(scene: &Scene) -> SceneTotals {
-        SceneTotals {
-            largest_object_power: largest_object_power(scene),
-            largest_emittance: largest_emittance(scene),
-            emitted_power: scene.emitted_power().into_iter().fold(0.0, f64::max),
-            total_area: scene.total_area(),
+impl<'l, 'a, 's, E: Basis> Shooting<'l, 'a, 's, E> {
+    /// The sweep over the trees of `top`.
+    pub(crate) fn new<R: SubBasis<E>>(
+        linker: &'l Linker<'a, 's, E>,
+        top: &[ElementNode<R, E>],
+    ) -> Self {
+        Shooting {
+            linker,
+            elements: census(top).0,
         }
     }
 }
 
-/// What a hierarchical solve (shooting or gathering) is given.
-#[derive(Clone, Copy)]
-pub(crate) struct SolveArgs<'a> {
-    pub(crate) scene: &'a Scene,
-    pub(crate) hierarchies: &'a [&'a ClusterHierarchy],
-    pub(crate) pair: BasisPair,
-    pub(crate) options: &'a SolveOptions,
-    pub(crate) visibility: &'a dyn Visibility,
-    pub(crate) totals: &'a SceneTotals,
-}
+impl<R: SubBasis<E>, E: Basis> Sweep<R, E> for Shooting<'_, '_, '_, E> {
+    const SOLVER: &'static str = "shoot";
 
-impl<'a> SolveArgs<'a> {
-    /// Runs `solve` on the arguments of a scene that was not prepared: its
-    /// [`SceneTotals`] are made here, for this one solve (a [`PreparedScene`] makes them
-    /// once for all its solves).
-    pub(crate) fn unprepared<T>(
-        scene: &'a Scene,
-        hierarchies: &'a [&'a ClusterHierarchy],
-        pair: BasisPair,
-        options: &'a SolveOptions,
-        visibility: &'a dyn Visibility,
-        solve: impl FnOnce(SolveArgs<'_>) -> T,
-    ) -> T {
-        let totals = SceneTotals::of(scene);
-        solve(SolveArgs {
-            scene,
-            hierarchies,
-            pair,
+    fn sweep(&mut self, top: &mut [ElementNode<R, E>], iteration: u32) -> Result<SweepEnd> {
+        let options = self.linker.options;
+        let max_elements = options
+            .max_elements
+            .map_or(u64::MAX, |m| m.min(u64::MAX - 1));
+        let snapshot = Snapshot::take(top)?;
+        let mut budget = max_elements.saturating_sub(self.elements as u64);
+        let shooter = Shooter {
+            ctx: self.linker.ctx,
+            snapshot: &snapshot,
             options,
-            visibility,
-            totals: &totals,
+            linker: self.linker,
+            bounded: options.max_elements.is_some(),
+            first: iteration == 1,
+        };
+        let tally = shooter.iterate(top, &mut budget);
+        drop(snapshot);
+        let (change, power) = swap_unshot(top);
+        let (elements, leaves) = census(top);
+        self.elements = elements;
+        Ok(SweepEnd {
+            tally,
+            change,
+            power: power.into_iter().fold(0.0, f64::max),
+            elements,
+            leaves,
+            settled: true,
         })
     }
-}
 
-/// A shooting solve with `oracle`, or the report's ([`BfaOracle`], threshold `link_error` ×
-/// the largest object power) when None.
-fn shoot_with(
-    args: SolveArgs<'_>,
-    oracle: Option<&dyn Oracle>,
-    on_iteration: &mut dyn FnMut(&IterationReport),
-) -> Result<ShootingResult> {
-    struct Visit<'a, 'b> {
-        args: SolveArgs<'a>,
-        oracle: &'a dyn Oracle,
-        on_iteration: &'b mut dyn FnMut(&IterationReport),
+    fn finish(self, _top: &mut Vec<ElementNode<R, E>>) -> Held {
+        Held::default()
     }
-    impl PairVisitor for Visit<'_, '_> {
-        type Output = Result<ShootingResult>;
-        fn visit<R: SubBasis<E>, E: Basis>(self) -> Self::Output {
-            solve_typed::<R, E>(self.args, self.oracle, self.on_iteration)
-        }
-    }
-    let report = BfaOracle {
-        threshold: args.options.link_error * args.totals.largest_object_power,
-        report_self_bound: args.options.self_transfer == SelfTransfer::Upper,
-    };
-    args.pair.dispatch(Visit {
-        args,
-        oracle: oracle.unwrap_or(&report),
-        on_iteration,
-    })
-}
-
-/// The visibility keys the shooting solver needs: for each model, mesh face → its position
-/// in the hierarchy's depth-first face order, so that a cluster's faces are one key range
-/// (pass to [`crate::visibility::ExactVisibility::build`] or
-/// [`crate::visibility::MultiresVisibility::new`]).
-pub fn face_keys(hierarchies: &[&ClusterHierarchy]) -> Vec<Vec<u32>> {
-    hierarchies
-        .iter()
-        .map(|h| {
-            let mut keys = vec![0u32; h.triangle_count()];
-            for (pos, &f) in h.faces().iter().enumerate() {
-                keys[f as usize] = pos as u32;
-            }
-            keys
-        })
-        .collect()
-}
-
-/// The largest power ∫ e dA an instance emits (W, the largest channel).
-pub fn largest_object_power(scene: &Scene) -> f64 {
-    scene
-        .instances
-        .iter()
-        .map(|inst| {
-            let mesh = &scene.model_of(inst).mesh;
-            let mut p = [0.0f64; 3];
-            for t in 0..mesh.triangle_count() {
-                let e = scene.material(inst, t).emittance;
-                let a = scene.world_area_vector(inst, t).length();
-                for (pc, ec) in p.iter_mut().zip(e.0) {
-                    *pc += a * f64::from(ec);
-                }
-            }
-            p.into_iter().fold(0.0, f64::max)
-        })
-        .fold(0.0, f64::max)
-}
-
-/// The largest emittance of any placed triangle (W/m², the largest channel).
-pub fn largest_emittance(scene: &Scene) -> f64 {
-    scene
-        .instances
-        .iter()
-        .map(|inst| {
-            let mesh = &scene.model_of(inst).mesh;
-            (0..mesh.triangle_count())
-                .map(|t| f64::from(scene.material(inst, t).emittance.max_channel()))
-                .fold(0.0, f64::max)
-        })
-        .fold(0.0, f64::max)
 }
 
 /// Nodes this deep or deeper solve their children in sequence: below it a subtree is too
@@ -321,114 +154,12 @@ struct Shooter<'a, 's, R: SubBasis<E>, E: Basis> {
     snapshot: &'a Snapshot<R, E>,
     options: &'a SolveOptions,
     /// The coupling, the oracle and the floors.
-    linker: Linker<'a, 's, E>,
+    linker: &'a Linker<'a, 's, E>,
     /// True when `--max-elements` is given: the traversal then runs in sequence so the
     /// budget is spent in one fixed order.
     bounded: bool,
     /// True in the first iteration, while ΔB still holds the emittance.
     first: bool,
-}
-
-fn solve_typed<R: SubBasis<E>, E: Basis>(
-    args: SolveArgs<'_>,
-    oracle: &dyn Oracle,
-    on_iteration: &mut dyn FnMut(&IterationReport),
-) -> Result<ShootingResult> {
-    let SolveArgs {
-        scene,
-        hierarchies,
-        pair,
-        options,
-        visibility,
-        totals,
-    } = args;
-    options.validate()?;
-    let start = Instant::now();
-    let mut tree = ElementTree::<R, E>::new(scene, hierarchies, options.half_space_push)?;
-    let e_max = totals.largest_emittance;
-    let emitted = totals.emitted_power;
-    let max_elements = options
-        .max_elements
-        .map_or(u64::MAX, |m| m.min(u64::MAX - 1));
-    let min_area = options.min_area * totals.total_area;
-    let preprocess_seconds = start.elapsed().as_secs_f64();
-    let solve_start = Instant::now();
-    let max_iterations = options.max_iterations.unwrap_or(DEFAULT_MAX_ITERATIONS);
-    let mut reports = Vec::new();
-    let mut total = Tally::default();
-    let (mut iterations, mut residual, mut converged) = (0u32, 0.0f64, false);
-    if e_max <= 0.0 {
-        // Nothing emits: the answer is zero everywhere, with nothing to iterate.
-        converged = true;
-    }
-    let mut elements = tree.len();
-    while !converged && iterations < max_iterations {
-        iterations += 1;
-        let t = Instant::now();
-        let snapshot = tree.snapshot()?;
-        let mut budget = max_elements.saturating_sub(elements as u64);
-        let (ctx, top) = tree.parts_mut();
-        let shooter = Shooter {
-            ctx,
-            snapshot: &snapshot,
-            options,
-            linker: Linker {
-                ctx,
-                oracle,
-                visibility,
-                options,
-                order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
-                near_field: SHOOTING_NEAR_FIELD,
-                min_area,
-            },
-            bounded: options.max_elements.is_some(),
-            first: iterations == 1,
-        };
-        let tally = shooter.iterate(top, &mut budget);
-        drop(snapshot);
-        total.add(&tally);
-        let (max_unshot, power) = tree.swap_unshot();
-        residual = max_unshot / e_max;
-        elements = tree.len();
-        let report = IterationReport {
-            iteration: iterations,
-            unshot_power: power.into_iter().fold(0.0, f64::max),
-            residual,
-            elements,
-            leaves: tree.leaf_count(),
-            links: tally.links,
-            rays: tally.counters.rays,
-            seconds: t.elapsed().as_secs_f64(),
-        };
-        on_iteration(&report);
-        reports.push(report);
-        // The contract's ‖ΔB‖∞ test alone stops early when a small bright light dominates
-        // the largest emittance (measured on builtin:cornell: 5 iterations, 1.4 points of
-        // surface error left unshot), so the unshot power must also have fallen below the
-        // same fraction of the emitted power: a stricter test, never a looser one.
-        converged =
-            residual < options.tolerance && report.unshot_power <= options.tolerance * emitted;
-    }
-    let solve_seconds = solve_start.elapsed().as_secs_f64();
-    finish_solve(
-        scene,
-        hierarchies,
-        pair,
-        &tree,
-        SolveEnd {
-            solver: "shoot",
-            preprocess_seconds,
-            solve_seconds,
-            iterations,
-            converged,
-            residual,
-            total,
-            links_stored: 0,
-            link_bytes: 0,
-            extra_bytes: 0,
-            reports,
-        },
-    )
 }
 
 impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
@@ -702,155 +433,4 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
 /// other.
 fn can_shoot<R: SubBasis<E>, E: Basis>(j: &Emitter<'_, R, E>, gi: &ElementGeometry) -> bool {
     j.has_unshot() && mutually_facing(&j.geo, gi)
-}
-
-/// A scene made ready for shooting solves: the cluster hierarchy of every model and the
-/// visibility structure of `options.visibility`, keyed by [`face_keys`]. Build it once and
-/// solve it for several basis pairs or options ([`PreparedScene::solve`]).
-pub struct PreparedScene<'s> {
-    scene: &'s Scene,
-    hierarchies: Vec<ClusterHierarchy>,
-    visibility: Box<dyn Visibility>,
-    /// Bytes of the visibility structure beyond the hierarchies.
-    visibility_bytes: usize,
-    cluster_stats: crate::cluster::ClusterStats,
-    totals: SceneTotals,
-    seconds: f64,
-}
-
-impl<'s> PreparedScene<'s> {
-    /// Builds the hierarchies (reporting `cluster_progress(done, total)` in triangles) and
-    /// the visibility structure (`options.visibility`, `options.kappa`).
-    pub fn new(
-        scene: &'s Scene,
-        options: &SolveOptions,
-        weights: &crate::cluster::ClusterWeights,
-        cluster_progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<Self> {
-        use crate::visibility::{ExactVisibility, MultiresVisibility};
-        let start = Instant::now();
-        scene.check_clustering_memory()?;
-        let (hierarchies, cluster_stats) =
-            crate::cluster::build_scene(scene, weights, cluster_progress)?;
-        let keys = face_keys(&hierarchies.iter().collect::<Vec<_>>());
-        let (visibility, visibility_bytes): (Box<dyn Visibility>, usize) = match options.visibility
-        {
-            super::VisibilityKind::Exact => {
-                let v = ExactVisibility::build(scene, Some(&keys))?;
-                let bytes = v.bytes();
-                (Box::new(v), bytes)
-            }
-            super::VisibilityKind::Multires => {
-                let v = MultiresVisibility::new(
-                    scene,
-                    hierarchies.clone(),
-                    Some(&keys),
-                    options.kappa as f32,
-                )?;
-                // It holds its own copy of the hierarchies, counted once in model_bytes.
-                let bytes = v.bytes().saturating_sub(cluster_stats.model_bytes);
-                (Box::new(v), bytes)
-            }
-        };
-        Ok(PreparedScene {
-            scene,
-            hierarchies,
-            visibility,
-            visibility_bytes,
-            cluster_stats,
-            totals: SceneTotals::of(scene),
-            seconds: start.elapsed().as_secs_f64(),
-        })
-    }
-
-    /// The scene's sums its solves use (made once, here).
-    pub fn totals(&self) -> &SceneTotals {
-        &self.totals
-    }
-
-    /// The statistics of the cluster build.
-    pub fn cluster_stats(&self) -> &crate::cluster::ClusterStats {
-        &self.cluster_stats
-    }
-
-    /// Seconds spent preparing (hierarchies and visibility).
-    pub fn seconds(&self) -> f64 {
-        self.seconds
-    }
-
-    /// One hierarchy per model.
-    pub fn hierarchies(&self) -> Vec<&ClusterHierarchy> {
-        self.hierarchies.iter().collect()
-    }
-
-    /// The visibility structure the solves use.
-    pub fn visibility(&self) -> &dyn Visibility {
-        self.visibility.as_ref()
-    }
-
-    /// Bytes of the visibility structure beyond the hierarchies (added to `model_bytes`).
-    pub fn visibility_bytes(&self) -> usize {
-        self.visibility_bytes
-    }
-
-    /// The scene prepared.
-    pub fn scene(&self) -> &'s Scene {
-        self.scene
-    }
-
-    /// [`solve_shooting`] on the prepared scene; the statistics include the preparation's
-    /// seconds and the visibility structure's bytes in `model_bytes`. (`options.visibility`
-    /// and `options.kappa` were fixed at preparation.)
-    pub fn solve(
-        &self,
-        pair: BasisPair,
-        options: &SolveOptions,
-        on_iteration: &mut dyn FnMut(&IterationReport),
-    ) -> Result<ShootingResult> {
-        let hierarchies = self.hierarchies();
-        let result = shoot_with(self.args(&hierarchies, pair, options), None, on_iteration)?;
-        Ok(self.account(result))
-    }
-
-    /// The arguments of a solve on the prepared scene (its totals made once, in
-    /// [`PreparedScene::new`]).
-    pub(crate) fn args<'a>(
-        &'a self,
-        hierarchies: &'a [&'a ClusterHierarchy],
-        pair: BasisPair,
-        options: &'a SolveOptions,
-    ) -> SolveArgs<'a> {
-        SolveArgs {
-            scene: self.scene,
-            hierarchies,
-            pair,
-            options,
-            visibility: self.visibility(),
-            totals: &self.totals,
-        }
-    }
-
-    /// Adds the preparation's seconds and the visibility structure's bytes to a solve's
-    /// statistics.
-    pub(crate) fn account(&self, mut result: ShootingResult) -> ShootingResult {
-        result.stats.preprocess_seconds += self.seconds;
-        result.stats.model_bytes += self.visibility_bytes as u64;
-        result
-    }
-}
-
-/// Everything `hofcr bake --solver shoot` does: [`PreparedScene::new`], then one solve.
-pub fn shoot_scene(
-    scene: &Scene,
-    pair: BasisPair,
-    options: &SolveOptions,
-    weights: &crate::cluster::ClusterWeights,
-    cluster_progress: &mut dyn FnMut(usize, usize),
-    on_iteration: &mut dyn FnMut(&IterationReport),
-) -> Result<ShootingResult> {
-    PreparedScene::new(scene, options, weights, cluster_progress)?.solve(
-        pair,
-        options,
-        on_iteration,
-    )
 }

@@ -4,18 +4,18 @@ use crate::progress::{peak_heap_bytes, progress};
 use crate::{BakeArgs, Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
-use hofcr::display::IrradianceMap;
 use hofcr::display::{
-    VertexTable, automatic_camera, automatic_exposure, default_probes_out, probe_irradiance,
-    read_probes, render, vertex_exposure, write_glb, write_image, write_irrmap, write_probe_csv,
-    write_radiosity_ply, write_vertex_csv,
+    automatic_camera, automatic_exposure, render, vertex_exposure, write_glb, write_image,
+    write_radiosity_ply,
 };
 use hofcr::mesh::{Camera, Rgb, Scene};
 use hofcr::output::write_json;
-use hofcr::solver::{
-    PreparedScene, SolveOptions, SolveStats, SolverKind, VisibilityKind, solve_dense,
+use hofcr::solution::{
+    IrradianceMap, VertexTable, default_probes_out, probe_irradiance, read_probes, write_irrmap,
+    write_probe_csv, write_vertex_csv,
 };
-use hofcr::visibility::{ExactVisibility, MultiresVisibility};
+use hofcr::solver::{PreparedScene, SolveOptions, SolveStats, SolverKind};
+use hofcr::visibility::ExactVisibility;
 use std::time::Instant;
 
 /// Which renderer draws image outputs (`--renderer`).
@@ -104,31 +104,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     let start = Instant::now();
     let scene = load_scene_reporting(&args.scene)?;
     let load_seconds = start.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let (map, mut stats) = match options.solver {
-        SolverKind::Dense => {
-            if options.visibility == VisibilityKind::Multires {
-                // The dense solver's exclusions use keys = mesh face index: `None` face keys.
-                let (hierarchies, _) =
-                    hofcr::cluster::build_scene(&scene, &weights, &mut |_, _| {})?;
-                let multires =
-                    MultiresVisibility::new(&scene, hierarchies, None, options.kappa as f32)?;
-                let build_seconds = t.elapsed().as_secs_f64();
-                let (map, mut stats) = solve_dense(&scene, pair, &options, &multires)?;
-                stats.preprocess_seconds += build_seconds;
-                stats.model_bytes += multires.bytes() as u64;
-                (map, stats)
-            } else {
-                let vis = ExactVisibility::build(&scene, None)?;
-                let bvh_seconds = t.elapsed().as_secs_f64();
-                let (map, mut stats) = solve_dense(&scene, pair, &options, &vis)?;
-                stats.preprocess_seconds += bvh_seconds;
-                stats.model_bytes += vis.bytes() as u64;
-                (map, stats)
-            }
-        }
-        SolverKind::Shoot | SolverKind::Gather => hierarchical(&scene, pair, &options, &weights)?,
-    };
+    let (map, mut stats) = solve(&scene, pair, &options, &weights)?;
     let camera = camera_for(&scene, args.camera);
     write_outputs(
         &scene,
@@ -185,10 +161,10 @@ pub fn camera_for(scene: &Scene, given: Option<[f32; 7]>) -> Camera {
     }
 }
 
-/// Builds the cluster hierarchies and the visibility structure, then runs the shooting or
-/// the gathering solver (`options.solver`) with a progress bar and a log line per iteration
-/// (for gathering, a sweep; its "unshot power" is the sweep's change Σ A |B′ − B|).
-fn hierarchical(
+/// Prepares the scene (cluster hierarchies and visibility) and runs `options.solver` with a
+/// progress bar and a log line per iteration (for gathering, a sweep; its "unshot power" is
+/// the sweep's change Σ A |B′ − B|).
+fn solve(
     scene: &Scene,
     pair: BasisPair,
     options: &SolveOptions,
@@ -199,7 +175,6 @@ fn hierarchical(
     let prepared = PreparedScene::new(scene, options, weights, &mut |d, _| {
         bar.set_position(d as u64)
     })?;
-    let gather = options.solver == SolverKind::Gather;
     let mut on_iteration = |r: &hofcr::solver::IterationReport| {
         let spinner = bar_iterations.get_or_insert_with(|| {
             bar.finish_and_clear();
@@ -228,21 +203,19 @@ fn hierarchical(
         });
         spinner.inc(1);
     };
-    let result = if gather {
-        prepared.gather(pair, options, &mut on_iteration)?
-    } else {
-        prepared.solve(pair, options, &mut on_iteration)?
-    };
+    let result = prepared.run(pair, options, None, &mut on_iteration)?;
     bar.finish_and_clear();
     if let Some(s) = bar_iterations {
         s.finish_and_clear();
     }
     let stats = result.stats;
-    println!(
-        "preprocess: {} clusters and {} visibility in {:.3} s",
-        stats.clusters, options.visibility, stats.preprocess_seconds
-    );
-    if gather {
+    if options.solver != SolverKind::Dense {
+        println!(
+            "preprocess: {} clusters and {} visibility in {:.3} s",
+            stats.clusters, options.visibility, stats.preprocess_seconds
+        );
+    }
+    if options.solver == SolverKind::Gather {
         println!(
             "gather: {} links stored, {} link bytes",
             stats.links_stored, stats.link_bytes
@@ -255,7 +228,7 @@ fn hierarchical(
             options.max_elements.unwrap_or(0)
         );
     }
-    Ok((result.map, stats))
+    Ok((IrradianceMap::from(result.leaves), stats))
 }
 
 /// Writes every output of `outs` by extension: per-vertex CSV, `.irrmap`, `.ply`/`.glb` with

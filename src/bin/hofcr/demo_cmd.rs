@@ -7,6 +7,7 @@ use crate::progress::{peak_heap_bytes, progress};
 use crate::{Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
+use hofcr::solution::IrradianceMap;
 use hofcr::solver::{PreparedScene, SolveOptions};
 use std::path::Path;
 use std::time::Instant;
@@ -43,7 +44,8 @@ pub fn run(out: &Path) -> hofcr::Result<Outcome> {
         .enumerate()
     {
         let name = format!("demo-{}-{}", pair.radiosity(), pair.irradiance());
-        let r = prepared.solve(pair, &options, &mut |_| {})?;
+        let r = prepared.run(pair, &options, None, &mut |_| {})?;
+        let map = IrradianceMap::from(r.leaves);
         let mut outs = vec![out.join(format!("{name}.png"))];
         if k == 0 {
             outs.push(out.join(format!("{name}.ply")));
@@ -53,7 +55,7 @@ pub fn run(out: &Path) -> hofcr::Result<Outcome> {
         write_outputs(
             &scene,
             SCENE,
-            &r.map,
+            &map,
             &outs,
             &camera,
             [1280, 720],

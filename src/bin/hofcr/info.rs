@@ -8,7 +8,7 @@ use std::time::Instant;
 pub fn run(target: &str) -> hofcr::Result<Outcome> {
     let lower = target.to_ascii_lowercase();
     if lower.ends_with(".irrmap") {
-        let file = hofcr::display::read_irrmap(std::path::Path::new(target))?;
+        let file = hofcr::solution::read_irrmap(std::path::Path::new(target))?;
         print!("{}", describe_irrmap(&file));
         return Ok(Outcome::Done);
     }
@@ -59,7 +59,7 @@ pub fn describe(scene: &hofcr::mesh::Scene, load_seconds: f64) -> String {
 }
 
 /// The report printed by `hofcr info MAP.irrmap`.
-pub fn describe_irrmap(file: &hofcr::display::IrrmapFile) -> String {
+pub fn describe_irrmap(file: &hofcr::solution::IrrmapFile) -> String {
     let map = &file.map;
     let pair = map.pair();
     let faces: Vec<String> = (0..map.instance_count())

@@ -2,7 +2,7 @@
 
 use crate::progress::progress;
 use crate::{Outcome, ReferenceArgs, load_scene_reporting};
-use hofcr::display::{
+use hofcr::solution::{
     ExtraColumns, STANDARD_ERROR_COLUMNS, VertexTable, default_probes_out, read_probes,
     write_vertex_csv,
 };

@@ -2,7 +2,8 @@
 
 use crate::bake_cmd::{Renderer, camera_for, render_with};
 use crate::{Outcome, RenderArgs, load_scene_reporting};
-use hofcr::display::{automatic_exposure, read_irrmap, write_image};
+use hofcr::display::{automatic_exposure, write_image};
+use hofcr::solution::read_irrmap;
 
 /// Runs `hofcr render MAP.irrmap --scene SCENE --out IMAGE`. Refused, before anything is
 /// written, when the scene's geometry differs from the one the map was baked from.

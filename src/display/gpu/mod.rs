@@ -7,9 +7,10 @@
 //!
 //! No GPU is needed: wgpu runs on Mesa's lavapipe (Vulkan) or llvmpipe (GL through EGL).
 
-use super::{Image, IrradianceMap, LEAF_SLOTS, gpu_scene};
+use super::{Image, LEAF_SLOTS, gpu_scene};
 use crate::error::{Error, Result};
 use crate::mesh::{Camera, Rgb, Scene};
+use crate::solution::IrradianceMap;
 use glam::{Mat4, Vec3, Vec4};
 use std::time::Instant;
 use wgpu::util::DeviceExt;

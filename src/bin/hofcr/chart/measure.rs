@@ -1,10 +1,10 @@
 //! One measured solve: its error against the yardstick, its times, elements and memory.
 
 use hofcr::basis::BasisPair;
-use hofcr::display::IrradianceMap;
+use hofcr::solution::IrradianceMap;
 use hofcr::mesh::Scene;
 use hofcr::reference::Yardstick;
-use hofcr::solver::{IterationReport, PreparedScene, ShootingResult, SolveOptions, SolverKind};
+use hofcr::solver::{IterationReport, PreparedScene, SolveOptions, SolverKind};
 
 /// A scene and its yardstick.
 pub struct Bench {
@@ -77,17 +77,10 @@ pub fn measure(
     let mut reports = Vec::new();
     let mut record = |r: &IterationReport| reports.push(*r);
     let before = hofcr::heap::start_peak();
-    let result: ShootingResult = match options.solver {
-        SolverKind::Gather => prepared.gather(pair, options, &mut record)?,
-        SolverKind::Shoot => prepared.solve(pair, options, &mut record)?,
-        SolverKind::Dense => {
-            return Err(hofcr::Error::Option(
-                "chart: the dense solver is not charted".into(),
-            ));
-        }
-    };
+    let result = prepared.run(pair, options, None, &mut record)?;
     let peak = hofcr::heap::peak_heap_bytes().saturating_sub(before);
-    let e = yardstick.error(&result.map)?;
+    let map = IrradianceMap::from(result.leaves);
+    let e = yardstick.error(&map)?;
     let s = &result.stats;
     let run = Run {
         pair,
@@ -106,7 +99,7 @@ pub fn measure(
         peak_heap_bytes: peak,
         reports,
     };
-    Ok((run, result.map))
+    Ok((run, map))
 }
 
 impl Run {

@@ -4,7 +4,7 @@
 use super::{Bench, ChartArgs};
 use crate::load_scene_reporting;
 use crate::progress::progress;
-use hofcr::display::scene_geometry_hash;
+use hofcr::solution::scene_geometry_hash;
 use hofcr::mesh::Scene;
 use hofcr::reference::{
     McOptions, MonteCarlo, ReferenceProbe, Yardstick, read_reference_probes, surface_probes,

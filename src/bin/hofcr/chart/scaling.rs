@@ -43,7 +43,7 @@ pub fn scaling(args: &ChartArgs) -> hofcr::Result<()> {
         let mut model_bytes = 0;
         for pair in PAIRS {
             let before = hofcr::heap::start_peak();
-            let r = prepared.solve(pair, &options, &mut |_| {})?;
+            let r = prepared.run(pair, &options, None, &mut |_| {})?;
             let peak = hofcr::heap::peak_heap_bytes().saturating_sub(before);
             let s = &r.stats;
             model_bytes = s.model_bytes;

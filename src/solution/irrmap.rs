@@ -1,17 +1,19 @@
 //! The `.irrmap` file: a vector irradiance map ([`IrradianceMap`]) on disk, with the
 //! identity of the scene it was baked from, so that `hofcr render` can re-render it later
-//! and refuse a scene whose geometry differs (DESIGN §4).
+//! and refuse a scene whose geometry differs. [`write_irrmap`] writes one, [`read_irrmap`]
+//! reads one back with every check below; the container (magic, version, CRC-32) is
+//! [`crate::container`]'s.
 //!
-//! # Layout (version 1)
+//! # Layout (version 2)
 //!
 //! Every number is little-endian; `f64`/`f32` are IEEE 754 bit patterns; "none" is
 //! `u32::MAX` (0xFFFF_FFFF). Offsets are in bytes; S, I, ΣF, E and C are the counts of the
-//! header.
+//! header. Version 1 ended with an FNV-1a 64 checksum; this build refuses it (bake again).
 //!
 //! | offset              | size     | field                                                        |
 //! |---------------------|----------|--------------------------------------------------------------|
 //! | 0                   | 8        | magic `HOFCRIRR`                                             |
-//! | 8                   | 4        | `u32` format version (1)                                     |
+//! | 8                   | 4        | `u32` format version (2)                                     |
 //! | 12                  | 1        | `u8` radiosity basis (0 constant, 1 linear, 2 bilinear, 3 quadratic, 4 cubic) |
 //! | 13                  | 1        | `u8` irradiance basis (same numbering; the pair must be valid) |
 //! | 14                  | 2        | `u16` reserved, 0                                            |
@@ -26,7 +28,7 @@
 //! | 44 + S + 4 I        | 148 E    | element records (below)                                      |
 //! | … + 148 E           | 36 C     | coefficient vectors: per vector, RGB × (x, y, z) as 9 `f32` (r.x, r.y, r.z, g.x, …) |
 //! | … + 36 C            | 4 ΣF     | per instance in order, per face: `u32` covering element or none |
-//! | end − 8             | 8        | `u64` FNV-1a 64 checksum of every byte before it             |
+//! | end − 4             | 4        | `u32` CRC-32 (IEEE, as zlib) of every byte before it         |
 //!
 //! An element record (148 bytes):
 //!
@@ -50,11 +52,14 @@
 //! [`Error::Invalid`] naming the file and what is wrong.
 
 use super::IrradianceMap;
-use super::irradiance_map::{LeafData, MapElement};
+use super::geometry_hash::scene_geometry_hash;
 use crate::basis::{BasisKind, BasisPair, RectFrame, RgbVector};
+use crate::container::{CHECKSUM_BYTES, Decoder, Format};
 use crate::error::{Error, Result, Source};
-use crate::mesh::{Rgb, Scene};
+use crate::mesh::Scene;
 use crate::output::{io_err, write_atomic};
+use crate::rgb::Rgb;
+use crate::solver::{LeafData, LeafTable, MapElement};
 use crate::transport::ElementShape;
 use glam::{DVec3, Vec3};
 use std::path::{Path, PathBuf};
@@ -63,7 +68,16 @@ use std::path::{Path, PathBuf};
 pub const IRRMAP_MAGIC: [u8; 8] = *b"HOFCRIRR";
 
 /// The format version this build writes and reads.
-pub const IRRMAP_VERSION: u32 = 1;
+pub const IRRMAP_VERSION: u32 = 2;
+
+/// The container of the format.
+const IRRMAP: Format = Format {
+    magic: IRRMAP_MAGIC,
+    version: IRRMAP_VERSION,
+    noun: ".irrmap file",
+    extension: ".irrmap",
+    older: "it was written by an older hofcr; bake the scene again to write this version",
+};
 
 /// Bytes of the fixed part of the header (before the scene path).
 const HEADER_BYTES: usize = 44;
@@ -71,103 +85,6 @@ const HEADER_BYTES: usize = 44;
 const ELEMENT_BYTES: usize = 148;
 /// Bytes of one coefficient vector (9 f32).
 const COEFF_BYTES: usize = 36;
-/// Bytes of the trailing checksum.
-const CHECKSUM_BYTES: usize = 8;
-
-/// FNV-1a 64-bit offset basis.
-const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
-/// FNV-1a 64-bit prime.
-const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
-
-/// FNV-1a 64 (Fowler–Noll–Vo, variant 1a) of a byte stream, fed in pieces.
-#[derive(Clone, Copy, Debug)]
-struct Fnv64(u64);
-
-impl Fnv64 {
-    fn new() -> Self {
-        Fnv64(FNV_OFFSET)
-    }
-
-    fn bytes(&mut self, data: &[u8]) {
-        for &b in data {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(FNV_PRIME);
-        }
-    }
-
-    fn u32(&mut self, v: u32) {
-        self.bytes(&v.to_le_bytes());
-    }
-
-    fn u64(&mut self, v: u64) {
-        self.bytes(&v.to_le_bytes());
-    }
-
-    fn f32(&mut self, v: f32) {
-        self.u32(v.to_bits());
-    }
-}
-
-/// FNV-1a 64 of `data`: the `.irrmap` checksum.
-fn fnv1a64(data: &[u8]) -> u64 {
-    let mut h = Fnv64::new();
-    h.bytes(data);
-    h.0
-}
-
-/// The identity of a scene's placed geometry, a 64-bit FNV-1a hash, stable across runs,
-/// builds and platforms (it depends only on the bit patterns below, little-endian).
-///
-/// Per model, in order: a hash of the ASCII tag `hofcr-model-v1`, the vertex count (`u64`),
-/// every position's x, y, z (`f32` bits), the triangle count (`u64`) and every triangle's
-/// three vertex indices (`u32`). The scene's hash covers the tag `hofcr-scene-v1`, the
-/// instance count (`u64`), and per instance in order its model's hash (`u64`), its triangle
-/// count (`u64`) and its transform: rotation quaternion x, y, z, w, scale, translation x, y,
-/// z (`f32` bits). Materials, names, the camera and the warnings are **not** included: the
-/// map's element domains and face tables depend only on the geometry, and `render` is
-/// refused only when that differs (DESIGN §4); a map re-rendered with changed materials
-/// shows b = e + ρ·E with the new e and ρ.
-pub fn scene_geometry_hash(scene: &Scene) -> u64 {
-    let model_hashes: Vec<u64> = scene
-        .models
-        .iter()
-        .map(|m| {
-            let mut h = Fnv64::new();
-            h.bytes(b"hofcr-model-v1");
-            let mesh = &m.mesh;
-            h.u64(mesh.positions().len() as u64);
-            for p in mesh.positions() {
-                for c in p.to_array() {
-                    h.f32(c);
-                }
-            }
-            h.u64(mesh.triangles().len() as u64);
-            for t in mesh.triangles() {
-                for &v in t {
-                    h.u32(v);
-                }
-            }
-            h.0
-        })
-        .collect();
-    let mut h = Fnv64::new();
-    h.bytes(b"hofcr-scene-v1");
-    h.u64(scene.instances.len() as u64);
-    for inst in &scene.instances {
-        let model = model_hashes.get(inst.model as usize).copied().unwrap_or(0);
-        h.u64(model);
-        h.u64(scene.model_of(inst).mesh.triangle_count() as u64);
-        let t = &inst.transform;
-        for c in t.rotation().to_array() {
-            h.f32(c);
-        }
-        h.f32(t.scale());
-        for c in t.translation().to_array() {
-            h.f32(c);
-        }
-    }
-    h.0
-}
 
 /// A `.irrmap` file read back: the map and the identity of the scene it was baked from.
 #[derive(Clone, Debug, PartialEq)]
@@ -218,35 +135,6 @@ impl IrrmapFile {
     }
 }
 
-/// Appends little-endian values to a byte buffer.
-struct Writer(Vec<u8>);
-
-impl Writer {
-    fn u8(&mut self, v: u8) {
-        self.0.push(v);
-    }
-    fn u16(&mut self, v: u16) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn u32(&mut self, v: u32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn u64(&mut self, v: u64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn f32(&mut self, v: f32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn f64(&mut self, v: f64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn dvec3(&mut self, v: DVec3) {
-        for c in v.to_array() {
-            self.f64(c);
-        }
-    }
-}
-
 /// The index of a basis in the file's numbering ([`BasisKind::ALL`] order).
 fn basis_index(kind: BasisKind) -> u8 {
     // BasisKind::ALL lists every variant, so the search always succeeds; 0 is unreachable.
@@ -281,9 +169,7 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
         + COEFF_BYTES * coeffs.len()
         + 4 * total_faces
         + CHECKSUM_BYTES;
-    let mut w = Writer(Vec::with_capacity(size));
-    w.0.extend_from_slice(&IRRMAP_MAGIC);
-    w.u32(IRRMAP_VERSION);
+    let mut w = IRRMAP.encoder(size);
     let pair = map.pair();
     w.u8(basis_index(pair.radiosity()));
     w.u8(basis_index(pair.irradiance()));
@@ -294,7 +180,7 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
     w.u32(n_c);
     w.u32(n_i);
     w.u32(n_s);
-    w.0.extend_from_slice(scene_spec.as_bytes());
+    w.bytes(scene_spec.as_bytes());
     for f in faces {
         w.u32(count_u32(path, "faces", f.len())?);
     }
@@ -304,7 +190,7 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
             ElementShape::Rectangle(_) => 0,
             ElementShape::Triangle(_) => 1,
         });
-        w.0.extend_from_slice(&[0; 3]);
+        w.bytes(&[0; 3]);
         w.u32(el.depth);
         w.u32(children);
         w.u32(first);
@@ -344,10 +230,9 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
             w.u32(e);
         }
     }
-    let sum = fnv1a64(&w.0);
-    w.u64(sum);
-    debug_assert_eq!(w.0.len(), size);
-    Ok(w.0)
+    let file = w.finish();
+    debug_assert_eq!(file.len(), size);
+    Ok(file)
 }
 
 /// Writes `map`, baked from `scene` (named `scene_spec` on the command line), as a `.irrmap`
@@ -360,46 +245,6 @@ pub fn write_irrmap(
 ) -> Result<()> {
     let bytes = encode(path, map, scene, scene_spec)?;
     write_atomic(path, |out| out.write_all(&bytes).map_err(io_err(path)))
-}
-
-/// Reads little-endian values from a byte slice whose length has been checked.
-struct Reader<'a> {
-    data: &'a [u8],
-    pos: usize,
-}
-
-impl Reader<'_> {
-    fn take<const N: usize>(&mut self) -> [u8; N] {
-        let mut b = [0u8; N];
-        // Callers check the file's length against its counts before reading, so the slice
-        // is in range; a short read would leave zeros, never panic.
-        if let Some(s) = self.data.get(self.pos..self.pos + N) {
-            b.copy_from_slice(s);
-        }
-        self.pos += N;
-        b
-    }
-    fn u8(&mut self) -> u8 {
-        self.take::<1>()[0]
-    }
-    fn u16(&mut self) -> u16 {
-        u16::from_le_bytes(self.take())
-    }
-    fn u32(&mut self) -> u32 {
-        u32::from_le_bytes(self.take())
-    }
-    fn u64(&mut self) -> u64 {
-        u64::from_le_bytes(self.take())
-    }
-    fn f32(&mut self) -> f32 {
-        f32::from_le_bytes(self.take())
-    }
-    fn f64(&mut self) -> f64 {
-        f64::from_le_bytes(self.take())
-    }
-    fn dvec3(&mut self) -> DVec3 {
-        DVec3::new(self.f64(), self.f64(), self.f64())
-    }
 }
 
 /// Reads a `.irrmap` file, checking everything listed in the module documentation. Every
@@ -415,36 +260,9 @@ pub fn read_irrmap(path: &Path) -> Result<IrrmapFile> {
 pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
     let source = Source::path(path);
     let bad = |m: String| Error::invalid(&source, m);
-    if data.len() < IRRMAP_MAGIC.len() && IRRMAP_MAGIC.starts_with(data) {
-        return Err(bad(format!(
-            "truncated: {} bytes, the header needs {HEADER_BYTES}",
-            data.len()
-        )));
-    }
-    if data.len() < IRRMAP_MAGIC.len() || data[..IRRMAP_MAGIC.len()] != IRRMAP_MAGIC {
-        return Err(bad(
-            "not a .irrmap file (bad magic: expected HOFCRIRR)".to_string()
-        ));
-    }
-    if data.len() < 12 {
-        return Err(bad(format!(
-            "truncated: {} bytes, the header needs {HEADER_BYTES}",
-            data.len()
-        )));
-    }
-    let mut r = Reader { data, pos: 8 };
-    let version = r.u32();
-    if version != IRRMAP_VERSION {
-        return Err(bad(format!(
-            "unknown .irrmap version {version} (this build reads version {IRRMAP_VERSION})"
-        )));
-    }
-    if data.len() < HEADER_BYTES {
-        return Err(bad(format!(
-            "truncated: {} bytes, the header needs {HEADER_BYTES}",
-            data.len()
-        )));
-    }
+    IRRMAP.check_opening(data, HEADER_BYTES).map_err(bad)?;
+    let version = IRRMAP_VERSION;
+    let mut r = Decoder::at(data, 12);
     let (rb, eb) = (r.u8(), r.u8());
     let reserved = r.u16();
     let geometry_hash = r.u64();
@@ -503,20 +321,8 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
             len - expected
         )));
     }
-    let body = &data[..data.len() - CHECKSUM_BYTES];
-    let stored = {
-        let mut t = Reader {
-            data,
-            pos: body.len(),
-        };
-        t.u64()
-    };
-    let computed = fnv1a64(body);
-    if stored != computed {
-        return Err(bad(format!(
-            "checksum mismatch (stored {stored:016x}, computed {computed:016x}): the file is corrupt"
-        )));
-    }
+    IRRMAP.check_checksum(data).map_err(bad)?;
+    let body_len = data.len() - CHECKSUM_BYTES;
 
     let mut elements = Vec::with_capacity(n_el as usize);
     for i in 0..n_el {
@@ -568,9 +374,10 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
         .iter()
         .map(|&n| (0..n).map(|_| r.u32()).collect())
         .collect();
-    debug_assert_eq!(r.pos, body.len());
-    let map =
-        IrradianceMap::from_parts(pair, elements, coefficients, face_elements).map_err(bad)?;
+    debug_assert_eq!(r.pos, body_len);
+    let map = IrradianceMap::from(
+        LeafTable::from_parts(pair, elements, coefficients, face_elements).map_err(bad)?,
+    );
     Ok(IrrmapFile {
         path: path.to_path_buf(),
         version,
@@ -579,30 +386,4 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
         geometry_hash,
         bytes: len,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn fnv1a64_matches_the_published_test_vectors() {
-        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
-    }
-
-    #[test]
-    fn geometry_hash_ignores_materials_but_not_geometry() {
-        let a = crate::mesh::load_scene("builtin:plates").unwrap();
-        let mut b = a.clone();
-        b.instances[0].material_override = Some(crate::mesh::Material::default_grey());
-        assert_eq!(scene_geometry_hash(&a), scene_geometry_hash(&b));
-        let c = crate::mesh::load_scene("builtin:furnace").unwrap();
-        assert_ne!(scene_geometry_hash(&a), scene_geometry_hash(&c));
-        let mut d = a.clone();
-        d.instances[0].transform =
-            crate::mesh::Similarity::new(glam::Quat::IDENTITY, 2.0, glam::Vec3::ZERO).unwrap();
-        assert_ne!(scene_geometry_hash(&a), scene_geometry_hash(&d));
-    }
 }

@@ -1,20 +1,12 @@
 //! `hofcr`: the command-line tool (DESIGN §4).
 
-#[path = "hofcr/bake_cmd.rs"]
 mod bake_cmd;
-#[path = "hofcr/chart/mod.rs"]
 mod chart;
-#[path = "hofcr/cluster_cmd.rs"]
 mod cluster_cmd;
-#[path = "hofcr/demo_cmd.rs"]
 mod demo_cmd;
-#[path = "hofcr/info.rs"]
 mod info;
-#[path = "hofcr/progress.rs"]
 mod progress;
-#[path = "hofcr/reference_cmd.rs"]
 mod reference_cmd;
-#[path = "hofcr/render_cmd.rs"]
 mod render_cmd;
 
 use clap::{Args, Parser, Subcommand};

@@ -1,0 +1,31 @@
+//! The solved answer and its files: the vector [`IrradianceMap`] (a solve's leaves with the
+//! queries E(x), b(x) and the vertex irradiance), the `.irrmap` file, the per-vertex
+//! [`VertexTable`] and the CSV files of the command-line contract (per-vertex values,
+//! probes in and out).
+//!
+//! ```no_run
+//! # fn main() -> hofcr::Result<()> {
+//! use hofcr::solution::{IrradianceMap, VertexTable, write_vertex_csv};
+//! # let (scene, solved): (hofcr::mesh::Scene, hofcr::solver::Solved) = todo!();
+//! let map = IrradianceMap::from(solved.leaves);
+//! let table = VertexTable::new(&scene);
+//! write_vertex_csv("out.csv".as_ref(), &table, &map.vertex_irradiance(&table), None)?;
+//! # Ok(()) }
+//! ```
+
+mod csv;
+mod geometry_hash;
+mod irradiance_map;
+mod irrmap;
+mod vertex_table;
+
+pub use csv::{
+    ExtraColumns, PROBE_CSV_HEADER, Probe, STANDARD_ERROR_COLUMNS, VERTEX_CSV_HEADER,
+    default_probes_out, parse_probes, read_probes, write_probe_csv, write_vertex_csv,
+};
+pub use geometry_hash::scene_geometry_hash;
+pub use irradiance_map::{IrradianceMap, probe_irradiance};
+pub use irrmap::{
+    IRRMAP_MAGIC, IRRMAP_VERSION, IrrmapFile, parse_irrmap, read_irrmap, write_irrmap,
+};
+pub use vertex_table::{FaceRef, VertexRow, VertexTable};

@@ -1,0 +1,211 @@
+//! [`ElementNode`]: one element's solution state — ΔB, ΔB′, the vector irradiance E of a
+//! leaf and the child nodes — owned by its parent, so each subtree is written by one task.
+
+use super::data::{ElementData, TreeContext};
+use crate::basis::{Basis, RgbVector, SubBasis};
+use crate::rgb::Rgb;
+use std::sync::Arc;
+
+/// One element's solution state (see the module docs).
+pub struct ElementNode<R: SubBasis<E>, E: Basis> {
+    pub(crate) data: Arc<ElementData<R, E>>,
+    /// ΔB.
+    pub(crate) unshot: R::Array<Rgb>,
+    /// ΔB′.
+    pub(crate) next_unshot: R::Array<Rgb>,
+    /// E, at leaves only.
+    pub(crate) irradiance: Option<Box<E::Array<RgbVector>>>,
+    pub(crate) children: Box<[ElementNode<R, E>]>,
+}
+
+impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
+    pub(crate) fn new(data: Arc<ElementData<R, E>>, unshot: R::Array<Rgb>) -> Self {
+        ElementNode {
+            data,
+            unshot,
+            next_unshot: R::Array::<Rgb>::default(),
+            irradiance: Some(Box::default()),
+            children: Box::new([]),
+        }
+    }
+
+    /// An element assembled by a solver that keeps its own state (Jacobi gathering): its
+    /// radiosity B in the first radiosity slot (for gathering the two slots are B and B′;
+    /// B′ is left zero), E at a leaf, and its children in order.
+    pub(crate) fn assembled(
+        data: Arc<ElementData<R, E>>,
+        radiosity: R::Array<Rgb>,
+        irradiance: Option<E::Array<RgbVector>>,
+        children: Vec<ElementNode<R, E>>,
+    ) -> Self {
+        ElementNode {
+            data,
+            unshot: radiosity,
+            next_unshot: R::Array::<Rgb>::default(),
+            irradiance: if children.is_empty() {
+                Some(Box::new(irradiance.unwrap_or_default()))
+            } else {
+                None
+            },
+            children: children.into_boxed_slice(),
+        }
+    }
+
+    /// What the element is.
+    pub fn data(&self) -> &Arc<ElementData<R, E>> {
+        &self.data
+    }
+
+    /// ΔB.
+    pub fn unshot_radiosity(&self) -> &R::Array<Rgb> {
+        &self.unshot
+    }
+
+    /// ΔB′.
+    pub fn next_unshot_radiosity(&self) -> &R::Array<Rgb> {
+        &self.next_unshot
+    }
+
+    /// Sets ΔB′.
+    pub fn set_next_unshot(&mut self, b: R::Array<Rgb>) {
+        self.next_unshot = b;
+    }
+
+    /// The vector irradiance E of a leaf (None for an internal element).
+    pub fn irradiance(&self) -> Option<&E::Array<RgbVector>> {
+        self.irradiance.as_deref()
+    }
+
+    /// Adds ΔE to a leaf's E.
+    pub fn add_irradiance(&mut self, de: &E::Array<RgbVector>) {
+        let Some(e) = self.irradiance.as_deref_mut() else {
+            return;
+        };
+        for (e, d) in e.as_mut().iter_mut().zip(de.as_ref()) {
+            for (ec, dc) in e.0.iter_mut().zip(&d.0) {
+                *ec += *dc;
+            }
+        }
+    }
+
+    /// True for a leaf.
+    pub fn is_leaf(&self) -> bool {
+        self.children.is_empty()
+    }
+
+    /// The child nodes (empty for a leaf).
+    pub fn children(&self) -> &[ElementNode<R, E>] {
+        &self.children
+    }
+
+    /// The child nodes, to be solved (each by its own task).
+    pub fn children_mut(&mut self) -> &mut [ElementNode<R, E>] {
+        &mut self.children
+    }
+
+    /// Creates the children if there are none (the caller checked
+    /// [`ElementData::can_split`]) and returns how many it created. A leaf that becomes
+    /// internal hands its E (half-space rule) and its ΔB′ to the children; their ΔB is
+    /// [`ElementData::push_unshot`] of its ΔB.
+    pub fn split(&mut self, ctx: &TreeContext<'_, E>, emission_unshot: bool) -> usize {
+        if !self.children.is_empty() || self.data.children(ctx).is_empty() {
+            return 0;
+        }
+        let parent_e = self.irradiance.take();
+        let kids: Vec<ElementNode<R, E>> = self
+            .data
+            .children(ctx)
+            .iter()
+            .map(|child| {
+                let p = child.push_matrix(ctx);
+                let normal = child.geometry(ctx).frame_normal.as_vec3();
+                let unshot = self
+                    .data
+                    .push_unshot(ctx, &self.unshot, emission_unshot, child);
+                let mut node = ElementNode::new(Arc::clone(child), unshot);
+                if let Some(pe) = parent_e.as_deref() {
+                    node.irradiance = Some(Box::new(
+                        p.push_irradiance(pe, normal, ctx.half_space).coeffs,
+                    ));
+                }
+                node.next_unshot = p.push_radiosity::<R, Rgb>(&self.next_unshot);
+                node
+            })
+            .collect();
+        self.children = kids.into_boxed_slice();
+        self.children.len()
+    }
+
+    /// ΔB′ of an internal element from its children's: Σ_k (A_k / A) P_kᵀ ΔB′_k on the
+    /// radiosity block (report §3.4.1, "pullcoefficients").
+    pub fn pull_next_unshot(&mut self, ctx: &TreeContext<'_, E>) {
+        let area = self.data.area;
+        let mut acc = R::Array::<Rgb>::default();
+        for child in self.children.iter() {
+            let w = if area > 0.0 {
+                (child.data.area / area) as f32
+            } else {
+                0.0
+            };
+            child
+                .data
+                .push_matrix(ctx)
+                .pull_add::<R, Rgb>(w, &child.next_unshot, &mut acc);
+        }
+        self.next_unshot = acc;
+    }
+
+    /// ΔB ← ΔB′ and ΔB′ ← 0 in this subtree, depth first; folds the largest |ΔB|
+    /// coefficient over the leaves into `residual` and adds Σ_leaves A ΔB_0 into `power`
+    /// in that fixed order.
+    pub(crate) fn swap_unshot(&mut self, residual: &mut f64, power: &mut [f64; 3]) {
+        self.unshot = std::mem::take(&mut self.next_unshot);
+        if self.children.is_empty() {
+            for c in self.unshot.as_ref() {
+                for v in c.0 {
+                    *residual = residual.max(f64::from(v.abs()));
+                }
+            }
+            let a = self.data.area;
+            for (p, v) in power.iter_mut().zip(self.unshot.as_ref()[0].0) {
+                *p += a * f64::from(v);
+            }
+        }
+        for c in self.children.iter_mut() {
+            c.swap_unshot(residual, power);
+        }
+    }
+
+    /// (elements, leaves, cluster-child matrices, bytes held by the nodes) in this subtree.
+    pub(crate) fn census(&self) -> (usize, usize, usize, usize) {
+        let mut out = (
+            1,
+            usize::from(self.children.is_empty()),
+            usize::from(self.data.push.is_some()),
+            std::mem::size_of::<Self>()
+                + self
+                    .irradiance
+                    .as_ref()
+                    .map_or(0, |_| std::mem::size_of::<E::Array<RgbVector>>()),
+        );
+        for c in self.children.iter() {
+            let (n, l, p, b) = c.census();
+            out = (out.0 + n, out.1 + l, out.2 + p, out.3 + b);
+        }
+        out
+    }
+}
+
+/// Ends a shooting iteration on the trees of `top`: ΔB ← ΔB′ and ΔB′ ← 0 everywhere
+/// (internal ΔB′ already pulled). Returns (the largest |ΔB| coefficient over the leaves,
+/// the unshot power Σ_leaves A ΔB_0 per channel, summed depth first).
+pub(crate) fn swap_unshot<R: SubBasis<E>, E: Basis>(
+    top: &mut [ElementNode<R, E>],
+) -> (f64, [f64; 3]) {
+    let mut residual = 0.0f64;
+    let mut power = [0.0f64; 3];
+    for t in top {
+        t.swap_unshot(&mut residual, &mut power);
+    }
+    (residual, power)
+}

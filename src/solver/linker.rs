@@ -1,0 +1,171 @@
+//! [`Linker`]: what the hierarchical solvers share for one link — the coupling K of (3.9)
+//! between a receiver and an emitter, the oracle's verdict on it, the floors that stop
+//! refinement and the conservative facing test ([`mutually_facing`]). Shooting applies it
+//! to unshot quantities (ΔB, ΔE), gathering to totals (B, E).
+
+use super::element::{ElementData, ElementGeometry, TreeContext};
+use super::options::{ClusterNormal, EmitterEstimate, SolveOptions};
+use super::reflector::Reflector;
+use super::tally::Tally;
+use crate::basis::{Basis, SubBasis};
+use crate::oracle::{AreaBounds, Link, LinkSamples, LinkSide, Oracle, Verdict};
+use crate::rgb::Rgb;
+use crate::transport::{InnerIntegral, NearField, coupling_observed};
+use crate::visibility::{Exclusion, Visibility};
+use glam::DVec3;
+
+/// Fewest cubature points per axis of a link: one node per element would make the bounds
+/// at the control point coincide with the computed value, so the oracle could never see an
+/// error.
+pub const MIN_LINK_ORDER: usize = 2;
+
+/// The near-field treatment of the hierarchical solvers' couplings: no receiver or emitter
+/// sub-cells (the constant term of a planar emitter is still Lambert's exact integral).
+/// Measured on `builtin:cornell` at link error 1e-4, exact visibility, against the cached
+/// Monte Carlo probes, while tuning (before the oracle's closest-point and corner terms and
+/// the planar-cluster patches; the ranking held): (receiver, emitter) splits (2, 1) 10.3% surface error in 124 s for
+/// linear/quadratic, (1, 0) 12.1% in 6.8 s, (0, 0) 12.3% in 2.1 s; constant/linear 14.3%,
+/// 17.9%, 18.9% in 18.7, 1.5, 0.3 s. The hierarchy refines near pairs itself, so the
+/// sub-cells buy little accuracy for their cost; a finer link error buys more (the same
+/// scene at 1e-5 with (0, 0): 6.7% in 7.5 s).
+pub const SHOOTING_NEAR_FIELD: NearField = NearField {
+    receiver_splits: 0,
+    emitter_splits: 0,
+};
+
+/// The per-task scratch of the coupling: the matrix K (row-major α·N_b + β) and the node
+/// pairs the oracle reads.
+pub(crate) struct Scratch {
+    pub(crate) samples: LinkSamples,
+    pub(crate) k: Vec<DVec3>,
+}
+
+impl Scratch {
+    /// Scratch for the pair (R, E): N_e × N_b coupling vectors.
+    pub(crate) fn new<R: SubBasis<E>, E: Basis>() -> Self {
+        Scratch {
+            samples: LinkSamples::default(),
+            k: vec![DVec3::ZERO; E::N * R::N],
+        }
+    }
+}
+
+/// True when light can pass from `emitter` to `receiver`: each faces the other
+/// (conservative, DESIGN §3 "Facing test").
+pub(crate) fn mutually_facing(emitter: &ElementGeometry, receiver: &ElementGeometry) -> bool {
+    emitter.faces(receiver) && receiver.faces(emitter)
+}
+
+/// What a link computation reads, shared by the tasks of a solve.
+pub(crate) struct Linker<'a, 's, E: Basis> {
+    pub(crate) ctx: &'a TreeContext<'s, E>,
+    pub(crate) oracle: &'a dyn Oracle,
+    pub(crate) visibility: &'a dyn Visibility,
+    pub(crate) options: &'a SolveOptions,
+    /// Cubature points per axis: max(E's order, [`MIN_LINK_ORDER`]).
+    pub(crate) order: usize,
+    pub(crate) near_field: NearField,
+    /// The area floor (m²): `min_area` × the scene's area.
+    pub(crate) min_area: f64,
+}
+
+impl<E: Basis> Linker<'_, '_, E> {
+    /// Whether an element's floors (minimum area, sub-face depth) allow splitting it.
+    pub(crate) fn floors_allow<R: SubBasis<E>>(&self, data: &ElementData<R, E>) -> bool {
+        data.can_split(self.options.max_depth) && data.area() > self.min_area
+    }
+
+    /// A_i n_i with the cluster normal of (3.11) (Σ A_k n_k itself for `sum`, unrounded).
+    pub(crate) fn area_normal(&self, gi: &ElementGeometry) -> DVec3 {
+        match self.options.cluster_normal {
+            ClusterNormal::Sum => gi.area_normal,
+            ClusterNormal::Unit => gi.cluster_normal(ClusterNormal::Unit) * gi.area,
+        }
+    }
+
+    /// Computes the coupling K_{iα;jβ} (3.9) of receiver `gi` and emitter `gj` into
+    /// `scratch.k`, filling the oracle's control points, and counts the link.
+    pub(crate) fn couple<R: SubBasis<E>>(
+        &self,
+        gi: &ElementGeometry,
+        gj: &ElementGeometry,
+        scratch: &mut Scratch,
+        tally: &mut Tally,
+    ) {
+        let mean = self.options.emitter_estimate == EmitterEstimate::Mean;
+        let estimate = |b: AreaBounds| {
+            move |w: DVec3| {
+                if mean {
+                    0.5 * (b.lower(w) + b.upper(w))
+                } else {
+                    b.estimate(w)
+                }
+            }
+        };
+        let (est_i, est_j) = (estimate(gi.bounds), estimate(gj.bounds));
+        let (patch_i, patch_j) = (gi.patch(&est_i), gj.patch(&est_j));
+        let exclude = Exclusion::two(gi.exclusion.clone(), gj.exclusion.clone());
+        let inner = InnerIntegral::<R>::with_near_field(
+            &patch_j,
+            self.order,
+            self.visibility,
+            &exclude,
+            self.near_field,
+        );
+        scratch.samples.clear();
+        coupling_observed::<R, E>(
+            &patch_i,
+            &inner,
+            self.order,
+            &mut tally.counters,
+            &mut scratch.k,
+            &mut scratch.samples,
+        );
+        tally.links += 1;
+    }
+
+    /// The oracle's verdict on the link whose coupling [`Linker::couple`] left in
+    /// `scratch`, with B_j0 = `emitter_radiosity` (ΔB_j0 while shooting, B_j0 while
+    /// gathering); counts an acceptance at a floor.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn decide<R: SubBasis<E>>(
+        &self,
+        gi: &ElementGeometry,
+        gj: &ElementGeometry,
+        emitter_radiosity: Rgb,
+        receiver_refinable: bool,
+        emitter_refinable: bool,
+        scratch: &Scratch,
+        tally: &mut Tally,
+    ) -> Verdict {
+        let verdict = self.oracle.link(&Link {
+            receiver: LinkSide {
+                bounds: gi.bounds,
+                area: gi.area,
+                refinable: receiver_refinable,
+            },
+            emitter: LinkSide {
+                bounds: gj.bounds,
+                area: gj.area,
+                refinable: emitter_refinable,
+            },
+            direction: (gj.centre - gi.centre).try_normalize().unwrap_or(DVec3::Z),
+            samples: &scratch.samples,
+            emitter_shape: gj.shape,
+            coupling: &scratch.k,
+            radiosity_count: R::N,
+            receiver_area_normal: self.area_normal(gi),
+            emitter_radiosity,
+            receiver_reflectance_max: gi.reflectance_max,
+        });
+        if verdict.at_floor {
+            tally.floor_accepts += 1;
+        }
+        verdict
+    }
+
+    /// The leaf update of element `gi` (a sub-face element when `subface`).
+    pub(crate) fn reflector(&self, gi: &ElementGeometry, subface: bool) -> Reflector {
+        Reflector::new(gi, subface, self.options)
+    }
+}
