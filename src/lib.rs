@@ -16,6 +16,7 @@ pub mod display;
 pub mod error;
 pub mod heap;
 pub mod mesh;
+pub mod model;
 pub mod oracle;
 pub mod output;
 mod prefetch;

@@ -26,15 +26,15 @@
 //! ```
 
 mod build;
-mod hfc;
+mod memory_check;
 mod obb;
 mod projected_area;
 mod quadric;
-mod tables;
+pub(crate) mod tables;
 
 pub use build::MergeTree;
-pub use hfc::{
-    HFC_MAGIC, HFC_VERSION, HfcFile, HfcSection, hfc_model, parse_hfc, read_hfc, write_hfc,
+pub use memory_check::{
+    CLUSTERING_BYTES_PER_TRIANGLE, available_memory_bytes, check_clustering_memory,
 };
 pub use obb::{Obb, P2, Rect2, convex_hull, min_area_rect, rect_along};
 pub use projected_area::ProjectedArea;
@@ -182,19 +182,19 @@ impl MaterialBounds {
 /// stored as depth-first tables (report §4).
 ///
 /// The big tables are [`Table`]s: owned by the heap when built, borrowed from the mapping
-/// when opened from a `.hfc` file ([`read_hfc`]); either way a clone shares them.
+/// when opened from a `.hfc` file ([`crate::model::read_hfc`]); either way a clone shares them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClusterHierarchy {
-    nodes: Table<Node>,
-    faces: Table<u32>,
-    leaf_parent: Table<u32>,
-    triangles: Table<[u32; 3]>,
-    vertices: Table<Vec3>,
-    face_material: Table<u32>,
-    materials: Vec<(Rgb, Rgb)>,
-    vertex_reflectance: Option<Table<Rgb>>,
-    summaries: Table<MaterialBounds>,
-    depth: u32,
+    pub(crate) nodes: Table<Node>,
+    pub(crate) faces: Table<u32>,
+    pub(crate) leaf_parent: Table<u32>,
+    pub(crate) triangles: Table<[u32; 3]>,
+    pub(crate) vertices: Table<Vec3>,
+    pub(crate) face_material: Table<u32>,
+    pub(crate) materials: Vec<(Rgb, Rgb)>,
+    pub(crate) vertex_reflectance: Option<Table<Rgb>>,
+    pub(crate) summaries: Table<MaterialBounds>,
+    pub(crate) depth: u32,
 }
 
 /// A hierarchy that came with its model (from a `.hfc` file), and the weights it was built
@@ -227,11 +227,13 @@ pub struct ClusterStats {
 }
 
 /// Builds the hierarchy of every model of `scene` (one per `scene.models[i]`, shared by its
-/// instances), calling `progress(done, total)` with triangles as the unit. A model that
-/// carries a [`PrebuiltHierarchy`] built with the same `weights` is not rebuilt: its
-/// hierarchy is shared (a clone of its tables, no copy).
+/// instances), calling `progress(done, total)` with triangles as the unit. A model whose
+/// entry of `prebuilt` (indexed like `scene.models`; missing entries are `None`) is a
+/// [`PrebuiltHierarchy`] built with the same `weights` is not rebuilt: its hierarchy is
+/// shared (a clone of its tables, no copy).
 pub fn build_scene(
     scene: &Scene,
+    prebuilt: &[Option<PrebuiltHierarchy>],
     weights: &ClusterWeights,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<(Vec<ClusterHierarchy>, ClusterStats)> {
@@ -239,9 +241,9 @@ pub fn build_scene(
     let total: usize = scene.models.iter().map(|m| m.mesh.triangle_count()).sum();
     let mut offset = 0;
     let mut out = Vec::with_capacity(scene.models.len());
-    for m in &scene.models {
+    for (i, m) in scene.models.iter().enumerate() {
         let n = m.mesh.triangle_count();
-        let h = match &m.hierarchy {
+        let h = match prebuilt.get(i).and_then(Option::as_ref) {
             Some(p) if p.weights == *weights => {
                 progress(offset + n, total);
                 ClusterHierarchy::clone(&p.hierarchy)
@@ -320,7 +322,8 @@ impl ClusterHierarchy {
         Ok(build::contract(mesh, weights, &mut scaled, record))
     }
 
-    /// True when the tables borrow from a memory-mapped `.hfc` file ([`read_hfc`]).
+    /// True when the tables borrow from a memory-mapped `.hfc` file
+    /// ([`crate::model::read_hfc`]).
     pub fn is_mapped(&self) -> bool {
         self.nodes.is_mapped() || self.faces.is_mapped()
     }

@@ -14,7 +14,7 @@ use glam::{DVec3, Quat, Vec3};
 use rayon::prelude::*;
 
 /// No parent (the root).
-pub(super) const NONE: u32 = u32::MAX;
+pub(crate) const NONE: u32 = u32::MAX;
 
 /// Below this |Σ A_k n_k| / A the cluster is treated as closed and its z axis is the
 /// smallest-variance PCA axis (DESIGN §3 "Element frames").
@@ -23,7 +23,7 @@ pub const CLOSED_RATIO: f64 = 1e-3;
 /// One internal cluster: 108 bytes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
-pub(super) struct Node {
+pub(crate) struct Node {
     /// Cluster ids of the two children.
     pub children: [u32; 2],
     /// Internal index of the parent, [`NONE`] at the root.

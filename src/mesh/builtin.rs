@@ -76,7 +76,6 @@ fn add_part(scene: &mut Scene, scene_name: &str, parts: MeshParts) -> Result<()>
         mesh: Arc::new(mesh),
         source: source.clone(),
         source_vertices: None,
-        hierarchy: None,
     });
     let file = LoadedFile {
         models: vec![model],

@@ -18,10 +18,7 @@ pub use material::{
 };
 pub use obj::{ObjFile, parse_mtl, parse_obj, read_mtl, read_obj, write_obj};
 pub use ply::{PlyEncoding, parse_ply, read_ply, write_ply};
-pub use scene::{
-    CLUSTERING_BYTES_PER_TRIANGLE, Camera, Instance, Model, Scene, Similarity, VertexBlock,
-    available_memory_bytes,
-};
+pub use scene::{Camera, Instance, Model, Scene, Similarity, VertexBlock};
 pub use toml_scene::{parse_toml_scene, read_toml_scene};
 pub(crate) use trimesh::StoredMesh;
 pub use trimesh::{Aabb, DEGENERATE_RELATIVE_AREA, Mesh, MeshParts};
@@ -30,11 +27,33 @@ use crate::error::{Error, Result, Source};
 use std::path::Path;
 use std::sync::Arc;
 
-/// Loads a SCENE argument of DESIGN §4: `builtin:NAME[:TRIANGLES]`, or a path to an `.obj`
-/// (with its `.mtl`), `.ply`, `.toml` scene file or `.hfc` model file (memory-mapped, its
-/// cluster hierarchy attached to the model: [`crate::cluster::read_hfc`]). Warnings (missing MTL, clamped colours,
-/// dropped degenerate triangles, no emitter) are collected in [`Scene::warnings`].
+/// Loads a SCENE argument of the command-line contract: `builtin:NAME[:TRIANGLES]`, or a
+/// path to an `.obj` (with its `.mtl`), `.ply` or `.toml` scene file. Warnings (missing
+/// MTL, clamped colours, dropped degenerate triangles, no emitter) are collected in
+/// [`Scene::warnings`]. `.hfc` model files (and TOML scenes that place them) are read by
+/// [`crate::model::load_scene`], which also keeps their cluster hierarchies.
 pub fn load_scene(spec: &str) -> Result<Scene> {
+    load_scene_with(spec, &mut |_| None)
+}
+
+/// A model file of a format this module does not read (a `.hfc` model file), read by the
+/// caller's [`ForeignReader`]: the model and what its output block needs.
+pub struct ForeignModel {
+    /// The model.
+    pub model: Model,
+    /// The vertex count of the source's vertex list (the file's CSV block).
+    pub vertex_count: u32,
+    /// The source vertices no face uses: index and position.
+    pub unused: Vec<(u32, glam::Vec3)>,
+}
+
+/// Reads the model files whose extension this module does not know: `Some` when it reads
+/// `path`, `None` when it does not.
+pub type ForeignReader<'a> = dyn FnMut(&Path) -> Option<Result<ForeignModel>> + 'a;
+
+/// [`load_scene`], with `foreign` reading the model files of other formats (as a scene of
+/// their own, or placed by a TOML scene).
+pub fn load_scene_with(spec: &str, foreign: &mut ForeignReader<'_>) -> Result<Scene> {
     let mut scene = if let Some(rest) = spec.strip_prefix("builtin:") {
         builtin_scene(rest)?
     } else {
@@ -42,16 +61,15 @@ pub fn load_scene(spec: &str) -> Result<Scene> {
         match extension(path).as_deref() {
             Some("obj") => single_file_scene(path, ModelFile::Obj(read_obj(path)?)),
             Some("ply") => single_file_scene(path, ModelFile::Ply(read_ply(path)?)),
-            Some("toml") => read_toml_scene(path)?,
-            Some("hfc") => single_file_scene(
-                path,
-                ModelFile::Hfc(Box::new(crate::cluster::read_hfc(path)?)),
-            ),
-            _ => {
-                return Err(Error::Option(format!(
-                    "{spec}: unknown scene type (expected .obj, .ply, .toml, .hfc or builtin:NAME)"
-                )));
-            }
+            Some("toml") => toml_scene::read_toml_scene_with(path, foreign)?,
+            _ => match foreign(path) {
+                Some(model) => single_file_scene(path, ModelFile::Foreign(model?)),
+                None => {
+                    return Err(Error::Option(format!(
+                        "{spec}: unknown scene type (expected .obj, .ply, .toml, .hfc or builtin:NAME)"
+                    )));
+                }
+            },
         }
     };
     scene.name = spec.to_string();
@@ -70,7 +88,7 @@ pub(crate) fn extension(path: &Path) -> Option<String> {
 pub(crate) enum ModelFile {
     Obj(ObjFile),
     Ply((Mesh, Vec<String>)),
-    Hfc(Box<crate::cluster::HfcFile>),
+    Foreign(ForeignModel),
 }
 
 /// The models a mesh file added to a scene, with what its output block needs.
@@ -146,7 +164,6 @@ pub(crate) fn add_file_models(scene: &mut Scene, path: &Path, file: ModelFile) -
                         mesh: Arc::new(mesh),
                         source: source.clone(),
                         source_vertices: Some(map),
-                        hierarchy: None,
                     })
                 })
                 .collect();
@@ -165,7 +182,6 @@ pub(crate) fn add_file_models(scene: &mut Scene, path: &Path, file: ModelFile) -
                 mesh: Arc::new(mesh),
                 source: source.clone(),
                 source_vertices: None,
-                hierarchy: None,
             });
             LoadedFile {
                 models: vec![m],
@@ -174,12 +190,11 @@ pub(crate) fn add_file_models(scene: &mut Scene, path: &Path, file: ModelFile) -
                 source,
             }
         }
-        ModelFile::Hfc(file) => {
-            let file = *file;
+        ModelFile::Foreign(file) => {
             let m = scene.add_model(file.model);
             LoadedFile {
                 models: vec![m],
-                vertex_count: file.source_vertex_count,
+                vertex_count: file.vertex_count,
                 unused: file.unused,
                 source,
             }

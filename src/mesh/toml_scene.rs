@@ -34,7 +34,10 @@ use super::builtin::rectangle_grid;
 use super::material::{Material, OVERRIDABLE, Rgb};
 use super::scene::{Camera, Model, Scene, Similarity};
 use super::trimesh::Mesh;
-use super::{LoadedFile, ModelFile, add_file_models, extension, place_file, read_obj, read_ply};
+use super::{
+    ForeignReader, LoadedFile, ModelFile, add_file_models, extension, place_file, read_obj,
+    read_ply,
+};
 use crate::error::{Error, Result, Source};
 use glam::Vec3;
 use serde::Deserialize;
@@ -128,14 +131,28 @@ const MAX_SUBDIVISIONS: u32 = 4096;
 
 /// Reads a TOML scene file; mesh paths are relative to its folder.
 pub fn read_toml_scene(path: &Path) -> Result<Scene> {
+    read_toml_scene_with(path, &mut |_| None)
+}
+
+/// [`read_toml_scene`] with `foreign` reading the mesh files of other formats.
+pub(crate) fn read_toml_scene_with(path: &Path, foreign: &mut ForeignReader<'_>) -> Result<Scene> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    parse_toml_scene(&Source::path(path), &text, dir)
+    parse_toml(&Source::path(path), &text, dir, foreign)
 }
 
 /// Parses the text of a TOML scene; `source` names it in errors, and the objects' mesh
 /// paths are relative to `dir` (the folder of the file, for [`read_toml_scene`]).
 pub fn parse_toml_scene(source: &Source, text: &str, dir: &Path) -> Result<Scene> {
+    parse_toml(source, text, dir, &mut |_| None)
+}
+
+fn parse_toml(
+    source: &Source,
+    text: &str,
+    dir: &Path,
+    foreign: &mut ForeignReader<'_>,
+) -> Result<Scene> {
     let source = source.clone();
     let file: SceneFile = toml::from_str(text).map_err(|e| {
         let line = e
@@ -158,7 +175,7 @@ pub fn parse_toml_scene(source: &Source, text: &str, dir: &Path) -> Result<Scene
             TableKind::Object => {
                 let Some(obj) = objects.next() else { continue };
                 n_obj += 1;
-                add_object(&mut scene, &source, dir, n_obj, obj, &mut cache)?;
+                add_object(&mut scene, &source, dir, n_obj, obj, &mut cache, foreign)?;
             }
             TableKind::Light => {
                 let Some(light) = lights.next() else { continue };
@@ -253,6 +270,7 @@ fn add_object(
     k: usize,
     obj: &ObjectEntry,
     cache: &mut BTreeMap<PathBuf, LoadedFile>,
+    foreign: &mut ForeignReader<'_>,
 ) -> Result<()> {
     let what = format!("object {k}");
     let scale = match &obj.scale {
@@ -280,15 +298,15 @@ fn add_object(
                 let file = match extension(&path).as_deref() {
                     Some("obj") => ModelFile::Obj(read_obj(&path).map_err(wrap)?),
                     Some("ply") => ModelFile::Ply(read_ply(&path).map_err(wrap)?),
-                    Some("hfc") => {
-                        ModelFile::Hfc(Box::new(crate::cluster::read_hfc(&path).map_err(wrap)?))
-                    }
-                    _ => {
-                        return Err(Error::invalid(
-                            source,
-                            format!("{what}: mesh '{mesh}' is not an .obj, .ply or .hfc file"),
-                        ));
-                    }
+                    _ => match foreign(&path) {
+                        Some(model) => ModelFile::Foreign(model.map_err(wrap)?),
+                        None => {
+                            return Err(Error::invalid(
+                                source,
+                                format!("{what}: mesh '{mesh}' is not an .obj, .ply or .hfc file"),
+                            ));
+                        }
+                    },
                 };
                 let before = scene.warnings.len();
                 let loaded = add_file_models(scene, &path, file);
@@ -389,7 +407,6 @@ fn add_rectangle(
         mesh: Arc::new(mesh),
         source: part_source,
         source_vertices: None,
-        hierarchy: None,
     });
     let loaded = LoadedFile {
         models: vec![m],

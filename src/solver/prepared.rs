@@ -26,7 +26,10 @@ use super::options::{SelfTransfer, SolveOptions, SolverKind, VisibilityKind};
 use super::stats::SolveStats;
 use super::totals::SceneTotals;
 use crate::basis::{Basis, BasisPair, PairVisitor, SubBasis};
-use crate::cluster::{ClusterHierarchy, ClusterStats, ClusterWeights};
+use crate::cluster::{
+    ClusterHierarchy, ClusterStats, ClusterWeights, PrebuiltHierarchy, build_scene,
+    check_clustering_memory,
+};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
 use crate::oracle::{BfaOracle, Oracle};
@@ -101,10 +104,23 @@ impl<'s> PreparedScene<'s> {
         weights: &ClusterWeights,
         cluster_progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Self> {
+        Self::with_prebuilt(scene, &[], options, weights, cluster_progress)
+    }
+
+    /// [`PreparedScene::new`], reusing the hierarchies of `prebuilt` (per model, as
+    /// [`crate::model::LoadedScene::prebuilt`] has them) where they were built with
+    /// `weights`.
+    pub fn with_prebuilt(
+        scene: &'s Scene,
+        prebuilt: &[Option<PrebuiltHierarchy>],
+        options: &SolveOptions,
+        weights: &ClusterWeights,
+        cluster_progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Self> {
         let start = Instant::now();
-        scene.check_clustering_memory()?;
+        check_clustering_memory(scene, prebuilt)?;
         let (hierarchies, cluster_stats) =
-            crate::cluster::build_scene(scene, weights, cluster_progress)?;
+            build_scene(scene, prebuilt, weights, cluster_progress)?;
         let keys = face_keys(&hierarchies.iter().collect::<Vec<_>>());
         let (visibility, visibility_bytes): (Box<dyn Visibility>, usize) = match options.visibility
         {

@@ -3,7 +3,7 @@
 use crate::progress::{peak_heap_bytes, progress};
 use crate::{BakeArgs, Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
-use hofcr::cluster::ClusterWeights;
+use hofcr::cluster::{ClusterWeights, PrebuiltHierarchy};
 use hofcr::display::{
     automatic_camera, automatic_exposure, render, vertex_exposure, write_glb, write_image,
     write_radiosity_ply,
@@ -102,9 +102,10 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         None => None,
     };
     let start = Instant::now();
-    let scene = load_scene_reporting(&args.scene)?;
+    let loaded = load_scene_reporting(&args.scene)?;
+    let scene = &loaded.scene;
     let load_seconds = start.elapsed().as_secs_f64();
-    let (map, mut stats) = solve(&scene, pair, &options, &weights)?;
+    let (map, mut stats) = solve(scene, &loaded.prebuilt, pair, &options, &weights)?;
     let camera = camera_for(&scene, args.camera);
     write_outputs(
         &scene,
@@ -166,13 +167,14 @@ pub fn camera_for(scene: &Scene, given: Option<[f32; 7]>) -> Camera {
 /// the sweep's change Σ A |B′ − B|).
 fn solve(
     scene: &Scene,
+    prebuilt: &[Option<PrebuiltHierarchy>],
     pair: BasisPair,
     options: &SolveOptions,
     weights: &ClusterWeights,
 ) -> hofcr::Result<(IrradianceMap, SolveStats)> {
     let bar = progress(scene.triangle_count() as u64, "clusters");
     let mut bar_iterations = None;
-    let prepared = PreparedScene::new(scene, options, weights, &mut |d, _| {
+    let prepared = PreparedScene::with_prebuilt(scene, prebuilt, options, weights, &mut |d, _| {
         bar.set_position(d as u64)
     })?;
     let mut on_iteration = |r: &hofcr::solver::IterationReport| {

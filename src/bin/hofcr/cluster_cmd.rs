@@ -3,7 +3,8 @@
 
 use crate::progress::progress;
 use crate::{ClusterArgs, Outcome, load_scene_reporting};
-use hofcr::cluster::{ClusterWeights, build_scene, hfc_model, write_hfc};
+use hofcr::cluster::{ClusterWeights, build_scene, check_clustering_memory};
+use hofcr::model::{hfc_model, write_hfc};
 use hofcr::output::write_json;
 
 /// Runs `hofcr cluster`.
@@ -12,19 +13,20 @@ pub fn run(args: &ClusterArgs) -> hofcr::Result<Outcome> {
         Some(w) => w.parse::<ClusterWeights>()?,
         None => ClusterWeights::default(),
     };
-    let scene = load_scene_reporting(&args.mesh)?;
+    let loaded = load_scene_reporting(&args.mesh)?;
+    let scene = &loaded.scene;
     if args.out.is_some() {
         // Refused before the build: a .hfc file holds one model.
-        hfc_model(&scene)?;
+        hfc_model(scene)?;
     }
     let total = scene
         .models
         .iter()
         .map(|m| m.mesh.triangle_count())
         .sum::<usize>() as u64;
-    scene.check_clustering_memory()?;
+    check_clustering_memory(scene, &loaded.prebuilt)?;
     let bar = progress(total, "clustering");
-    let (hierarchies, stats) = build_scene(&scene, &weights, &mut |done, _| {
+    let (hierarchies, stats) = build_scene(scene, &loaded.prebuilt, &weights, &mut |done, _| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();
@@ -35,7 +37,7 @@ pub fn run(args: &ClusterArgs) -> hofcr::Result<Outcome> {
     println!("model_bytes: {}", stats.model_bytes);
     println!("bytes_per_triangle: {:.1}", stats.bytes_per_triangle);
     if let (Some(out), Some(h)) = (&args.out, hierarchies.first()) {
-        let bytes = write_hfc(out, &scene, h, &weights)?;
+        let bytes = write_hfc(out, scene, h, &weights)?;
         println!("wrote: {} ({bytes} bytes)", out.display());
     }
     if let Some(path) = &args.stats {

@@ -19,7 +19,7 @@ const SCENE: &str = "builtin:sculpture";
 pub fn run(out: &Path) -> hofcr::Result<Outcome> {
     let start = Instant::now();
     std::fs::create_dir_all(out).map_err(|e| hofcr::Error::write(out, e))?;
-    let scene = load_scene_reporting(SCENE)?;
+    let scene = load_scene_reporting(SCENE)?.scene;
     let load = start.elapsed().as_secs_f64();
     let options = SolveOptions::default();
     let bar = progress(scene.triangle_count() as u64, "clusters");

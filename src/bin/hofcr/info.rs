@@ -14,15 +14,15 @@ pub fn run(target: &str) -> hofcr::Result<Outcome> {
     }
     if lower.ends_with(".hfc") {
         let start = Instant::now();
-        let file = hofcr::cluster::read_hfc(std::path::Path::new(target))?;
+        let file = hofcr::model::read_hfc(std::path::Path::new(target))?;
         let open = start.elapsed().as_secs_f64();
         print!("{}", describe_hfc(&file, open));
         return Ok(Outcome::Done);
     }
     let start = Instant::now();
-    let scene = load_scene_reporting(target)?;
+    let loaded = load_scene_reporting(target)?;
     let load = start.elapsed().as_secs_f64();
-    print!("{}", describe(&scene, load));
+    print!("{}", describe(&loaded.scene, load));
     Ok(Outcome::Done)
 }
 
@@ -97,7 +97,7 @@ pub fn describe_irrmap(file: &hofcr::solution::IrrmapFile) -> String {
 
 /// The report printed by `hofcr info MODEL.hfc`: the file's version, counts, sections and
 /// bytes, and the hierarchy's statistics (the keys of `hofcr cluster`).
-pub fn describe_hfc(file: &hofcr::cluster::HfcFile, open_seconds: f64) -> String {
+pub fn describe_hfc(file: &hofcr::model::HfcFile, open_seconds: f64) -> String {
     let mesh = &file.model.mesh;
     let w = &file.weights;
     let mut s = String::new();
@@ -128,17 +128,17 @@ pub fn describe_hfc(file: &hofcr::cluster::HfcFile, open_seconds: f64) -> String
         "cluster weights: {},{},{}\n",
         w.planarity, w.orientation, w.shape
     );
-    if let Some(h) = file.hierarchy() {
-        let bytes = h.model_bytes();
-        s += &format!("clusters: {}\n", h.len());
-        s += &format!("internal clusters: {}\n", h.internal_count());
-        s += &format!("depth: {}\n", h.depth());
-        s += &format!("model_bytes: {bytes}\n");
-        s += &format!(
-            "bytes_per_triangle: {:.1}\n",
-            bytes as f64 / h.triangle_count().max(1) as f64
-        );
-    }
+    let h = &file.hierarchy;
+    let bytes = h.model_bytes();
+    s += &format!("clusters: {}\n", h.len());
+    s += &format!("internal clusters: {}\n", h.internal_count());
+    s += &format!("depth: {}\n", h.depth());
+    s += &format!("model_bytes: {bytes}\n");
+    s += &format!(
+        "bytes_per_triangle: {:.1}\n",
+        bytes as f64 / h.triangle_count().max(1) as f64
+    );
+
     s += &format!("bytes: {}\n", file.bytes);
     for sec in &file.sections {
         s += &format!(

@@ -269,13 +269,14 @@ pub enum Outcome {
 /// The extensions `bake --out` accepts.
 const BAKE_OUTPUTS: [&str; 7] = ["csv", "ply", "glb", "png", "exr", "hdr", "irrmap"];
 
-/// Loads a scene and prints its warnings to stderr.
-pub fn load_scene_reporting(spec: &str) -> hofcr::Result<hofcr::mesh::Scene> {
-    let scene = hofcr::mesh::load_scene(spec)?;
-    for w in &scene.warnings {
+/// Loads a scene (with the hierarchies its `.hfc` models bring) and prints its warnings to
+/// stderr.
+pub fn load_scene_reporting(spec: &str) -> hofcr::Result<hofcr::model::LoadedScene> {
+    let loaded = hofcr::model::load_scene(spec)?;
+    for w in &loaded.scene.warnings {
         eprintln!("warning: {w}");
     }
-    Ok(scene)
+    Ok(loaded)
 }
 
 fn check_out_extensions(outs: &[PathBuf], allowed: &[&str]) -> hofcr::Result<()> {

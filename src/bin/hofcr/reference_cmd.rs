@@ -2,12 +2,12 @@
 
 use crate::progress::progress;
 use crate::{Outcome, ReferenceArgs, load_scene_reporting};
+use hofcr::mesh::Rgb;
+use hofcr::reference::{McOptions, MonteCarlo, PointEstimate, write_reference_probes};
 use hofcr::solution::{
     ExtraColumns, STANDARD_ERROR_COLUMNS, VertexTable, default_probes_out, read_probes,
     write_vertex_csv,
 };
-use hofcr::mesh::Rgb;
-use hofcr::reference::{McOptions, MonteCarlo, PointEstimate, write_reference_probes};
 use std::time::Instant;
 
 /// The irradiance and standard-error columns of a list of estimates.
@@ -26,7 +26,7 @@ pub fn run(args: &ReferenceArgs) -> hofcr::Result<Outcome> {
         Some(p) => Some(read_probes(p)?),
         None => None,
     };
-    let scene = load_scene_reporting(&args.scene)?;
+    let scene = load_scene_reporting(&args.scene)?.scene;
     let opts = McOptions {
         samples: args.samples,
         ..McOptions::default()

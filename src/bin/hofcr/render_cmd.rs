@@ -13,7 +13,7 @@ pub fn run(args: &RenderArgs) -> hofcr::Result<Outcome> {
         Err(outcome) => return Ok(outcome),
     };
     let file = read_irrmap(&args.map)?;
-    let scene = load_scene_reporting(&args.scene)?;
+    let scene = load_scene_reporting(&args.scene)?.scene;
     file.check_scene(&scene)?;
     let camera = camera_for(&scene, args.camera);
     let image = render_with(

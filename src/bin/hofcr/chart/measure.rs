@@ -1,9 +1,9 @@
 //! One measured solve: its error against the yardstick, its times, elements and memory.
 
 use hofcr::basis::BasisPair;
-use hofcr::solution::IrradianceMap;
 use hofcr::mesh::Scene;
 use hofcr::reference::Yardstick;
+use hofcr::solution::IrradianceMap;
 use hofcr::solver::{IterationReport, PreparedScene, SolveOptions, SolverKind};
 
 /// A scene and its yardstick.
@@ -14,6 +14,8 @@ pub struct Bench {
     pub spec: String,
     /// The scene.
     pub scene: Scene,
+    /// The hierarchies its `.hfc` models brought.
+    pub prebuilt: Vec<Option<hofcr::cluster::PrebuiltHierarchy>>,
     /// Its reference probes.
     pub yardstick: Yardstick,
 }
@@ -22,8 +24,9 @@ impl Bench {
     /// The scene prepared for solves with `options` (its visibility kind and κ), the
     /// default cluster weights, no progress.
     pub fn prepare(&self, options: &SolveOptions) -> hofcr::Result<PreparedScene<'_>> {
-        PreparedScene::new(
+        PreparedScene::with_prebuilt(
             &self.scene,
+            &self.prebuilt,
             options,
             &hofcr::cluster::ClusterWeights::default(),
             &mut |_, _| {},

@@ -4,12 +4,12 @@
 use super::{Bench, ChartArgs};
 use crate::load_scene_reporting;
 use crate::progress::progress;
-use hofcr::solution::scene_geometry_hash;
 use hofcr::mesh::Scene;
 use hofcr::reference::{
     McOptions, MonteCarlo, ReferenceProbe, Yardstick, read_reference_probes, surface_probes,
     write_reference_probes,
 };
+use hofcr::solution::scene_geometry_hash;
 use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -89,7 +89,7 @@ pub fn load_benches(args: &ChartArgs) -> hofcr::Result<Vec<Bench>> {
         } else {
             repository_path(&spec).to_string_lossy().into_owned()
         };
-        let scene = match load_scene_reporting(&path_spec) {
+        let loaded = match load_scene_reporting(&path_spec) {
             Ok(s) => s,
             Err(e) if defaulted && spec == VENUS_ROOM.spec => {
                 eprintln!("chart: skipping the Venus room: {e}");
@@ -97,12 +97,13 @@ pub fn load_benches(args: &ChartArgs) -> hofcr::Result<Vec<Bench>> {
             }
             Err(e) => return Err(e),
         };
-        let reference = reference_for(args, &spec, &scene)?;
-        let yardstick = Yardstick::new(&scene, &reference)?;
+        let reference = reference_for(args, &spec, &loaded.scene)?;
+        let yardstick = Yardstick::new(&loaded.scene, &reference)?;
         benches.push(Bench {
             name: short_name(&spec),
             spec,
-            scene,
+            scene: loaded.scene,
+            prebuilt: loaded.prebuilt,
             yardstick,
         });
     }

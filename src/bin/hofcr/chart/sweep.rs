@@ -8,8 +8,8 @@ use super::table::Table;
 use super::{Bench, ChartArgs};
 use crate::progress::{progress, say};
 use hofcr::basis::BasisPair;
-use hofcr::solution::VertexTable;
 use hofcr::reference::{McOptions, MonteCarlo};
+use hofcr::solution::VertexTable;
 use hofcr::solver::{SolveOptions, SolverKind};
 use std::time::Instant;
 

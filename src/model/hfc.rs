@@ -1,8 +1,9 @@
-//! The `.hfc` model file (DESIGN §4): one model — its mesh, per-face material indices, its
-//! material table (and per-vertex reflectance where the mesh has it), the map back to its
-//! source's vertex list, and its face cluster hierarchy — written by `hofcr cluster MESH
-//! --out MODEL.hfc` and read wherever a SCENE is ([`crate::mesh::load_scene`], and a TOML
-//! scene's `mesh = "x.hfc"`).
+//! The `.hfc` model file: one model — its mesh, per-face material indices, its material
+//! table (and per-vertex reflectance where the mesh has it), the map back to its source's
+//! vertex list, and its face cluster hierarchy — written by `hofcr cluster MESH --out
+//! MODEL.hfc` ([`write_hfc`]) and read wherever a SCENE is ([`super::load_scene`], and a
+//! TOML scene's `mesh = "x.hfc"`). The container (magic, version, CRC-32) is
+//! [`crate::container`]'s.
 //!
 //! The file is memory-mapped ([`memmap2`]) and its tables are used in place
 //! ([`crate::storage::Table`]): opening it copies nothing big onto the heap, and afterwards
@@ -67,10 +68,14 @@
 //! inside the face table, materials valid, positions finite, vertex reflectance in [0, 1).
 //! Any failure is an [`Error::Invalid`] naming the file and the problem.
 
-use super::tables::{NONE, Node};
-use super::{ClusterHierarchy, ClusterWeights, MAX_TRIANGLES, MaterialBounds, PrebuiltHierarchy};
+use crate::cluster::tables::{NONE, Node};
+use crate::cluster::{
+    ClusterHierarchy, ClusterWeights, MAX_TRIANGLES, MaterialBounds, PrebuiltHierarchy,
+};
+use crate::container::{ChecksumWriter, Decoder, Format};
 use crate::error::{Error, Result, Source};
-use crate::mesh::{Material, Mesh, Model, Rgb, Scene, StoredMesh, VertexBlock};
+use crate::mesh::{Material, Mesh, Model, Scene, StoredMesh, VertexBlock};
+use crate::rgb::Rgb;
 use crate::output::{io_err, write_atomic};
 use crate::storage::Table;
 use bytemuck::Pod;
@@ -85,6 +90,15 @@ pub const HFC_MAGIC: [u8; 8] = *b"HOFCRHFC";
 
 /// The format version this build writes and reads.
 pub const HFC_VERSION: u32 = 1;
+
+/// The container of the format.
+const HFC: Format = Format {
+    magic: HFC_MAGIC,
+    version: HFC_VERSION,
+    noun: ".hfc model file",
+    extension: ".hfc",
+    older: "cluster the mesh again with this hofcr (hofcr cluster MESH --out MODEL.hfc)",
+};
 
 /// Bytes of the fixed header, before the section table.
 const HEADER_BYTES: usize = 96;
@@ -143,9 +157,10 @@ pub struct HfcFile {
     pub bytes: u64,
     /// The mesh file (or SCENE) it was made from, as given to `hofcr cluster`.
     pub source: String,
-    /// The model, with its hierarchy ([`Model::hierarchy`]); its tables borrow from the
-    /// mapping.
+    /// The model; its tables borrow from the mapping.
     pub model: Model,
+    /// Its cluster hierarchy, whose tables borrow from the mapping too.
+    pub hierarchy: Arc<ClusterHierarchy>,
     /// The cluster weights the hierarchy was built with.
     pub weights: ClusterWeights,
     /// The vertex count of the source's vertex list (the CSV block of DESIGN §4).
@@ -157,9 +172,13 @@ pub struct HfcFile {
 }
 
 impl HfcFile {
-    /// The model's hierarchy (every opened file has one).
-    pub fn hierarchy(&self) -> Option<&ClusterHierarchy> {
-        self.model.hierarchy.as_ref().map(|p| &*p.hierarchy)
+    /// The hierarchy with the weights it was built with, for
+    /// [`crate::cluster::build_scene`] to reuse.
+    pub fn prebuilt(&self) -> PrebuiltHierarchy {
+        PrebuiltHierarchy {
+            weights: self.weights,
+            hierarchy: Arc::clone(&self.hierarchy),
+        }
     }
 }
 
@@ -215,30 +234,6 @@ fn little_endian_only(path: &Path) -> Result<()> {
             "{}: .hfc files are mapped as they lie (little-endian); this machine is big-endian",
             path.display()
         )))
-    }
-}
-
-/// A writer that feeds the CRC and counts bytes.
-struct CrcWriter<'a> {
-    out: &'a mut dyn Write,
-    crc: crc32fast::Hasher,
-    written: usize,
-}
-
-impl CrcWriter<'_> {
-    fn put(&mut self, b: &[u8]) -> std::io::Result<()> {
-        self.crc.update(b);
-        self.written += b.len();
-        self.out.write_all(b)
-    }
-
-    fn pad_to(&mut self, offset: usize) -> std::io::Result<()> {
-        const ZEROS: [u8; SECTION_ALIGN] = [0; SECTION_ALIGN];
-        while self.written < offset {
-            let n = (offset - self.written).min(ZEROS.len());
-            self.put(&ZEROS[..n])?;
-        }
-        Ok(())
     }
 }
 
@@ -358,37 +353,28 @@ pub fn write_hfc(
     debug_assert_eq!(head.len(), TABLE_END);
 
     write_atomic(path, |out| {
-        let mut w = CrcWriter {
-            out,
-            crc: crc32fast::Hasher::new(),
-            written: 0,
-        };
-        let fill = |w: &mut CrcWriter| -> std::io::Result<()> {
+        let fill = |out: &mut dyn Write| -> std::io::Result<()> {
+            let mut w = ChecksumWriter::new(out);
             w.put(&head)?;
             for (k, s) in sections.iter().enumerate() {
                 w.pad_to(offsets[k])?;
                 w.put(s)?;
             }
             w.pad_to(crc_at)?;
-            let crc = w.crc.clone().finalize();
-            w.out.write_all(&crc.to_le_bytes())
+            w.finish()
         };
-        fill(&mut w).map_err(io_err(path))
+        fill(out).map_err(io_err(path))
     })?;
     Ok(total as u64)
 }
 
 /// Little-endian fields of a byte slice whose length the caller checked.
 fn u32_at(d: &[u8], at: usize) -> u32 {
-    let mut b = [0u8; 4];
-    b.copy_from_slice(&d[at..at + 4]);
-    u32::from_le_bytes(b)
+    Decoder::at(d, at).u32()
 }
 
 fn u64_at(d: &[u8], at: usize) -> u64 {
-    let mut b = [0u8; 8];
-    b.copy_from_slice(&d[at..at + 8]);
-    u64::from_le_bytes(b)
+    Decoder::at(d, at).u64()
 }
 
 /// The header's counts.
@@ -409,25 +395,8 @@ struct Counts {
 /// Checks the magic, the version, the lengths and the CRC of `data` (the whole file).
 fn check_header(data: &[u8]) -> std::result::Result<(u32, Counts), String> {
     let len = data.len();
-    if len < HFC_MAGIC.len() && HFC_MAGIC.starts_with(data) {
-        return Err(format!(
-            "truncated: {len} bytes, the header needs {TABLE_END}"
-        ));
-    }
-    if len < HFC_MAGIC.len() || data[..HFC_MAGIC.len()] != HFC_MAGIC {
-        return Err("not a .hfc model file (bad magic: expected HOFCRHFC)".into());
-    }
-    if len < 12 {
-        return Err(format!(
-            "truncated: {len} bytes, the header needs {TABLE_END}"
-        ));
-    }
-    let version = u32_at(data, 8);
-    if version != HFC_VERSION {
-        return Err(format!(
-            "unknown .hfc version {version} (this build reads version {HFC_VERSION})"
-        ));
-    }
+    HFC.check_opening(data, TABLE_END)?;
+    let version = HFC_VERSION;
     if len < TABLE_END + CRC_BYTES {
         return Err(format!(
             "truncated: {len} bytes, the header and section table need {}",
@@ -450,14 +419,7 @@ fn check_header(data: &[u8]) -> std::result::Result<(u32, Counts), String> {
             len as u64 - stated
         ));
     }
-    let stored = u32_at(data, len - CRC_BYTES);
-    let computed = crc32fast::hash(&data[..len - CRC_BYTES]);
-    if stored != computed {
-        return Err(format!(
-            "checksum mismatch (stored CRC-32 {stored:08x}, computed {computed:08x}): the file \
-             is corrupt"
-        ));
-    }
+    HFC.check_checksum(data)?;
     let c = |k: usize| u32_at(data, 24 + 4 * k);
     let f = |k: usize| f64::from_bits(u64_at(data, 64 + 8 * k));
     let counts = Counts {
@@ -560,7 +522,7 @@ fn check_sections(data: &[u8], n: &Counts) -> std::result::Result<Vec<HfcSection
 }
 
 /// Opens a `.hfc` model file: maps it, checks it (module documentation) and returns its
-/// model with the prebuilt hierarchy attached. Every error names `path`.
+/// model and its hierarchy. Every error names `path`.
 pub fn read_hfc(path: &Path) -> Result<HfcFile> {
     little_endian_only(path)?;
     let source = Source::path(path);
@@ -713,10 +675,6 @@ fn open_mapped(path: &Path, map: Arc<Mmap>) -> Result<HfcFile> {
         mesh: Arc::new(mesh),
         source: source.clone(),
         source_vertices,
-        hierarchy: Some(PrebuiltHierarchy {
-            weights: n.weights,
-            hierarchy: Arc::new(h),
-        }),
     };
     Ok(HfcFile {
         path: path.to_path_buf(),
@@ -724,6 +682,7 @@ fn open_mapped(path: &Path, map: Arc<Mmap>) -> Result<HfcFile> {
         bytes: len,
         source: source_name,
         model,
+        hierarchy: Arc::new(h),
         weights: n.weights,
         source_vertex_count: n.source_vertices,
         unused,
