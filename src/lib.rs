@@ -15,6 +15,8 @@ pub mod container;
 pub mod display;
 pub mod error;
 pub mod heap;
+#[cfg(test)]
+mod layering;
 pub mod mesh;
 pub mod model;
 pub mod oracle;

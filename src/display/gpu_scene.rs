@@ -198,7 +198,7 @@ pub fn evaluate_polynomial(slots: &[[f32; 4]], local: [f32; 2]) -> [Vec3; 3] {
 mod tests {
     use super::*;
     use crate::basis::BasisPair;
-    use crate::solver::{SolveOptions, shoot_scene};
+    use crate::solver::{PreparedScene, SolveOptions};
 
     /// Every piece's polynomial, evaluated at points inside it, gives the map's E there.
     /// Returns the points checked and the pieces smaller than their face (sub-face leaves).
@@ -274,16 +274,15 @@ mod tests {
                 link_error: 1e-3,
                 ..SolveOptions::default()
             };
-            let r = shoot_scene(
+            let prepared = PreparedScene::new(
                 &scene,
-                pair,
                 &options,
                 &crate::cluster::ClusterWeights::default(),
                 &mut |_, _| {},
-                &mut |_| {},
             )
             .unwrap();
-            let (checked, sub_face) = check_pieces(&scene, &r.map);
+            let r = prepared.run(pair, &options, None, &mut |_| {}).unwrap();
+            let (checked, sub_face) = check_pieces(&scene, &IrradianceMap::from(r.leaves));
             assert!(checked > 1000, "{pair}: {checked} points");
             sub_faces += sub_face;
         }
@@ -295,7 +294,10 @@ mod tests {
     fn a_map_of_another_scene_is_refused() {
         let cornell = crate::mesh::load_scene("builtin:cornell").unwrap();
         let plates = crate::mesh::load_scene("builtin:plates").unwrap();
-        let map = IrradianceMap::new(BasisPair::ConstantLinear, &plates);
+        let map = IrradianceMap::from(crate::solver::LeafTable::new(
+            BasisPair::ConstantLinear,
+            &plates,
+        ));
         let e = gpu_scene(&cornell, &map).unwrap_err().to_string();
         assert!(e.contains("not computed for this scene"), "{e}");
     }

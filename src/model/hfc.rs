@@ -75,8 +75,8 @@ use crate::cluster::{
 use crate::container::{ChecksumWriter, Decoder, Format};
 use crate::error::{Error, Result, Source};
 use crate::mesh::{Material, Mesh, Model, Scene, StoredMesh, VertexBlock};
-use crate::rgb::Rgb;
 use crate::output::{io_err, write_atomic};
+use crate::rgb::Rgb;
 use crate::storage::Table;
 use bytemuck::Pod;
 use glam::Vec3;

@@ -119,8 +119,7 @@ impl<'s> PreparedScene<'s> {
     ) -> Result<Self> {
         let start = Instant::now();
         check_clustering_memory(scene, prebuilt)?;
-        let (hierarchies, cluster_stats) =
-            build_scene(scene, prebuilt, weights, cluster_progress)?;
+        let (hierarchies, cluster_stats) = build_scene(scene, prebuilt, weights, cluster_progress)?;
         let keys = face_keys(&hierarchies.iter().collect::<Vec<_>>());
         let (visibility, visibility_bytes): (Box<dyn Visibility>, usize) = match options.visibility
         {
