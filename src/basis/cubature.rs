@@ -1,83 +1,87 @@
-//! Gauss–Legendre rules for the basis module's own integrals (Gram matrices and push-pull
-//! matrices).
-//!
-//! Private on purpose: the transport module gets its own cubature rules (with the node
-//! layouts the coupling and the oracle need); this helper only has to integrate products
-//! of basis polynomials exactly, so it stays small and is not part of the public API.
+//! The Gauss–Legendre rule ([`gauss_legendre`]) and the product rules the basis module
+//! integrates its push-pull matrices with ([`for_each_node`]); the transport module builds
+//! the coupling's rules on the same [`GaussLegendre`].
 
 use std::sync::OnceLock;
 
 use super::Domain;
 
-/// The most points per direction a rule here supports. The push-pull matrices need at most
-/// `Cubic::CUBATURE_ORDER` = 4; the margin serves the module's own tests.
-pub(crate) const MAX_POINTS: usize = 12;
+/// The most points per direction a rule supports (the push-pull matrices need at most
+/// `Cubic::CUBATURE_ORDER` = 4, the coupling 9).
+pub const MAX_POINTS: usize = 12;
 
-/// An n-point Gauss–Legendre rule on [−1, 1]: exact for polynomials of degree 2n − 1.
+/// An n-point Gauss–Legendre rule on [−1, 1]: exact for polynomials of degree 2n − 1; the
+/// nodes ascend and are symmetric about 0, the weights sum to 2. The one rule of the crate:
+/// the coupling's and the visibility's cubature (`crate::transport`) is built on it.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Rule {
+pub struct GaussLegendre {
     n: usize,
     nodes: [f64; MAX_POINTS],
     weights: [f64; MAX_POINTS],
 }
 
-impl Rule {
-    /// The (node, weight) pairs of the rule; the weights sum to 2.
-    pub(crate) fn points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
-        self.nodes[..self.n]
-            .iter()
-            .copied()
-            .zip(self.weights[..self.n].iter().copied())
+impl GaussLegendre {
+    /// The nodes, ascending.
+    pub fn nodes(&self) -> &[f64] {
+        &self.nodes[..self.n]
     }
 
-    /// Newton iteration on P_n from the Chebyshev-like first guess cos(π (i + 3/4) / (n + 1/2)),
-    /// which lies within the basin of the i-th root for every n.
-    fn compute(n: usize) -> Rule {
-        let mut rule = Rule {
+    /// The weights, in the nodes' order.
+    pub fn weights(&self) -> &[f64] {
+        &self.weights[..self.n]
+    }
+
+    /// Newton iteration on P_n from the Chebyshev-like first guess cos(π (i + 3/4) / (n + ½)),
+    /// which lies within the basin of the i-th root for every n; each root found gives its
+    /// mirror image too.
+    fn compute(n: usize) -> GaussLegendre {
+        let mut rule = GaussLegendre {
             n,
             nodes: [0.0; MAX_POINTS],
             weights: [0.0; MAX_POINTS],
         };
-        for i in 0..n {
-            let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-            let mut derivative = 1.0;
+        if n == 1 {
+            rule.weights[0] = 2.0;
+            return rule;
+        }
+        for i in 0..n.div_ceil(2) {
+            let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            let mut dp = 1.0;
             for _ in 0..100 {
-                let (p, dp) = legendre_with_derivative(n, x);
-                derivative = dp;
-                let step = p / dp;
-                x -= step;
-                if step.abs() < 1e-16 {
-                    let (_, dp) = legendre_with_derivative(n, x);
-                    derivative = dp;
+                let (p, d) = legendre_with_derivative(n, z);
+                dp = d;
+                let dz = p / dp;
+                z -= dz;
+                if dz.abs() < 1e-16 {
                     break;
                 }
             }
-            rule.nodes[i] = x;
-            rule.weights[i] = 2.0 / ((1.0 - x * x) * derivative * derivative);
+            let w = 2.0 / ((1.0 - z * z) * dp * dp);
+            rule.nodes[i] = -z;
+            rule.nodes[n - 1 - i] = z;
+            rule.weights[i] = w;
+            rule.weights[n - 1 - i] = w;
         }
         rule
     }
 }
 
-/// P_n(x) and P_n'(x) by the three-term recurrence (n ≥ 1).
+/// P_n(x) and P_n'(x) by the three-term recurrence (n ≥ 2).
 fn legendre_with_derivative(n: usize, x: f64) -> (f64, f64) {
-    let (mut p0, mut p1) = (1.0, x);
+    let (mut p0, mut p1) = (1.0f64, x);
     for k in 2..=n {
-        let k = k as f64;
-        let p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
+        let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
         p0 = p1;
         p1 = p2;
     }
-    let n = n as f64;
-    (p1, n * (x * p1 - p0) / (x * x - 1.0))
+    (p1, n as f64 * (x * p1 - p0) / (x * x - 1.0))
 }
 
 /// The n-point rule, n clamped to 1..=[`MAX_POINTS`]; computed once per process.
-pub(crate) fn gauss_legendre(n: usize) -> &'static Rule {
-    static RULES: OnceLock<[Rule; MAX_POINTS]> = OnceLock::new();
-    let rules = RULES.get_or_init(|| std::array::from_fn(|i| Rule::compute(i + 1)));
-    let index = n.clamp(1, MAX_POINTS) - 1;
-    &rules[index]
+pub fn gauss_legendre(n: usize) -> &'static GaussLegendre {
+    static RULES: OnceLock<[GaussLegendre; MAX_POINTS]> = OnceLock::new();
+    let rules = RULES.get_or_init(|| std::array::from_fn(|i| GaussLegendre::compute(i + 1)));
+    &rules[n.clamp(1, MAX_POINTS) - 1]
 }
 
 /// Calls `f(point, weight)` for every node of the product rule of `n` points per direction on
@@ -89,18 +93,27 @@ pub(crate) fn gauss_legendre(n: usize) -> &'static Rule {
 /// so n points integrate total degree 2n − 2 exactly, with every node on the triangle.
 pub(crate) fn for_each_node(domain: Domain, n: usize, mut f: impl FnMut([f64; 2], f64)) {
     let rule = gauss_legendre(n);
+    // Descending: the order these sums have always been taken in (another order moves the
+    // matrices, and every result, in the last bit).
+    let points = || {
+        rule.nodes()
+            .iter()
+            .copied()
+            .zip(rule.weights().iter().copied())
+            .rev()
+    };
     match domain {
         Domain::Rectangle => {
-            for (x, wx) in rule.points() {
-                for (y, wy) in rule.points() {
+            for (x, wx) in points() {
+                for (y, wy) in points() {
                     f([x, y], 0.25 * wx * wy);
                 }
             }
         }
         Domain::Triangle => {
-            for (x, wx) in rule.points() {
+            for (x, wx) in points() {
                 let xi = 0.5 * (1.0 + x);
-                for (y, wy) in rule.points() {
+                for (y, wy) in points() {
                     let eta = 0.5 * (1.0 + y);
                     f([xi, (1.0 - xi) * eta], 0.5 * wx * wy * (1.0 - xi));
                 }
@@ -116,22 +129,30 @@ mod tests {
     #[test]
     fn closed_forms_of_small_rules() {
         let r2 = gauss_legendre(2);
-        let pts: Vec<_> = r2.points().collect();
-        assert!((pts[0].0.abs() - 1.0 / 3f64.sqrt()).abs() < 1e-15);
-        assert!((pts[0].1 - 1.0).abs() < 1e-14);
+        assert!((r2.nodes()[0] + 1.0 / 3f64.sqrt()).abs() < 1e-15);
+        assert!((r2.weights()[0] - 1.0).abs() < 1e-14);
         let r3 = gauss_legendre(3);
-        let mut nodes: Vec<f64> = r3.points().map(|p| p.0).collect();
-        nodes.sort_by(f64::total_cmp);
-        assert!((nodes[0] + (0.6f64).sqrt()).abs() < 1e-15);
-        assert!(nodes[1].abs() < 1e-15);
+        assert!((r3.nodes()[0] + (0.6f64).sqrt()).abs() < 1e-15);
+        assert!(r3.nodes()[1].abs() < 1e-15);
+        // Ascending and symmetric.
+        for n in 1..=MAX_POINTS {
+            let r = gauss_legendre(n);
+            assert!(r.nodes().windows(2).all(|w| w[0] < w[1]), "n {n}");
+            for (a, b) in r.nodes().iter().zip(r.nodes().iter().rev()) {
+                assert_eq!(*a, -*b);
+            }
+        }
     }
 
     #[test]
     fn rules_integrate_their_degree_exactly() {
         for n in 1..=MAX_POINTS {
             for degree in 0..2 * n {
-                let sum: f64 = gauss_legendre(n)
-                    .points()
+                let r = gauss_legendre(n);
+                let sum: f64 = r
+                    .nodes()
+                    .iter()
+                    .zip(r.weights())
                     .map(|(x, w)| w * x.powi(degree as i32))
                     .sum();
                 let exact = if degree % 2 == 1 {
@@ -141,6 +162,16 @@ mod tests {
                 };
                 assert!((sum - exact).abs() < 1e-13, "n {n} degree {degree}: {sum}");
             }
+            // And not one degree more (the even degree is the informative one).
+            let r = gauss_legendre(n);
+            let d = 2 * n as i32;
+            let q: f64 = r
+                .nodes()
+                .iter()
+                .zip(r.weights())
+                .map(|(x, w)| w * x.powi(d))
+                .sum();
+            assert!((q - 2.0 / (f64::from(d) + 1.0)).abs() > 1e-6, "n {n}");
         }
     }
 

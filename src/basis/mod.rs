@@ -20,6 +20,7 @@ mod push_pull;
 mod rect;
 mod triangle;
 
+pub use cubature::{GaussLegendre, MAX_POINTS, gauss_legendre};
 pub use family::{
     ArrayItem, Basis, BasisKind, BasisVisitor, Bilinear, Constant, Cubic, Domain, Linear,
     Quadratic, UnknownBasis,

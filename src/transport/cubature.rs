@@ -1,52 +1,12 @@
 //! Cubature rules: Gauss–Legendre product rules on the rectangle [−1, 1]² (cluster element
 //! frames) and rules on the reference triangle {u, v ≥ 0, u + v ≤ 1} (sub-face elements),
-//! with weights normalised to sum to 1 per element (DESIGN §3 "Clusters as emitters and
-//! receivers"): Σ_p w_p f(x_p) approximates the mean of f over the element.
+//! with weights normalised to sum to 1 per element: Σ_p w_p f(x_p) approximates the mean of
+//! f over the element. The one-dimensional rule is [`crate::basis::gauss_legendre`].
+
+use crate::basis::gauss_legendre;
 
 /// The largest Gauss–Legendre order (points per axis) offered.
 pub const MAX_ORDER: usize = 8;
-
-/// Gauss–Legendre nodes and weights on [−1, 1] with `n` points (exact for polynomials of
-/// degree 2n − 1), by Newton iteration on P_n from the Chebyshev guesses; weights sum to 2.
-pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
-    let n = n.max(1);
-    let mut x = vec![0.0; n];
-    let mut w = vec![0.0; n];
-    for i in 0..n.div_ceil(2) {
-        let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-        let mut dp = 1.0;
-        for _ in 0..100 {
-            // P_n(z) and P_n'(z) by the three-term recurrence.
-            let (mut p0, mut p1) = (1.0f64, z);
-            for k in 2..=n {
-                let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
-                p0 = p1;
-                p1 = p2;
-            }
-            let pn = if n == 1 { z } else { p1 };
-            let pn1 = if n == 1 { 1.0 } else { p0 };
-            dp = n as f64 * (z * pn - pn1) / (z * z - 1.0);
-            let dz = pn / dp;
-            z -= dz;
-            if dz.abs() < 1e-16 {
-                break;
-            }
-        }
-        if n == 1 {
-            z = 0.0;
-            dp = 1.0;
-        }
-        x[i] = -z;
-        x[n - 1 - i] = z;
-        let wi = 2.0 / ((1.0 - z * z) * dp * dp);
-        w[i] = wi;
-        w[n - 1 - i] = wi;
-    }
-    if n == 1 {
-        w[0] = 2.0;
-    }
-    (x, w)
-}
 
 /// One cubature node: a point of the element's domain and its weight.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -71,7 +31,8 @@ impl RectangleRule {
     /// The rule with `order` points per axis (clamped to 1..=[`MAX_ORDER`]).
     pub fn new(order: usize) -> RectangleRule {
         let order = order.clamp(1, MAX_ORDER);
-        let (x, w) = gauss_legendre(order);
+        let rule = gauss_legendre(order);
+        let (x, w) = (rule.nodes(), rule.weights());
         let mut nodes = Vec::with_capacity(order * order);
         for j in 0..order {
             for i in 0..order {
@@ -175,8 +136,8 @@ impl TriangleRule {
 /// exact for total degree ≤ 2n − 1 ≥ d.
 fn collapsed(degree: usize) -> Vec<Node> {
     let n = degree / 2 + 1;
-    let (xs, ws) = gauss_legendre(n);
-    let (ys, wy) = gauss_legendre(n + 1);
+    let (xr, yr) = (gauss_legendre(n), gauss_legendre(n + 1));
+    let (xs, ws, ys, wy) = (xr.nodes(), xr.weights(), yr.nodes(), yr.weights());
     let mut nodes = Vec::with_capacity(n * (n + 1));
     for (j, &y) in ys.iter().enumerate() {
         let eta = 0.5 * (y + 1.0);
@@ -201,30 +162,6 @@ mod tests {
     fn triangle_moment(p: u32, q: u32) -> f64 {
         let f = |k: u32| (1..=k).map(f64::from).product::<f64>();
         2.0 * f(p) * f(q) / f(p + q + 2)
-    }
-
-    #[test]
-    fn gauss_legendre_integrates_degree_2n_minus_1() {
-        for n in 1..=MAX_ORDER {
-            let (x, w) = gauss_legendre(n);
-            assert!((w.iter().sum::<f64>() - 2.0).abs() < 1e-14);
-            for d in 0..2 * n as i32 {
-                let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(d)).sum();
-                let exact = if d % 2 == 0 {
-                    2.0 / (d as f64 + 1.0)
-                } else {
-                    0.0
-                };
-                assert!(
-                    (q - exact).abs() < 1e-13,
-                    "n {n} degree {d}: {q} vs {exact}"
-                );
-            }
-            // And not one degree more (even degrees are the informative ones).
-            let d = 2 * n as i32;
-            let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(d)).sum();
-            assert!((q - 2.0 / (d as f64 + 1.0)).abs() > 1e-6, "n {n}");
-        }
     }
 
     #[test]

@@ -11,6 +11,6 @@ pub use coupling::{
     EMITTER_NEAR_SPLITS, InnerIntegral, MAX_RECEIVER_SPLITS, NEAR_FACTOR, NearField, NoObserver,
     PairObserver, Patch, Projection, coupling, coupling_observed,
 };
-pub use cubature::{MAX_ORDER, Node, RectangleRule, TriangleRule, gauss_legendre};
+pub use cubature::{MAX_ORDER, Node, RectangleRule, TriangleRule};
 pub use element::{ElementShape, barycentric, triangle_children};
 pub use kernel::{cluster_kernel, polygon_irradiance_vector, transport_vector};
