@@ -58,6 +58,16 @@ pub enum Error {
     /// An option given on the command line or to a library call is out of range.
     #[error("invalid option: {0}")]
     Option(String),
+    /// A named setting is out of range: `option` is its field name (`link_error` of
+    /// `SolveOptions`, `samples` of the Monte Carlo options), which the command-line tool
+    /// shows as its flag (`--link-error`).
+    #[error("invalid option: {option} {message}")]
+    Setting {
+        /// The field name.
+        option: &'static str,
+        /// What is wrong with its value, as a clause following the name.
+        message: String,
+    },
 }
 
 impl Error {
@@ -83,6 +93,14 @@ impl Error {
     pub fn invalid(source: &Source, message: impl Into<String>) -> Self {
         Error::Invalid {
             file: source.clone(),
+            message: message.into(),
+        }
+    }
+
+    /// An [`Error::Setting`] about the field `option`.
+    pub fn setting(option: &'static str, message: impl Into<String>) -> Self {
+        Error::Setting {
+            option,
             message: message.into(),
         }
     }

@@ -70,7 +70,7 @@ pub fn check_clustering_memory(
         Some(avail) if need > avail => Err(Error::invalid(
             &Source(scene.name.clone()),
             format!(
-                "{triangles} triangles need about {:.1} GB to cluster ({CLUSTERING_BYTES_PER_TRIANGLE} bytes per triangle), but only {:.1} GB of memory is available: use a smaller mesh, or cluster it on a larger machine (hofcr cluster MESH --out MODEL.hfc)",
+                "{triangles} triangles need about {:.1} GB to cluster ({CLUSTERING_BYTES_PER_TRIANGLE} bytes per triangle), but only {:.1} GB of memory is available: use a smaller mesh, or cluster it once on a larger machine into a .hfc model file and load that",
                 need as f64 / 1e9,
                 avail as f64 / 1e9
             ),

@@ -109,10 +109,12 @@ impl FromStr for ClusterWeights {
     /// Parses `P,O,S`: three finite, non-negative numbers, not all zero.
     fn from_str(s: &str) -> Result<Self> {
         let bad = |why: &str| {
-            Error::Option(format!(
-                "--cluster-weights '{s}': {why} (expected P,O,S: three non-negative numbers, \
-                 e.g. 1000,100,1)"
-            ))
+            Error::setting(
+                "cluster_weights",
+                format!(
+                    "'{s}': {why} (expected P,O,S: three non-negative numbers, e.g. 1000,100,1)"
+                ),
+            )
         };
         let parts: Vec<&str> = s.split(',').map(str::trim).collect();
         if parts.len() != 3 {

@@ -5,11 +5,15 @@
 //! at ([`probe_data`]). The per-vertex rows and the CSV files are
 //! [`display`](crate::display)'s, shared with every solver.
 
+pub mod cache;
 pub mod form_factors;
 
 pub use form_factors::{
     disk_to_coaxial_disk, lambert_polygon, parallel_rectangles, perpendicular_rectangles,
     point_to_coaxial_disk, point_to_parallel_rectangle, point_to_rectangle_corner,
+};
+pub use cache::{
+    CACHE_PROBE_SEED, CACHE_PROBES, CachedReference, cached_reference, reference_key,
 };
 pub mod monte_carlo;
 

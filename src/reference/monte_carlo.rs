@@ -553,7 +553,7 @@ fn par_points(
 
 fn check(opts: &McOptions) -> Result<()> {
     if opts.samples == 0 {
-        return Err(Error::Option("--samples must be at least 1".into()));
+        return Err(Error::setting("samples", "must be at least 1"));
     }
     Ok(())
 }

@@ -19,7 +19,7 @@ use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::time::Instant;
 
-/// The element budget of the dense solver when `--max-elements` is not given.
+/// The element budget of the dense solver when `max_elements` is not given.
 pub const DEFAULT_DENSE_ELEMENTS: u64 = 1024;
 
 /// The most bytes the dense coupling matrix may take.
@@ -43,11 +43,13 @@ struct Element {
 /// The subdivision level: the deepest uniform level within the budget and `max_depth`.
 fn level_for(triangles: u64, budget: u64, max_depth: u32) -> Result<u32> {
     if triangles > budget {
-        return Err(Error::Option(format!(
-            "the dense solver needs at least one element per triangle: the scene has \
-             {triangles} triangles, more than --max-elements {budget} (the dense solver is a \
-             ground truth for small scenes)"
-        )));
+        return Err(Error::setting(
+            "max_elements",
+            format!(
+                "{budget} is less than the scene's {triangles} triangles: the dense solver needs \
+                 at least one element per triangle (it is a ground truth for small scenes)"
+            ),
+        ));
     }
     let mut level = 0;
     while level < max_depth && triangles.saturating_mul(4u64.pow(level + 1)) <= budget {
@@ -148,12 +150,15 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
     let block = E::N * R::N;
     let matrix_bytes = (n as u64).pow(2) * block as u64 * std::mem::size_of::<Vec3>() as u64;
     if matrix_bytes > MAX_DENSE_MATRIX_BYTES {
-        return Err(Error::Option(format!(
-            "the dense coupling matrix of {n} elements for {pair} would take {} MB (at most {} MB): \
-             lower --max-elements",
-            matrix_bytes >> 20,
-            MAX_DENSE_MATRIX_BYTES >> 20
-        )));
+        return Err(Error::setting(
+            "max_elements",
+            format!(
+                "{budget} gives a dense coupling matrix of {n} elements for {pair} of {} MB (at \
+                 most {} MB): lower it",
+                matrix_bytes >> 20,
+                MAX_DENSE_MATRIX_BYTES >> 20
+            ),
+        ));
     }
     // Enough nodes for the 1/r² kernel even for the constant basis.
     let order = E::CUBATURE_ORDER.max(3);

@@ -1,7 +1,9 @@
-//! The solve options of the command-line contract (DESIGN §4), including the switches of
-//! the error decomposition (DESIGN §6) that select the report's literal choices.
+//! [`SolveOptions`]: the solve options of the command-line contract with their defaults
+//! (the command-line tool takes its defaults from [`SolveOptions::default`]), including the
+//! switches of the error decomposition that select the report's literal choices.
 
 use crate::basis::HalfSpaceRule;
+use crate::error::Error;
 use std::fmt;
 use std::str::FromStr;
 
@@ -134,26 +136,29 @@ pub struct SolveOptions {
 
 impl Default for SolveOptions {
     fn default() -> Self {
-        SolveOptions {
-            solver: SolverKind::Shoot,
-            link_error: 1e-3,
-            tolerance: 1e-3,
-            max_iterations: None,
-            visibility: VisibilityKind::Multires,
-            threads: None,
-            min_area: 1e-6,
-            max_depth: 8,
-            max_elements: None,
-            kappa: 1.0,
-            emitter_estimate: EmitterEstimate::Energy,
-            cluster_normal: ClusterNormal::Sum,
-            self_transfer: SelfTransfer::Midpoint,
-            half_space_push: HalfSpaceRule::On,
-        }
+        SolveOptions::DEFAULT
     }
 }
 
 impl SolveOptions {
+    /// The defaults of the command-line contract ([`SolveOptions::default`]).
+    pub const DEFAULT: SolveOptions = SolveOptions {
+        solver: SolverKind::Shoot,
+        link_error: 1e-3,
+        tolerance: 1e-3,
+        max_iterations: None,
+        visibility: VisibilityKind::Multires,
+        threads: None,
+        min_area: 1e-6,
+        max_depth: 8,
+        max_elements: None,
+        kappa: 1.0,
+        emitter_estimate: EmitterEstimate::Energy,
+        cluster_normal: ClusterNormal::Sum,
+        self_transfer: SelfTransfer::Midpoint,
+        half_space_push: HalfSpaceRule::On,
+    };
+
     /// Sets the four error-decomposition switches to the report's literal choices
     /// (`--paper-literal`).
     pub fn paper_literal(mut self) -> Self {
@@ -164,39 +169,44 @@ impl SolveOptions {
         self
     }
 
-    /// Checks the numeric ranges; the message names the option.
+    /// Checks the numeric ranges; the error ([`Error::Setting`]) names the field.
     pub fn validate(&self) -> crate::Result<()> {
-        let positive = |name: &str, v: f64| {
+        let positive = |name: &'static str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(crate::Error::Option(format!(
-                    "--{name} must be a finite number > 0, got {v}"
-                )))
+                Err(Error::setting(
+                    name,
+                    format!("must be a finite number > 0, got {v}"),
+                ))
             }
         };
-        positive("link-error", self.link_error)?;
+        positive("link_error", self.link_error)?;
         positive("tolerance", self.tolerance)?;
         positive("kappa", self.kappa)?;
         if !(self.min_area.is_finite() && (0.0..1.0).contains(&self.min_area)) {
-            return Err(crate::Error::Option(format!(
-                "--min-area must be in [0, 1) (a fraction of the scene's area), got {}",
-                self.min_area
-            )));
-        }
-        if self.threads == Some(0) {
-            return Err(crate::Error::Option("--threads must be at least 1".into()));
-        }
-        if self.max_elements == Some(0) {
-            return Err(crate::Error::Option(
-                "--max-elements must be at least 1".into(),
+            return Err(Error::setting(
+                "min_area",
+                format!(
+                    "must be in [0, 1) (a fraction of the scene's area), got {}",
+                    self.min_area
+                ),
             ));
         }
+        if self.threads == Some(0) {
+            return Err(Error::setting("threads", "must be at least 1"));
+        }
+        if self.max_elements == Some(0) {
+            return Err(Error::setting("max_elements", "must be at least 1"));
+        }
         if self.max_depth > 24 {
-            return Err(crate::Error::Option(format!(
-                "--max-depth {} is too deep (at most 24 sub-face levels)",
-                self.max_depth
-            )));
+            return Err(Error::setting(
+                "max_depth",
+                format!(
+                    "{} is too deep (at most 24 sub-face levels)",
+                    self.max_depth
+                ),
+            ));
         }
         Ok(())
     }
@@ -230,7 +240,7 @@ mod tests {
             bad.validate()
                 .unwrap_err()
                 .to_string()
-                .contains("--link-error")
+                .contains("link_error must be")
         );
     }
 }

@@ -61,7 +61,10 @@ where
     s.parse().map_err(|e: T::Err| e.to_string())
 }
 
-/// The options of `bake` (DESIGN §4).
+/// The library's solve defaults, which the flags of `bake` take.
+const DEFAULTS: SolveOptions = SolveOptions::DEFAULT;
+
+/// The options of `bake` (the command-line contract of `docs/CLI.md`).
 #[derive(Args, Debug)]
 pub struct BakeArgs {
     /// SCENE: a path (.obj, .ply, .toml, .hfc) or builtin:NAME[:TRIANGLES].
@@ -73,34 +76,34 @@ pub struct BakeArgs {
     #[arg(long, default_value = "linear", value_parser = parse_switch::<BasisKind>)]
     pub irradiance_basis: BasisKind,
     /// Solver: shoot, gather or dense.
-    #[arg(long, default_value = "shoot", value_parser = parse_switch::<SolverKind>)]
+    #[arg(long, default_value_t = DEFAULTS.solver, value_parser = parse_switch::<SolverKind>)]
     pub solver: SolverKind,
     /// Link error threshold, relative to the largest emitted power of an object.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 1e-3)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULTS.link_error)]
     pub link_error: f64,
     /// Convergence tolerance, relative to the largest emittance.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 1e-3)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULTS.tolerance)]
     pub tolerance: f64,
     /// Iteration cap.
     #[arg(long)]
     pub max_iterations: Option<u32>,
     /// Visibility: multires or exact.
-    #[arg(long, default_value = "multires", value_parser = parse_switch::<VisibilityKind>)]
+    #[arg(long, default_value_t = DEFAULTS.visibility, value_parser = parse_switch::<VisibilityKind>)]
     pub visibility: VisibilityKind,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Minimum element area, as a fraction of the scene's total area.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 1e-6)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULTS.min_area)]
     pub min_area: f64,
     /// Maximum sub-face subdivision depth below a leaf triangle.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = DEFAULTS.max_depth)]
     pub max_depth: u32,
     /// Element budget.
     #[arg(long)]
     pub max_elements: Option<u64>,
     /// Visibility stop rule factor κ.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULTS.kappa)]
     pub kappa: f64,
     /// Cluster cost weights P,O,S (planarity, orientation, shape).
     #[arg(long)]
@@ -118,16 +121,16 @@ pub struct BakeArgs {
     #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub height: u32,
     /// Emitter projected-area estimate: energy or mean (the report's).
-    #[arg(long, default_value = "energy", value_parser = parse_switch::<EmitterEstimate>)]
+    #[arg(long, default_value_t = DEFAULTS.emitter_estimate, value_parser = parse_switch::<EmitterEstimate>)]
     pub emitter_estimate: EmitterEstimate,
     /// Cluster normal: sum (Σ A n) or unit (the report's).
-    #[arg(long, default_value = "sum", value_parser = parse_switch::<ClusterNormal>)]
+    #[arg(long, default_value_t = DEFAULTS.cluster_normal, value_parser = parse_switch::<ClusterNormal>)]
     pub cluster_normal: ClusterNormal,
     /// Self-transfer factor: midpoint or upper (the report's).
-    #[arg(long, default_value = "midpoint", value_parser = parse_switch::<SelfTransfer>)]
+    #[arg(long, default_value_t = DEFAULTS.self_transfer, value_parser = parse_switch::<SelfTransfer>)]
     pub self_transfer: SelfTransfer,
     /// Half-space rule on push: on or off.
-    #[arg(long, default_value = "on", value_parser = parse_switch::<HalfSpaceRule>)]
+    #[arg(long, default_value_t = DEFAULTS.half_space_push, value_parser = parse_switch::<HalfSpaceRule>)]
     pub half_space_push: HalfSpaceRule,
     /// Set the four switches above to the report's choices.
     #[arg(long)]
@@ -341,6 +344,17 @@ fn run(cli: Cli) -> hofcr::Result<Outcome> {
     }
 }
 
+/// The one-line message of an error, with a library setting named by its flag
+/// (`link_error` → `--link-error`).
+fn message(e: &hofcr::Error) -> String {
+    match e {
+        hofcr::Error::Setting { option, message } => {
+            format!("invalid option: --{} {message}", option.replace('_', "-"))
+        }
+        e => e.to_string(),
+    }
+}
+
 fn main() -> ExitCode {
     // Rust ignores SIGPIPE, so printing into a closed pipe (`hofcr info … | head`) would
     // panic; the default action ends the process quietly, as command-line tools do.
@@ -361,7 +375,7 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", message(&e));
             ExitCode::FAILURE
         }
     }

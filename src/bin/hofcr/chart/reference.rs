@@ -6,13 +6,9 @@ use crate::load_scene_reporting;
 use crate::progress::progress;
 use hofcr::mesh::Scene;
 use hofcr::reference::{
-    McOptions, MonteCarlo, ReferenceProbe, Yardstick, read_reference_probes, surface_probes,
-    write_reference_probes,
+    CACHE_PROBES, ReferenceProbe, Yardstick, cached_reference, read_reference_probes,
 };
-use hofcr::solution::scene_geometry_hash;
-use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// A scene with committed reference probes (tests/data/README.md says how they were made).
 pub struct Standard {
@@ -46,10 +42,6 @@ pub const SCULPTURE: Standard = Standard {
 };
 
 const STANDARDS: [&Standard; 3] = [&CORNELL, &VENUS_ROOM, &SCULPTURE];
-
-/// Probes of a computed reference (as the committed ones: `surface_probes(scene, 2000, 1)`).
-const PROBES: usize = 2000;
-const PROBE_SEED: u64 = 1;
 
 /// A path of the repository: as given when it exists from here, else under the crate's
 /// source folder (so `hofcr chart` also runs from elsewhere in a checkout).
@@ -129,59 +121,24 @@ fn reference_for(
             return read_reference_probes(&path);
         }
     }
-    let key = reference_key(scene, args.reference_samples);
-    let path = args
-        .cache
-        .join(format!("{}-{key:016x}-probes.csv", short_name(spec)));
-    if path.exists() {
-        eprintln!("chart: {spec}: cached reference {}", path.display());
-        return read_reference_probes(&path);
-    }
-    let probes = surface_probes(scene, PROBES, PROBE_SEED);
-    let opts = McOptions {
-        samples: args.reference_samples,
-        ..McOptions::default()
-    };
-    let start = Instant::now();
-    let mc = MonteCarlo::new(scene)?;
-    let bar = progress(probes.len() as u64, "reference probes");
-    let (estimates, _) = mc.probes(&probes, &opts, &|k| bar.inc(k))?;
+    let bar = progress(CACHE_PROBES as u64, "reference probes");
+    let cached = cached_reference(
+        scene,
+        &short_name(spec),
+        args.reference_samples,
+        &args.cache,
+        &|k| bar.inc(k),
+    )?;
     bar.finish_and_clear();
-    std::fs::create_dir_all(&args.cache).map_err(|e| hofcr::Error::write(&args.cache, e))?;
-    write_reference_probes(&path, &probes, &estimates)?;
-    eprintln!(
-        "chart: {spec}: Monte Carlo reference ({} probes × {} samples) in {:.1} s, cached as {}",
-        probes.len(),
-        opts.samples,
-        start.elapsed().as_secs_f64(),
-        path.display()
-    );
-    read_reference_probes(&path)
-}
-
-/// What a cached reference depends on: the geometry, every triangle's material and vertex
-/// colours, and the sample count. (`DefaultHasher` may change between Rust releases; a
-/// changed key only means computing the reference again.)
-fn reference_key(scene: &Scene, samples: u64) -> u64 {
-    let mut h = std::hash::DefaultHasher::new();
-    scene_geometry_hash(scene).hash(&mut h);
-    samples.hash(&mut h);
-    (PROBES, PROBE_SEED, McOptions::default().seed).hash(&mut h);
-    for inst in &scene.instances {
-        let mesh = &scene.model_of(inst).mesh;
-        for t in 0..mesh.triangles().len() {
-            let m = scene.material(inst, t);
-            for c in m.reflectance.0.iter().chain(&m.emittance.0) {
-                c.to_bits().hash(&mut h);
-            }
-        }
-        if let Some(vr) = mesh.vertex_reflectance() {
-            for c in vr.iter().flat_map(|c| c.0) {
-                c.to_bits().hash(&mut h);
-            }
-        }
+    match cached.computed_seconds {
+        Some(s) => eprintln!(
+            "chart: {spec}: Monte Carlo reference ({CACHE_PROBES} probes × {} samples) in {s:.1} s, cached as {}",
+            args.reference_samples,
+            cached.path.display()
+        ),
+        None => eprintln!("chart: {spec}: cached reference {}", cached.path.display()),
     }
-    h.finish()
+    Ok(cached.probes)
 }
 
 #[cfg(test)]
@@ -194,19 +151,5 @@ mod tests {
         assert_eq!(short_name("scenes/venus-room.toml"), "venus-room");
         assert_eq!(short_name("builtin:sculpture:10000"), "sculpture-10000");
         assert_eq!(short_name("a b/c d.obj"), "c-d");
-    }
-
-    #[test]
-    fn the_reference_key_follows_materials_and_samples() {
-        let a = hofcr::mesh::load_scene("builtin:cornell").unwrap();
-        let mut b = hofcr::mesh::load_scene("builtin:cornell").unwrap();
-        assert_eq!(reference_key(&a, 64), reference_key(&b, 64));
-        assert_ne!(reference_key(&a, 64), reference_key(&a, 128));
-        b.instances[0].material_override = Some(hofcr::mesh::Material {
-            name: "grey".into(),
-            reflectance: hofcr::mesh::Rgb([0.3; 3]),
-            emittance: hofcr::mesh::Rgb([0.0; 3]),
-        });
-        assert_ne!(reference_key(&a, 64), reference_key(&b, 64));
     }
 }

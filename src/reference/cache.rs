@@ -1,0 +1,110 @@
+//! A cache of Monte Carlo reference probes keyed by what they depend on: the geometry,
+//! every triangle's material and vertex colours, the sample count and the seeds. Compute a
+//! scene's reference once with [`cached_reference`]; later calls read the file back.
+
+use super::monte_carlo::{McOptions, MonteCarlo};
+use super::probe_data::{ReferenceProbe, read_reference_probes, write_reference_probes};
+use super::surface_error::surface_probes;
+use crate::error::{Error, Result};
+use crate::mesh::Scene;
+use crate::solution::scene_geometry_hash;
+use std::hash::{Hash, Hasher};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Probes of a cached reference, spread over the surface by area.
+pub const CACHE_PROBES: usize = 2000;
+
+/// The seed that places them ([`surface_probes`]).
+pub const CACHE_PROBE_SEED: u64 = 1;
+
+/// A reference read from the cache, or computed and written there.
+#[derive(Clone, Debug)]
+pub struct CachedReference {
+    /// The probes with their estimates.
+    pub probes: Vec<ReferenceProbe>,
+    /// The cache file.
+    pub path: PathBuf,
+    /// Seconds the Monte Carlo run took when it was computed now; None when read back.
+    pub computed_seconds: Option<f64>,
+}
+
+/// What a cached reference depends on: the geometry, every triangle's material and vertex
+/// colours, the sample count and the seeds. (`DefaultHasher` may change between Rust
+/// releases; a changed key only means computing the reference again.)
+pub fn reference_key(scene: &Scene, samples: u64) -> u64 {
+    let mut h = std::hash::DefaultHasher::new();
+    scene_geometry_hash(scene).hash(&mut h);
+    samples.hash(&mut h);
+    (CACHE_PROBES, CACHE_PROBE_SEED, McOptions::default().seed).hash(&mut h);
+    for inst in &scene.instances {
+        let mesh = &scene.model_of(inst).mesh;
+        for t in 0..mesh.triangles().len() {
+            let m = scene.material(inst, t);
+            for c in m.reflectance.0.iter().chain(&m.emittance.0) {
+                c.to_bits().hash(&mut h);
+            }
+        }
+        if let Some(vr) = mesh.vertex_reflectance() {
+            for c in vr.iter().flat_map(|c| c.0) {
+                c.to_bits().hash(&mut h);
+            }
+        }
+    }
+    h.finish()
+}
+
+/// The reference probes of `scene` at `samples` paths per probe: read from
+/// `dir/NAME-KEY-probes.csv` when that file exists, else computed ([`CACHE_PROBES`] probes,
+/// reporting `progress(k)` as k more are done), written there and read back.
+pub fn cached_reference(
+    scene: &Scene,
+    name: &str,
+    samples: u64,
+    dir: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<CachedReference> {
+    let key = reference_key(scene, samples);
+    let path = dir.join(format!("{name}-{key:016x}-probes.csv"));
+    if path.exists() {
+        return Ok(CachedReference {
+            probes: read_reference_probes(&path)?,
+            path,
+            computed_seconds: None,
+        });
+    }
+    let probes = surface_probes(scene, CACHE_PROBES, CACHE_PROBE_SEED);
+    let opts = McOptions {
+        samples,
+        ..McOptions::default()
+    };
+    let start = Instant::now();
+    let mc = MonteCarlo::new(scene)?;
+    let (estimates, _) = mc.probes(&probes, &opts, progress)?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
+    write_reference_probes(&path, &probes, &estimates)?;
+    Ok(CachedReference {
+        probes: read_reference_probes(&path)?,
+        path,
+        computed_seconds: Some(start.elapsed().as_secs_f64()),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reference_key_follows_materials_and_samples() {
+        let a = crate::mesh::load_scene("builtin:cornell").unwrap();
+        let mut b = crate::mesh::load_scene("builtin:cornell").unwrap();
+        assert_eq!(reference_key(&a, 64), reference_key(&b, 64));
+        assert_ne!(reference_key(&a, 64), reference_key(&a, 128));
+        b.instances[0].material_override = Some(crate::mesh::Material {
+            name: "grey".into(),
+            reflectance: crate::rgb::Rgb([0.3; 3]),
+            emittance: crate::rgb::Rgb([0.0; 3]),
+        });
+        assert_ne!(reference_key(&a, 64), reference_key(&b, 64));
+    }
+}
