@@ -154,17 +154,20 @@ impl<'s> PreparedScene<'s> {
         })
     }
 
-    /// A scene prepared with hierarchies and a visibility structure the caller built (one
-    /// hierarchy per model; `visibility` keyed as `keys` says). Its bytes are not counted in
-    /// the statistics' `model_bytes`; the dense solver, given a [`FaceKeys::Hierarchy`]
-    /// structure, builds its own exact one.
+    /// A scene prepared with hierarchies and a visibility structure the caller built
+    /// (`visibility` keyed as `keys` says; its bytes are not counted in the statistics'
+    /// `model_bytes`). The hierarchical solvers need one hierarchy per model and
+    /// [`FaceKeys::Hierarchy`]; the dense solver needs no hierarchy and uses a
+    /// [`FaceKeys::Mesh`] structure as it is (given the other kind, it builds its own exact
+    /// one).
     pub fn from_parts(
         scene: &'s Scene,
         hierarchies: Vec<ClusterHierarchy>,
         visibility: Box<dyn Visibility>,
         keys: FaceKeys,
     ) -> Result<Self> {
-        if hierarchies.len() != scene.models.len() {
+        let dense_only = keys == FaceKeys::Mesh && hierarchies.is_empty();
+        if hierarchies.len() != scene.models.len() && !dense_only {
             return Err(Error::Option(format!(
                 "{} cluster hierarchies for {} models",
                 hierarchies.len(),
