@@ -1,4 +1,4 @@
-//! Heap accounting (DESIGN §9: memory is measured with a counting allocator, not guessed):
+//! Heap accounting (`docs/ARCHITECTURE.md` "Dependencies": memory is measured with a counting allocator, not guessed):
 //! [`CountingAllocator`] forwards to the system allocator and keeps the live and the peak
 //! heap bytes. A binary opts in with
 //!

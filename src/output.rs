@@ -153,7 +153,7 @@ pub fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     move |e| Error::write(path, e)
 }
 
-/// Writes `value` as pretty-printed JSON to `path`, atomically (the stats files of DESIGN §4).
+/// Writes `value` as pretty-printed JSON to `path`, atomically (the stats files of `docs/CLI.md`).
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     let json = serde_json::to_string_pretty(value)
         .map_err(|e| Error::Option(format!("{}: cannot encode JSON: {e}", path.display())))?;

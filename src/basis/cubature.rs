@@ -85,7 +85,7 @@ pub fn gauss_legendre(n: usize) -> &'static GaussLegendre {
 }
 
 /// Calls `f(point, weight)` for every node of the product rule of `n` points per direction on
-/// `domain`, with weights normalised to sum to 1 (the area-normalised measure of DESIGN §3
+/// `domain`, with weights normalised to sum to 1 (the area-normalised measure of `docs/MATH.md`
 /// "Bases").
 ///
 /// On the triangle this is the collapsed (Duffy) rule u = ξ, v = (1 − ξ) η: a polynomial

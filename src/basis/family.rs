@@ -5,7 +5,7 @@ use std::str::FromStr;
 
 use super::{Coefficient, rect, triangle};
 
-/// The two element domains a basis is defined on (DESIGN §3 "Element frames").
+/// The two element domains a basis is defined on (`docs/MATH.md` "Element frames").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Domain {
     /// The rectangle (s, t) ∈ [−1, 1]² of a cluster element's oriented box.
@@ -131,7 +131,7 @@ pub trait ArrayItem: Copy + Default + Send + Sync + fmt::Debug + 'static {}
 impl<T: Copy + Default + Send + Sync + fmt::Debug + 'static> ArrayItem for T {}
 
 /// A family of N orthonormal polynomial basis functions Φ_0 … Φ_{N−1} on both element
-/// domains (report §3.2; DESIGN §3 "Bases").
+/// domains (report §3.2; `docs/MATH.md` "Bases").
 ///
 /// The functions are the monomials 1, s, t, st, s², t², s²t, st², s³, t³ (in that order, the
 /// first N of them) orthonormalised by Gram–Schmidt, so every family is a prefix of the
@@ -154,7 +154,7 @@ pub trait Basis: Copy + Default + Send + Sync + fmt::Debug + 'static {
     const CUBATURE_ORDER: usize;
 
     /// An array of N items, one per basis function: `[T; N]` (Rust 1.95 rejects
-    /// `[T; Self::N]` in generic code, DESIGN §3 "Bases"). `Array<Rgb>` holds RGB
+    /// `[T; Self::N]` in generic code, `docs/MATH.md` "Bases"). `Array<Rgb>` holds RGB
     /// radiosity coefficients, `Array<RgbVector>` vector irradiance coefficients,
     /// `Array<Array<f32>>` an N × N push-pull matrix.
     type Array<T: ArrayItem>: ArrayItem + AsRef<[T]> + AsMut<[T]>;

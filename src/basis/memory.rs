@@ -1,4 +1,4 @@
-//! Memory formulas of report §4 (DESIGN §3 "Memory").
+//! Memory formulas of report §4 (`docs/MATH.md` "Memory").
 //!
 //! They count what the report counts: for a solution element the push-pull matrix, the two
 //! unshot radiosities, the references and, at a leaf, the vector irradiance. Shooter
@@ -49,7 +49,7 @@ pub struct ReportFigures {
     pub internal: u64,
     /// The report's bytes for a leaf element.
     pub leaf: u64,
-    /// How the figure departs from the formula (DESIGN §3 "Memory").
+    /// How the figure departs from the formula (`docs/MATH.md` "Memory").
     pub note: &'static str,
 }
 

@@ -1,4 +1,4 @@
-//! Basis families (report §3.2, §3.3.4, §4; DESIGN §3 "Bases", "Element frames",
+//! Basis families (report §3.2, §3.3.4, §4; `docs/MATH.md` "Bases", "Element frames",
 //! "Push/pull", "Memory"): the orthonormal constant, linear, bilinear, quadratic and cubic
 //! bases on rectangles and triangles, the valid (radiosity, irradiance) pairs, push-pull
 //! matrices and the memory formulas.

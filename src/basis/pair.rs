@@ -168,7 +168,7 @@ impl BasisPair {
 }
 
 impl Default for BasisPair {
-    /// The command line's default, constant/linear (DESIGN §4; report §3.4's minimum
+    /// The command line's default, constant/linear (`docs/CLI.md`; report §3.4's minimum
     /// storage choice for smooth results).
     fn default() -> Self {
         BasisPair::ConstantLinear

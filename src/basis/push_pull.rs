@@ -1,4 +1,4 @@
-//! Push-pull matrices between an element and its children (report §3.3.4; DESIGN §3
+//! Push-pull matrices between an element and its children (report §3.3.4; `docs/MATH.md`
 //! "Push/pull"): P_{α'α} = ∫_child Φ_child,α' Φ_parent,α / ∫_child Φ_child,α'², with the child's
 //! domain mapped into the parent's.
 
@@ -152,7 +152,7 @@ pub enum HalfSpaceRule {
     /// (the report's rule, the default).
     #[default]
     On,
-    /// Push every channel (`--half-space-push off`, for the error decomposition of DESIGN §6).
+    /// Push every channel (`--half-space-push off`, for the error decomposition of `docs/VALIDATION.md`).
     Off,
 }
 
@@ -246,7 +246,7 @@ impl<E: Basis> PushPull<E> {
     }
 
     /// One of the four fixed matrices of 4-way midpoint subdivision of a sub-face element
-    /// (DESIGN §3 "Element frames"): computed once per process, then copied (≤ 400 bytes),
+    /// (`docs/MATH.md` "Element frames"): computed once per process, then copied (≤ 400 bytes),
     /// so a sub-face element need not store it.
     pub fn triangle_child(child: TriangleChild) -> PushPull<E> {
         // The leading N_e × N_e block of the cubic table (prefix property).
@@ -327,7 +327,7 @@ impl<E: Basis> PushPull<E> {
     }
 
     /// Pull of one child's radiosity into its parent's accumulator on the radiosity
-    /// sub-block (report §3.4.1, DESIGN §3 "Push/pull"):
+    /// sub-block (report §3.4.1, `docs/MATH.md` "Push/pull"):
     /// parent_α += (A_child / A_parent) Σ_α' P_α'α child_α' over α, α' < N_b: the
     /// area-weighted L² projection of the children's pieces onto the parent's basis.
     pub fn pull_add<R: SubBasis<E>, T: Coefficient>(

@@ -5,7 +5,7 @@ use glam::DVec3;
 
 use super::Affine2;
 
-/// The (a, b) exponents of s^a t^b for the ten monomials, in basis order (DESIGN §3
+/// The (a, b) exponents of s^a t^b for the ten monomials, in basis order (`docs/MATH.md`
 /// "Bases"); shared with the triangle, which orthonormalises the same monomials.
 pub const EXPONENTS: [(u32, u32); 10] = [
     (0, 0),
@@ -67,7 +67,7 @@ pub enum FrameError {
     DegenerateAxes,
 }
 
-/// The rectangle of a cluster element in 3D (DESIGN §3 "Element frames"): a centre, two
+/// The rectangle of a cluster element in 3D (`docs/MATH.md` "Element frames"): a centre, two
 /// orthonormal in-plane axes and two half-extents. A point p has domain coordinates
 /// (s, t) = ((p − c)·x / a, (p − c)·y / b), by projection onto the plane.
 #[derive(Clone, Copy, Debug, PartialEq)]

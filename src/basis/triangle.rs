@@ -106,7 +106,7 @@ pub(crate) fn orthonormal_prefix<const N: usize>(u: f64, v: f64) -> [f64; N] {
     })
 }
 
-/// The four children of 4-way midpoint subdivision of a sub-face element (DESIGN §3
+/// The four children of 4-way midpoint subdivision of a sub-face element (`docs/MATH.md`
 /// "Element frames"). With p0, p1, p2 the parent's corners and m01, m12, m20 the edge
 /// midpoints, the children's corners are (p0, m01, m20), (m01, p1, m12), (m20, m12, p2) and
 /// for the centre (m12, m20, m01), a point reflection. Every child map then has a diagonal

@@ -1,4 +1,4 @@
-//! Greedy dual-edge contraction (Garland, Willmott and Heckbert, I3D 2001; DESIGN §3
+//! Greedy dual-edge contraction (Garland, Willmott and Heckbert, I3D 2001; `docs/MATH.md`
 //! "Cluster construction"): the dual graph of the mesh's faces, every dual edge keyed on the
 //! cost of merging its two clusters, the cheapest merged first, the merged cluster's edges
 //! re-keyed, and finally a proximity phase that joins disconnected pieces under one root.

@@ -1,4 +1,4 @@
-//! Face cluster hierarchy (report §3.1, §4; DESIGN §3 "Cluster construction", "Element
+//! Face cluster hierarchy (report §3.1, §4; `docs/MATH.md` "Cluster construction", "Element
 //! frames"): greedy dual-edge contraction into a binary tree of face clusters per model, each
 //! with an oriented box, areas, projected-area bounds and material bounds, stored in compact
 //! depth-first tables.
@@ -52,7 +52,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use tables::{NONE, Node, face_materials};
 
-/// The weights of the three contraction cost terms (DESIGN §3 "Cluster construction",
+/// The weights of the three contraction cost terms (`docs/MATH.md` "Cluster construction",
 /// `--cluster-weights P,O,S`):
 ///
 /// cost = P · planarity + O · orientation + S · shape + ln(A / A_model)
@@ -273,7 +273,7 @@ pub fn build_scene(
 pub const MAX_TRIANGLES: usize = (u32::MAX / 2) as usize;
 
 impl ClusterHierarchy {
-    /// Builds the hierarchy of `mesh` by greedy dual-edge contraction (DESIGN §3 "Cluster
+    /// Builds the hierarchy of `mesh` by greedy dual-edge contraction (`docs/MATH.md` "Cluster
     /// construction"). O(N log N), deterministic, and bitwise the same for the mesh scaled
     /// by any power of two.
     pub fn build(mesh: &Mesh, weights: &ClusterWeights) -> Result<ClusterHierarchy> {
@@ -445,7 +445,7 @@ impl ClusterHierarchy {
         obb::fit_box(&c, a.normalize(), centroid, &mut Vec::with_capacity(3))
     }
 
-    /// The oriented box (its mid-rectangle is the element frame of DESIGN §3).
+    /// The oriented box (its mid-rectangle is the element frame of `docs/MATH.md`).
     pub fn obb(&self, id: ClusterId) -> Obb {
         match self.node(id) {
             Some(n) => {
@@ -470,7 +470,7 @@ impl ClusterHierarchy {
     }
 
     /// Σ_k A_k n_k, whose length is A_n (3.1) and whose direction is the unnormalised
-    /// cluster normal of DESIGN §3 times A.
+    /// cluster normal of `docs/MATH.md` times A.
     pub fn area_normal(&self, id: ClusterId) -> DVec3 {
         match self.node(id) {
             Some(n) => Vec3::from_array(n.area_normal).as_dvec3(),
@@ -534,7 +534,7 @@ impl ClusterHierarchy {
         self.projected(id).upper(w)
     }
 
-    /// The energy-preserving estimate Â(w) of DESIGN §3 (see [`ProjectedArea::estimate`]).
+    /// The energy-preserving estimate Â(w) of `docs/MATH.md` (see [`ProjectedArea::estimate`]).
     pub fn projected_area_estimate(&self, id: ClusterId, w: DVec3) -> f64 {
         self.projected(id).estimate(w)
     }

@@ -1,4 +1,4 @@
-//! Oriented boxes of face clusters (report §3.1, Fig. 3.1; DESIGN §3 "Element frames"): z
+//! Oriented boxes of face clusters (report §3.1, Fig. 3.1; `docs/MATH.md` "Element frames"): z
 //! along Σ A_k n_k (or the smallest-variance PCA axis), x and y from rotating calipers on
 //! the convex hull of the points projected onto the plane ⊥ z, which gives the
 //! minimum-area enclosing rectangle (and so, z being fixed, the minimum-volume box).
@@ -8,7 +8,7 @@ use glam::{DMat3, DQuat, DVec3, Quat, Vec3};
 /// An oriented box: `centre + Σ_k s_k half[k] axes[k]`, s_k ∈ [−1, 1].
 ///
 /// `axes` is right-handed (u0 × u1 = u2), u2 the cluster's z (its average normal). The
-/// cluster's *mid-rectangle* frame (the element frame of DESIGN §3) is the rectangle
+/// cluster's *mid-rectangle* frame (the element frame of `docs/MATH.md`) is the rectangle
 /// spanned by u0, u1 with half-extents `half[0]`, `half[1]`, centred at
 /// [`Obb::frame_origin`]: the box's centre moved along u2 to the height of the cluster's
 /// area-weighted centroid.
@@ -30,7 +30,7 @@ impl Obb {
         self.centre + self.mid_offset * self.axes[2]
     }
 
-    /// The box's surface area S = 2(ab + bc + ca) with a, b, c its full extents (DESIGN §3
+    /// The box's surface area S = 2(ab + bc + ca) with a, b, c its full extents (`docs/MATH.md`
     /// "Self-transfer bounds": ⌊F_ii⌋ = max(0, 1 − S/A)).
     pub fn surface_area(&self) -> f64 {
         let [a, b, c] = (2.0 * self.half.as_dvec3()).to_array();
@@ -38,7 +38,7 @@ impl Obb {
     }
 
     /// The area of the box's silhouette seen from direction `w` (unit):
-    /// Σ_k |u_k·w| · (area of the face ⊥ u_k), the A_box(r̂) of DESIGN §3 "Visibility".
+    /// Σ_k |u_k·w| · (area of the face ⊥ u_k), the A_box(r̂) of `docs/MATH.md` "Visibility".
     pub fn projected_area(&self, w: DVec3) -> f64 {
         let h = (2.0 * self.half.as_dvec3()).to_array();
         (0..3)
@@ -255,7 +255,7 @@ pub fn min_area_rect(hull: &[P2]) -> Rect2 {
     best.unwrap_or_else(|| rect_along(hull, u0))
 }
 
-/// The tangent axes (t1, t2) of DESIGN's element frames for a unit z: a fixed,
+/// The tangent axes (t1, t2) of the element frames (`docs/MATH.md` "Element frames") for a unit z: a fixed,
 /// deterministic completion to a right-handed basis (t1 × t2 = z).
 pub fn tangent_pair(z: DVec3) -> (DVec3, DVec3) {
     let (a, b) = z.any_orthonormal_pair();

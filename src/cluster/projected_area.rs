@@ -1,4 +1,4 @@
-//! Projected-area queries of a face cluster (report §3.1, (3.1)–(3.3); DESIGN §3 "Clusters
+//! Projected-area queries of a face cluster (report §3.1, (3.1)–(3.3); `docs/MATH.md` "Clusters
 //! as emitters and receivers").
 //!
 //! The true (unoccluded) projected area of a cluster in direction ω is
@@ -45,7 +45,7 @@ impl ProjectedArea {
     }
 
     /// The summary placed by an instance's similarity x ↦ sRx + t: A, Σ A_k n_k and D^±
-    /// scale by s², the vectors rotate (DESIGN §3 "Instances").
+    /// scale by s², the vectors rotate (`docs/MATH.md` "Instances").
     pub fn transformed(&self, sim: &crate::mesh::Similarity) -> ProjectedArea {
         let k = sim.area_factor();
         let q = sim.rotation().as_dquat();
@@ -107,7 +107,7 @@ impl ProjectedArea {
         }
     }
 
-    /// The energy-preserving estimate Â(ω) = ⌊A⌋ + c (⌈A⌉ − ⌊A⌋) of DESIGN §3: between the
+    /// The energy-preserving estimate Â(ω) = ⌊A⌋ + c (⌈A⌉ − ⌊A⌋) of `docs/MATH.md`: between the
     /// bounds, exact for planar clusters, and ∫_{S²} Â dω = π A_n + c π (ΣD − A_n) = π A, so
     /// a cluster of radiosity b emits exactly b A. (For a sphere c = 2/3.)
     pub fn estimate(&self, w: DVec3) -> f64 {

@@ -1,8 +1,8 @@
 //! The error quadrics of greedy face clustering (Garland, Willmott and Heckbert, I3D 2001;
-//! DESIGN §3 "Cluster construction") and the 3×3 symmetric eigen-solve they need.
+//! `docs/MATH.md` "Cluster construction") and the 3×3 symmetric eigen-solve they need.
 //!
 //! Every cost here is dimensionless, so a mesh scaled by a power of two produces bitwise the
-//! same costs (DESIGN §3 "Cluster cost scale"): each quantity is a product or sum of
+//! same costs (`docs/MATH.md` "Cluster cost scale"): each quantity is a product or sum of
 //! coordinates, exact under power-of-two scaling, and every cost is a ratio of quantities of
 //! the same length dimension.
 
@@ -163,7 +163,7 @@ impl ClusterQuadric {
     }
 
     /// The best-fit plane's unit normal (PCA, flipped to agree with Σ A_f n_f) and the
-    /// planarity term (DESIGN §3): mean squared corner-to-plane distance / area. A failed
+    /// planarity term (`docs/MATH.md`): mean squared corner-to-plane distance / area. A failed
     /// eigen-solve falls back to the area-weighted normal (any axis if that is zero too).
     pub fn fit_plane(&self) -> (DVec3, f64) {
         let cov = self.covariance();

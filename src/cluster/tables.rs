@@ -17,7 +17,7 @@ use rayon::prelude::*;
 pub(crate) const NONE: u32 = u32::MAX;
 
 /// Below this |Σ A_k n_k| / A the cluster is treated as closed and its z axis is the
-/// smallest-variance PCA axis (DESIGN §3 "Element frames").
+/// smallest-variance PCA axis (`docs/MATH.md` "Element frames").
 pub const CLOSED_RATIO: f64 = 1e-3;
 
 /// One internal cluster: 108 bytes.
@@ -249,7 +249,7 @@ fn set_child(node: &mut Node, child: u32) {
     }
 }
 
-/// The z axis of a cluster (DESIGN §3 "Element frames"): Σ A_k n_k normalised, or, when
+/// The z axis of a cluster (`docs/MATH.md` "Element frames"): Σ A_k n_k normalised, or, when
 /// |Σ A_k n_k| < 10⁻³ A (closed clusters), the smallest-variance axis of its face corners.
 pub(super) fn cluster_axis(area_normal: DVec3, area: f64, pts: &[Vec3]) -> DVec3 {
     let l = area_normal.length();

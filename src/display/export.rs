@@ -1,6 +1,6 @@
 //! Mesh exports of a solution: PLY with float radiosity and 8-bit sRGB vertex colours (opens
 //! in MeshLab), and binary glTF 2.0 (`.glb`) with linear COLOR_0. Every instance is written in world space, one vertex per model vertex per
-//! instance, its values taken from the per-vertex table (DESIGN §3 "Vertex radiosity").
+//! instance, its values taken from the per-vertex table (`docs/MATH.md` "Vertex radiosity").
 
 use crate::error::{Error, Result};
 use crate::mesh::{Rgb, Scene, linear_to_srgb8};

@@ -1,4 +1,4 @@
-//! The built-in scenes of DESIGN §5: `cornell`, `sculpture[:N]`, `furnace`, `plates`. They
+//! The built-in scenes of `docs/VALIDATION.md` "Scenes": `cornell`, `sculpture[:N]`, `furnace`, `plates`. They
 //! need nothing outside the repository.
 
 use super::material::{Material, Rgb};
@@ -439,7 +439,7 @@ pub fn sculpture_surface(n: usize) -> MeshParts {
 /// The floor height of the sculpture room (and of `scenes/venus-room.toml`).
 pub const ROOM_FLOOR_Z: f32 = -0.55;
 
-/// The three walls and the light of the sculpture room (DESIGN §5; the report's Fig. 4.1
+/// The three walls and the light of the sculpture room (`docs/VALIDATION.md` "Scenes"; the report's Fig. 4.1
 /// set-up): a white floor, a red back wall facing +x, a blue side wall facing +y, a 0.6 m
 /// square light at 1.4 m facing down, 40 W/m².
 fn room_parts() -> Vec<MeshParts> {
@@ -506,7 +506,7 @@ pub(crate) fn room_camera() -> Camera {
 }
 
 /// A closed unit box, faces inward, every face e = 1 W/m² and ρ = 0.5: b = e/(1 − ρ) = 2
-/// everywhere (DESIGN §6). One model (the furnace has one top-level element).
+/// everywhere (`docs/VALIDATION.md`). One model (the furnace has one top-level element).
 fn furnace() -> Result<Scene> {
     let (dirs, triangles) = cube_lattice(4);
     let positions = dirs.iter().map(|&p| 0.5 * (p + Vec3::ONE)).collect();

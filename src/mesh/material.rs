@@ -36,7 +36,7 @@ pub fn linear_to_srgb8(v: f32) -> u8 {
     (s * 255.0).round() as u8
 }
 
-/// The largest reflectance a PLY vertex colour is clamped to (DESIGN §4): ρ = 1 makes the
+/// The largest reflectance a PLY vertex colour is clamped to (`docs/CLI.md`): ρ = 1 makes the
 /// radiosity iteration diverge in a closed scene.
 pub const MAX_VERTEX_REFLECTANCE: f32 = 0.95;
 
@@ -44,7 +44,7 @@ pub const MAX_VERTEX_REFLECTANCE: f32 = 0.95;
 /// makes such a warning moot, so scene loaders drop it then.
 pub(crate) const OVERRIDABLE: &str = " (a material override replaces it)";
 
-/// The reflectance given to meshes that come without a material (DESIGN §4).
+/// The reflectance given to meshes that come without a material (`docs/CLI.md`).
 pub const DEFAULT_REFLECTANCE: f32 = 0.5;
 
 /// A Lambertian material: diffuse reflectance ρ ∈ [0, 1) and emittance e ≥ 0 (W/m²,

@@ -1,5 +1,5 @@
 //! Triangle meshes, materials and scenes; loading and validating OBJ/MTL, PLY and TOML
-//! scene files; the built-in scenes of DESIGN §5.
+//! scene files; the built-in scenes of `docs/VALIDATION.md` "Scenes".
 //!
 //! Data flows one way out of this module: later stages read a [`Scene`] and never change
 //! it.

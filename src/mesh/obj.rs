@@ -2,7 +2,7 @@
 //!
 //! We read `v`/`f`/`o`/`g`/`usemtl`/`mtllib` ourselves, so that every vertex keeps its file
 //! index (tobj re-indexes each object's positions in first-use order, which would break the
-//! CSV contract of DESIGN §4), and let `tobj` parse the MTL files. Each `o` or `g` object is
+//! CSV contract of `docs/CLI.md`), and let `tobj` parse the MTL files. Each `o` or `g` object is
 //! one model. Polygons are fan-triangulated.
 
 use super::material::{MAX_VERTEX_REFLECTANCE, Material, OVERRIDABLE, Rgb, srgb_to_linear};

@@ -1,8 +1,8 @@
 //! PLY reading (ASCII and binary little/big endian, with `serde-ply`, measured fastest here:
-//! DESIGN §9) and writing.
+//! `docs/ARCHITECTURE.md` "Dependencies") and writing.
 //!
 //! The vertex element gives x, y, z and optionally red/green/blue (sRGB bytes or floats in
-//! [0, 1], turned into linear reflectance clamped to 0.95, DESIGN §4); the face element's list
+//! [0, 1], turned into linear reflectance clamped to 0.95, `docs/CLI.md`); the face element's list
 //! is `vertex_indices` or `vertex_index`. Polygons are fan-triangulated; other elements are
 //! skipped.
 

@@ -1,5 +1,5 @@
 //! Scenes: models (meshes stored once) placed by instances (a similarity transform and an
-//! optional material override, DESIGN §3 "Instances").
+//! optional material override, `docs/MATH.md` "Instances").
 
 use super::material::{Material, Rgb, add_power};
 use super::trimesh::{Aabb, Mesh};
@@ -8,7 +8,7 @@ use glam::{DVec3, Quat, Vec3};
 use std::sync::Arc;
 
 /// A similarity transform x ↦ s R x + t: rotation, uniform scale s > 0, translation.
-/// Non-uniform scale and mirroring are refused at construction (DESIGN §3 "Instances"), so
+/// Non-uniform scale and mirroring are refused at construction (`docs/MATH.md` "Instances"), so
 /// areas scale by s² and normals only rotate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Similarity {
@@ -51,7 +51,7 @@ impl Similarity {
     }
 
     /// Rotation about X, then Y, then Z by the given angles in degrees (the TOML convention
-    /// of DESIGN §4).
+    /// of `docs/CLI.md`).
     pub fn rotation_xyz_degrees(deg: [f32; 3]) -> Quat {
         let [x, y, z] = deg.map(f32::to_radians);
         Quat::from_rotation_z(z) * Quat::from_rotation_y(y) * Quat::from_rotation_x(x)
@@ -132,12 +132,12 @@ pub struct Instance {
     pub transform: Similarity,
     /// When set, replaces every material of the model.
     pub material_override: Option<Material>,
-    /// The output block (DESIGN §4 CSV order) this instance's vertices belong to.
+    /// The output block (`docs/CLI.md` CSV order) this instance's vertices belong to.
     pub block: u32,
 }
 
-/// A block of output rows: one source file's vertex list, placed once. The CSV of DESIGN
-/// §4 writes blocks in order, each vertex of the source in file order; vertices that no face
+/// A block of output rows: one source file's vertex list, placed once. The CSV of
+/// `docs/CLI.md` writes blocks in order, each vertex of the source in file order; vertices that no face
 /// uses get their position and zeros.
 #[derive(Clone, Debug)]
 pub struct VertexBlock {
@@ -329,7 +329,7 @@ impl Scene {
     }
 
     /// The largest reflectance channel of any material in use (for the energy bound
-    /// emitted/(1 − ρ_max) of DESIGN §6).
+    /// emitted/(1 − ρ_max) of `docs/VALIDATION.md`).
     pub fn max_reflectance(&self) -> f32 {
         let mut r = 0.0f32;
         for inst in &self.instances {
@@ -349,8 +349,8 @@ impl Scene {
         r
     }
 
-    /// Adds the "no emitter" warning when nothing emits (DESIGN: a warning, and later an
-    /// all-dark result, not an error).
+    /// Adds the "no emitter" warning when nothing emits (a warning, and later an all-dark
+    /// result, not an error).
     pub fn check_emitters(&mut self) {
         if self.emitters().0 == 0 {
             self.warnings.push(format!(

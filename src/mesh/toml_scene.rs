@@ -1,4 +1,4 @@
-//! The TOML scene file of DESIGN §4: `[[object]]` entries (a mesh path relative to the file,
+//! The TOML scene file of `docs/CLI.md`: `[[object]]` entries (a mesh path relative to the file,
 //! or a `rectangle`), `[[light]]` emissive rectangles and an optional `[camera]`.
 //!
 //! ```toml
@@ -221,7 +221,7 @@ enum TableKind {
 }
 
 /// The order of `[[object]]` and `[[light]]` headers in the file: TOML keeps each array's
-/// order but not how two arrays interleave, and the output blocks follow the file (DESIGN §4).
+/// order but not how two arrays interleave, and the output blocks follow the file (`docs/CLI.md`).
 fn table_order(text: &str) -> Vec<TableKind> {
     text.lines()
         .filter_map(|l| {

@@ -1,72 +1,11 @@
-//! The `.hfc` model file: one model — its mesh, per-face material indices, its material
-//! table (and per-vertex reflectance where the mesh has it), the map back to its source's
-//! vertex list, and its face cluster hierarchy — written by `hofcr cluster MESH --out
-//! MODEL.hfc` ([`write_hfc`]) and read wherever a SCENE is ([`super::load_scene`], and a
-//! TOML scene's `mesh = "x.hfc"`). The container (magic, version, CRC-32) is
-//! [`crate::container`]'s.
-//!
-//! The file is memory-mapped ([`memmap2`]) and its tables are used in place
-//! ([`crate::storage::Table`]): opening it copies nothing big onto the heap, and afterwards
-//! only the pages the solver reads stay resident. **The whole file is read once at open**,
-//! for the CRC-32 check (sequential, a few GB/s); its pages are then the kernel's page
-//! cache, not the process's heap, and can be dropped and read again on demand.
-//!
-//! # Layout (version 1)
-//!
-//! Every number is little-endian (the tables are mapped as they lie, so this build reads
-//! and writes `.hfc` files only on little-endian machines); `f32`/`f64` are IEEE 754 bit
-//! patterns; "none" is `u32::MAX`. N = triangles, V = vertices, I = internal clusters
-//! (N − 1), M = materials, S = material-bound records, U = unused source vertices.
-//!
-//! | offset | size | field |
-//! |--------|------|-------|
-//! | 0      | 8    | magic `HOFCRHFC` |
-//! | 8      | 4    | `u32` format version (1) |
-//! | 12     | 4    | `u32` K, number of sections (14) |
-//! | 16     | 8    | `u64` file length in bytes |
-//! | 24     | 4    | `u32` N |
-//! | 28     | 4    | `u32` V |
-//! | 32     | 4    | `u32` I |
-//! | 36     | 4    | `u32` M |
-//! | 40     | 4    | `u32` S |
-//! | 44     | 4    | `u32` hierarchy depth (deepest leaf, root = 0) |
-//! | 48     | 4    | `u32` vertex count of the source's vertex list (the CSV block) |
-//! | 52     | 4    | `u32` U |
-//! | 56     | 4    | `u32` degenerate triangles dropped when the source was loaded |
-//! | 60     | 4    | `u32` flags: bit 0 per-vertex reflectance, bit 1 source vertex map; others 0 |
-//! | 64     | 24   | 3 `f64`: the cluster weights P, O, S the hierarchy was built with |
-//! | 88     | 8    | reserved, 0 |
-//! | 96     | 24 K | section table, per section in the order below: `u32` section number, `u32` bytes per record, `u64` offset, `u64` length in bytes |
-//! | …      |      | the sections, each at an offset that is a multiple of 64, zero padding between |
-//! | L − 4  | 4    | `u32` CRC-32 (IEEE, as zlib) of every byte before it |
-//!
-//! | # | section | record | records |
-//! |---|---------|--------|---------|
-//! | 0 | positions (mesh and hierarchy vertex table) | 3 `f32` | V |
-//! | 1 | mesh triangles, in the mesh's order | 3 `u32` | N |
-//! | 2 | per-face material indices, mesh order | `u32` | N |
-//! | 3 | per-vertex reflectance (flag bit 0) | 3 `f32` | V or 0 |
-//! | 4 | materials: reflectance RGB, emittance RGB (W/m²) | 6 `f32` | M |
-//! | 5 | names: source, mesh name, the M material names, each `u32` length + UTF-8 | bytes | — |
-//! | 6 | source vertex of each mesh vertex (flag bit 1) | `u32` | V or 0 |
-//! | 7 | unused source vertices: index, x, y, z (`f32` bits) | 4 `u32` | U |
-//! | 8 | internal clusters, depth-first preorder (`Node`: children, parent, first face, face count, material-bound index, frame quaternion, centre, half extents, mid offset, area, Σ A n, D⁺, D⁻) | 108 bytes | I |
-//! | 9 | faces: mesh triangle of each face position | `u32` | N |
-//! | 10 | leaf parents | `u32` | N |
-//! | 11 | triangles in face-position order | 3 `u32` | N |
-//! | 12 | material of each face position | `u32` | N |
-//! | 13 | material bounds (min, max, mean reflectance; min, max, mean emittance) | 18 `f32` | S |
-//!
-//! # Checks on open
-//!
-//! In order, before any table is formed: the magic, the version, the header's length, the
-//! file's length against the header's, the CRC-32, then every section's number, record
-//! size, alignment, bounds (inside the file, after the section table, in order, not
-//! overlapping) and record count against the counts. Then the content, so that no index
-//! can panic later: every vertex, material, face, cluster and material-bound index in
-//! range, the tree in preorder (children after their parent, parents before), face ranges
-//! inside the face table, materials valid, positions finite, vertex reflectance in [0, 1).
-//! Any failure is an [`Error::Invalid`] naming the file and the problem.
+//! The `.hfc` model file: one model — its mesh, materials, per-vertex reflectance, the map
+//! back to its source's vertex list, and its face cluster hierarchy — written by
+//! [`write_hfc`] (`hofcr cluster MESH --out MODEL.hfc`) and opened by [`read_hfc`], which
+//! memory-maps it and uses its tables in place ([`crate::storage::Table`]), after checking
+//! the container ([`crate::container`]), every section and every index, so that nothing can
+//! panic later. [`hfc_model`] says whether a scene is one model a file can hold. The layout
+//! and the checks are in `docs/FORMATS.md` ".hfc model file"; any failure is an
+//! [`Error::Invalid`] naming the file and the problem.
 
 use crate::cluster::tables::{NONE, Node};
 use crate::cluster::{
@@ -163,7 +102,7 @@ pub struct HfcFile {
     pub hierarchy: Arc<ClusterHierarchy>,
     /// The cluster weights the hierarchy was built with.
     pub weights: ClusterWeights,
-    /// The vertex count of the source's vertex list (the CSV block of DESIGN §4).
+    /// The vertex count of the source's vertex list (the CSV block of `docs/CLI.md`).
     pub source_vertex_count: u32,
     /// The source vertices no face uses: index and position.
     pub unused: Vec<(u32, Vec3)>,

@@ -35,7 +35,7 @@ impl AreaBounds {
         }
     }
 
-    /// The energy-preserving estimate Â(ω) of DESIGN §3 (`docs/MATH.md` "Clusters as emitters and receivers"; exact for planar elements).
+    /// The energy-preserving estimate Â(ω) of `docs/MATH.md` (`docs/MATH.md` "Clusters as emitters and receivers"; exact for planar elements).
     pub fn estimate(&self, w: DVec3) -> f64 {
         match self {
             AreaBounds::Planar { area, normal } => area * normal.dot(w).max(0.0),

@@ -1,4 +1,4 @@
-//! Closed-form form factors (DESIGN §6), in f64. Standard results of radiative transfer
+//! Closed-form form factors (`docs/VALIDATION.md`), in f64. Standard results of radiative transfer
 //! (Howell's catalogue of configuration factors; Lambert's polygon formula).
 
 use glam::DVec3;

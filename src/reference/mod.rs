@@ -1,4 +1,4 @@
-//! Independent references (DESIGN §6): closed-form form factors ([`form_factors`]) and a
+//! Independent references (`docs/VALIDATION.md`): closed-form form factors ([`form_factors`]) and a
 //! brute-force Monte Carlo irradiance estimator with exact visibility ([`monte_carlo`]),
 //! with the surface error measure that compares any solution against it
 //! ([`surface_error`]), and the cached Monte Carlo probes of `tests/data/` it is measured

@@ -1,29 +1,9 @@
-//! The Monte Carlo yardstick (DESIGN §6): irradiance at vertices and probe points of any
-//! scene, by path tracing with exact visibility ([`ExactVisibility`]).
-//!
-//! At a surface point x with face normal n_f the irradiance about a receiver normal n_r is
-//! E = ∫ L(ω) max(0, n_r·ω) dω over the directions in front of the surface (n_f·ω > 0; the
-//! surface itself blocks the rest). Each sample combines, by the power heuristic of multiple
-//! importance sampling,
-//! * light sampling: an emitter triangle chosen with probability ∝ its power A·Σe, a point
-//!   uniform on it; pdf in solid angle p_l = P_tri d² / (A cos θ_y);
-//! * cosine sampling about n_r: p_c = cos θ_r / π;
-//!
-//! with radiance L = e/π from the *front* (counter-clockwise) face of an emitter only; a
-//! ray that meets a back face sees black (a one-sided receiver reflects nothing there, as
-//! in b = e + ρ max(0, n·E)). The path continues diffusely from each front-face hit with
-//! throughput × ρ (material reflectance, or the per-vertex reflectance interpolated by the
-//! hit's barycentrics), with Russian roulette from the third vertex on (survival
-//! q = min(0.95, max ρ), throughput / q).
-//!
-//! Every point has its own seed (SplitMix64 of the run seed and the point's index), so the
-//! result is the same for any thread count; points are estimated in parallel by rayon. The
-//! standard error of each point and channel is √(s²/N) from the N per-sample estimates.
-//!
-//! Vertex irradiance follows DESIGN §3 "Vertex radiosity": irr(v) = Σ_f A_f E_f(v) / Σ_f A_f
-//! over the faces f adjacent to v, E_f(v) the irradiance about f's own normal. Each sample
-//! picks a face with probability A_f / Σ A_f and estimates E_f at v moved a relative
-//! 10⁻³ of the way towards f's centroid (inside f, so the ray leaves f's interior).
+//! The Monte Carlo yardstick: irradiance at vertices and probe points of any scene by path
+//! tracing with exact visibility ([`ExactVisibility`]), light and cosine sampling combined by
+//! multiple importance sampling, one seed per point (the same result for any thread count)
+//! and a standard error per point and channel. Build a [`MonteCarlo`] for a scene, then ask
+//! for [`MonteCarlo::vertices`] or [`MonteCarlo::probes`] with [`McOptions`]. The estimator
+//! is described in `docs/VALIDATION.md` "The Monte Carlo yardstick".
 
 use crate::error::{Error, Result};
 use crate::mesh::{Rgb, Scene};
@@ -445,7 +425,7 @@ impl<'a> MonteCarlo<'a> {
         est
     }
 
-    /// The vertex irradiance irr(v) (DESIGN §3 "Vertex radiosity") at `position` with the
+    /// The vertex irradiance irr(v) (`docs/MATH.md` "Vertex radiosity") at `position` with the
     /// adjacent `faces` (a [`VertexTable`] row's), `index` selecting its seed: each sample
     /// picks a face with probability A_f / Σ A_f. No faces give zeros.
     pub fn vertex_estimate(

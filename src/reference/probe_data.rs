@@ -1,5 +1,5 @@
 //! Cached Monte Carlo reference irradiance at surface probes (the test data of
-//! `tests/data/`, written by `examples/reference_probes.rs`): the probe CSV of DESIGN §4
+//! `tests/data/`, written by `examples/reference_probes.rs`): the probe CSV of `docs/CLI.md`
 //! with the standard-error columns, `probe,x,y,z,nx,ny,nz,irr_r,irr_g,irr_b,irr_se_r,
 //! irr_se_g,irr_se_b`, read back with full f32 positions and normals.
 
@@ -39,7 +39,7 @@ impl ReferenceProbe {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StdErrorSummary {
     /// The mean luminance over the probes (their area-weighted mean, the probes being
-    /// uniform by area): the denominator of the surface error of DESIGN §6.
+    /// uniform by area): the denominator of the surface error of `docs/VALIDATION.md`.
     pub mean_luminance: f64,
     /// The RMS over probes of the luminance standard error, relative to `mean_luminance`.
     pub rms_relative: f64,

@@ -1,4 +1,4 @@
-//! The surface error measure of DESIGN §6: area-weighted L2 of the Rec. 709 luminance over
+//! The surface error measure of `docs/VALIDATION.md`: area-weighted L2 of the Rec. 709 luminance over
 //! probe points spread uniformly by area (fixed seed), relative to the mean reference
 //! luminance.
 

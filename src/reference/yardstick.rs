@@ -1,4 +1,4 @@
-//! A solution's surface error against cached reference probes (DESIGN §6): the one
+//! A solution's surface error against cached reference probes (`docs/VALIDATION.md`): the one
 //! measurement every accuracy figure of the project (tests, examples, `hofcr chart`) makes.
 
 use super::probe_data::ReferenceProbe;
@@ -78,7 +78,7 @@ impl Yardstick {
         &self.truth
     }
 
-    /// The irradiance `map` gives at each probe (max(0, n_probe · E), DESIGN §4 `--probes`).
+    /// The irradiance `map` gives at each probe (max(0, n_probe · E), `docs/CLI.md` `--probes`).
     pub fn estimate(&self, map: &IrradianceMap) -> Vec<[f64; 3]> {
         probe_irradiance(map, &self.nearest, &self.probes)
             .into_iter()

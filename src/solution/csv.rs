@@ -1,4 +1,4 @@
-//! The CSV files of DESIGN §4: per-vertex values, and probes in and out.
+//! The CSV files of `docs/CLI.md`: per-vertex values, and probes in and out.
 
 use super::vertex_table::VertexTable;
 use crate::error::{Error, Result, Source};
@@ -8,10 +8,10 @@ use glam::Vec3;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The header of the per-vertex CSV (DESIGN §4).
+/// The header of the per-vertex CSV (`docs/CLI.md`).
 pub const VERTEX_CSV_HEADER: &str = "vertex,x,y,z,nx,ny,nz,irr_r,irr_g,irr_b,rad_r,rad_g,rad_b";
 
-/// The header of the probe output CSV (DESIGN §4).
+/// The header of the probe output CSV (`docs/CLI.md`).
 pub const PROBE_CSV_HEADER: &str = "probe,x,y,z,nx,ny,nz,irr_r,irr_g,irr_b";
 
 /// The names of the standard-error columns the Monte Carlo reference appends.
@@ -105,7 +105,7 @@ pub struct Probe {
     pub normal: Vec3,
 }
 
-/// Reads a probe CSV with the header `x,y,z,nx,ny,nz` (DESIGN §4). Normals are normalised;
+/// Reads a probe CSV with the header `x,y,z,nx,ny,nz` (`docs/CLI.md`). Normals are normalised;
 /// a zero or non-finite normal or coordinate is an error naming the line.
 pub fn read_probes(path: &Path) -> Result<Vec<Probe>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;

@@ -88,7 +88,7 @@ impl IrradianceMap {
     }
 
     /// E at domain coordinates `p` of a leaf. The families are prefixes of the cubic one
-    /// (DESIGN §3 "Bases"), so the first N_e cubic functions are the irradiance basis.
+    /// (`docs/MATH.md` "Bases"), so the first N_e cubic functions are the irradiance basis.
     pub fn evaluate(&self, leaf: u32, p: [f64; 2]) -> RgbVector {
         let el = &self.elements()[leaf as usize];
         let phi = Cubic::eval(el.shape.domain(), p);
@@ -128,7 +128,7 @@ impl IrradianceMap {
         Rgb([0, 1, 2].map(|c| e.0[c] + rho.0[c] * irr.0[c]))
     }
 
-    /// The vertex irradiance of DESIGN §3 "Vertex radiosity" for every row of `table`:
+    /// The vertex irradiance of `docs/MATH.md` "Vertex radiosity" for every row of `table`:
     /// irr(v) = Σ_f A_f max(0, n_f·E_f(v)) / Σ_f A_f over the adjacent faces, each E_f
     /// evaluated at v from f's own leaf, so creases keep their per-face normals. Zero for
     /// unused vertices.
@@ -158,7 +158,7 @@ impl IrradianceMap {
     }
 
     /// Absorbed power Σ over leaves of ∫ (1 − ρ) max(0, n·E) dA per channel (W), by the
-    /// leaf's cubature with the unnormalised cluster normal Σ A n / A (DESIGN §6 energy
+    /// leaf's cubature with the unnormalised cluster normal Σ A n / A (`docs/VALIDATION.md` energy
     /// balance).
     pub fn absorbed_power(&self) -> [f64; 3] {
         let mut p = [0.0f64; 3];
@@ -184,7 +184,7 @@ impl IrradianceMap {
     }
 }
 
-/// The irradiance max(0, n_probe · E) at each probe (DESIGN §4 `--probes`): E at the nearest
+/// The irradiance max(0, n_probe · E) at each probe (`docs/CLI.md` `--probes`): E at the nearest
 /// surface point (ties: the lowest instance and triangle), with the probe's own normal.
 /// `nearest` is any exact visibility structure of the map's scene.
 pub fn probe_irradiance(

@@ -1,55 +1,10 @@
-//! The `.irrmap` file: a vector irradiance map ([`IrradianceMap`]) on disk, with the
-//! identity of the scene it was baked from, so that `hofcr render` can re-render it later
-//! and refuse a scene whose geometry differs. [`write_irrmap`] writes one, [`read_irrmap`]
-//! reads one back with every check below; the container (magic, version, CRC-32) is
-//! [`crate::container`]'s.
-//!
-//! # Layout (version 2)
-//!
-//! Every number is little-endian; `f64`/`f32` are IEEE 754 bit patterns; "none" is
-//! `u32::MAX` (0xFFFF_FFFF). Offsets are in bytes; S, I, ΣF, E and C are the counts of the
-//! header. Version 1 ended with an FNV-1a 64 checksum; this build refuses it (bake again).
-//!
-//! | offset              | size     | field                                                        |
-//! |---------------------|----------|--------------------------------------------------------------|
-//! | 0                   | 8        | magic `HOFCRIRR`                                             |
-//! | 8                   | 4        | `u32` format version (2)                                     |
-//! | 12                  | 1        | `u8` radiosity basis (0 constant, 1 linear, 2 bilinear, 3 quadratic, 4 cubic) |
-//! | 13                  | 1        | `u8` irradiance basis (same numbering; the pair must be valid) |
-//! | 14                  | 2        | `u16` reserved, 0                                            |
-//! | 16                  | 8        | `u64` geometry hash of the scene ([`scene_geometry_hash`])   |
-//! | 24                  | 4        | `u32` N_e, E coefficients per leaf (must match the pair)     |
-//! | 28                  | 4        | `u32` E, element count (leaves and internal sub-face elements) |
-//! | 32                  | 4        | `u32` C, coefficient vector count                            |
-//! | 36                  | 4        | `u32` I, instance count                                      |
-//! | 40                  | 4        | `u32` S, length of the scene path                            |
-//! | 44                  | S        | the scene path as given to `bake` (UTF-8, no terminator)     |
-//! | 44 + S              | 4 I      | `u32` face count F_i of each instance                        |
-//! | 44 + S + 4 I        | 148 E    | element records (below)                                      |
-//! | … + 148 E           | 36 C     | coefficient vectors: per vector, RGB × (x, y, z) as 9 `f32` (r.x, r.y, r.z, g.x, …) |
-//! | … + 36 C            | 4 ΣF     | per instance in order, per face: `u32` covering element or none |
-//! | end − 4             | 4        | `u32` CRC-32 (IEEE, as zlib) of every byte before it         |
-//!
-//! An element record (148 bytes):
-//!
-//! | offset | size | field                                                                       |
-//! |--------|------|-----------------------------------------------------------------------------|
-//! | 0      | 1    | `u8` shape: 0 rectangle frame (cluster element), 1 triangle (sub-face element) |
-//! | 1      | 3    | reserved, 0                                                                 |
-//! | 4      | 4    | `u32` depth in the solution hierarchy                                       |
-//! | 8      | 4    | `u32` first of four consecutive children, or none for a leaf                |
-//! | 12     | 4    | `u32` first coefficient vector (N_e of them) of a leaf, or none             |
-//! | 16     | 88   | 11 `f64`: rectangle: centre, x axis, y axis (unit, orthogonal), half-extents a, b; triangle: corners p0, p1, p2, then two zeros |
-//! | 104    | 8    | `f64` surface area covered (m²)                                             |
-//! | 112    | 24   | 3 `f64`: Σ A_k n_k                                                          |
-//! | 136    | 12   | 3 `f32`: reflectance RGB                                                    |
-//!
-//! The reader ([`read_irrmap`]) checks, in order: the magic, the version, the header's
-//! length, the basis pair and N_e, that the file is exactly as long as its counts say
-//! (before allocating anything for them), the checksum, and then every record: shapes
-//! (finite, frames orthonormal with positive extents), indices in range, children in blocks
-//! of four before their parent, finite coefficients. Any failure is an
-//! [`Error::Invalid`] naming the file and what is wrong.
+//! The `.irrmap` file: a vector irradiance map ([`IrradianceMap`]) on disk with the identity
+//! of the scene it was baked from, so that `hofcr render` can re-render it later and refuse
+//! a scene whose geometry differs ([`IrrmapFile::check_scene`]). [`write_irrmap`] writes one
+//! (atomically), [`read_irrmap`] reads one back and [`parse_irrmap`] decodes the bytes of
+//! one, checking the container ([`crate::container`]), the counts, every record and every
+//! index; any failure is an [`Error::Invalid`] naming the file. The layout is in
+//! `docs/FORMATS.md` ".irrmap vector irradiance map".
 
 use super::IrradianceMap;
 use super::geometry_hash::scene_geometry_hash;

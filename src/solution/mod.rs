@@ -5,9 +5,11 @@
 //!
 //! ```no_run
 //! # fn main() -> hofcr::Result<()> {
-//! use hofcr::solution::{IrradianceMap, VertexTable, write_vertex_csv};
-//! # let (scene, solved): (hofcr::mesh::Scene, hofcr::solver::Solved) = todo!();
-//! let map = IrradianceMap::from(solved.leaves);
+//! use hofcr::solution::{IrradianceMap, VertexTable, read_irrmap, write_vertex_csv};
+//! let scene = hofcr::mesh::load_scene("builtin:cornell")?;
+//! let file = read_irrmap("cornell.irrmap".as_ref())?;
+//! file.check_scene(&scene)?;
+//! let map: &IrradianceMap = &file.map;
 //! let table = VertexTable::new(&scene);
 //! write_vertex_csv("out.csv".as_ref(), &table, &map.vertex_irradiance(&table), None)?;
 //! # Ok(()) }

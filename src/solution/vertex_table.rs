@@ -1,4 +1,4 @@
-//! The per-vertex output table of DESIGN §4: one row per input vertex in file order, with
+//! The per-vertex output table of `docs/CLI.md`: one row per input vertex in file order, with
 //! its world position, area-weighted normal, adjacent faces and surface properties. Every
 //! solver's CSV and the Monte Carlo reference fill the same table, so the layout lives once.
 
@@ -45,13 +45,13 @@ impl VertexRow {
         self.faces.is_empty()
     }
 
-    /// b(v) = e_v + ρ_v irr(v) (DESIGN §3 "Vertex radiosity").
+    /// b(v) = e_v + ρ_v irr(v) (`docs/MATH.md` "Vertex radiosity").
     pub fn radiosity(&self, irradiance: Rgb) -> Rgb {
         Rgb([0, 1, 2].map(|c| self.emittance.0[c] + self.reflectance.0[c] * irradiance.0[c]))
     }
 }
 
-/// All output rows of a scene, in the order of DESIGN §4: blocks in scene order, each block's
+/// All output rows of a scene, in the order of `docs/CLI.md`: blocks in scene order, each block's
 /// vertices in file order.
 #[derive(Clone, Debug, Default)]
 pub struct VertexTable {

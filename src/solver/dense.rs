@@ -247,7 +247,7 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
             }
             for c in 0..3 {
                 if new[0][c] < 0.0 {
-                    // DESIGN §3 "No negative radiosity".
+                    // `docs/MATH.md` "No negative radiosity".
                     new[0][c] = 0.0;
                     for coeff in new.iter_mut().take(R::N).skip(1) {
                         coeff[c] = 0.0;

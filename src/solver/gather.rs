@@ -1,58 +1,17 @@
-//! The hierarchical Jacobi gathering solver over stored links (report §4: "a gathering
-//! solver based on the Jacobi iteration"; DESIGN §3 "Gathering"), the classic hierarchical
-//! radiosity iteration of Hanrahan, Salzman and Aupperle with the report's vector
-//! irradiance, higher-order bases and face clusters.
+//! The hierarchical Jacobi gathering sweep over stored links (the report's §4 "gathering
+//! solver based on the Jacobi iteration"): classic hierarchical radiosity (Hanrahan,
+//! Salzman and Aupperle) with the report's vector irradiance, higher-order bases and face
+//! clusters.
 //!
-//! **Refinement.** The oracle is the shooting solver's ([`crate::oracle::BfaOracle`],
-//! threshold `link_error` × the largest power an object emits), asked about the **total**
-//! radiosity of the emitter: δ_ij = B_j0 ⌈ρ_i⌉ ΔFA, not ΔB_j0. The first sweep links every
-//! pair of mutually facing top-level elements and refines those links (and the elements'
-//! self-links, δ_ii = B_i0 ⌈ρ_i⌉ (⌈F_ii⌉ − ⌊F_ii⌋) A_i) with B = e. Each later sweep re-checks
-//! every stored link with the B of the last sweep at the cost of one multiplication: a link
-//! keeps its ΔFA (the gap the oracle measured), and only a link whose δ = B_j0 ⌈ρ_i⌉ ΔFA now
-//! exceeds the threshold is recomputed and handed to the oracle again, which refines it (or
-//! keeps it). A link accepted at a floor is never re-checked. Refinement stops when a sweep
-//! changes no link.
-//!
-//! **Link storage.** Links are kept at their **receiver**, in three flat arrays per element:
-//! the emitter's id (u32), the link's ΔFA (f32), and the coupling K_{iα;jβ} as N_e × N_b f32
-//! 3-vectors — [`stored_link_bytes`] = 8 + 12 N_e N_b bytes a link (44 for constant/linear,
-//! 224 for linear/quadratic, 1 208 for cubic/cubic). The stats report `links_stored` and
-//! `link_bytes` (those arrays as allocated, with their headers and spare capacity).
-//!
-//! **Emitter references.** A link names its emitter by a **stable element id**: an index
-//! into one arena of elements that only grows (top-level elements first, then every split's
-//! children consecutively, so a parent's id is below its children's). An element that a
-//! link names must therefore exist persistently with its own B: when the oracle refines the
-//! emitter, the emitter's element is split too — in its own tree, as classic hierarchical
-//! radiosity does — and its children get their B from the push of its B (plus their own
-//! emittance) and later from their own E. The alternative, shooting's transient emitter
-//! children, would need the emitter's B pushed again on every sweep for every link below
-//! it, and would leave the link without an element whose B it reads; a persistent split
-//! costs one element per child once and makes the sweep a plain sparse product.
-//!
-//! **Sweeps.** Jacobi: with B from the last sweep, (1) refine as above; (2) gather: every
-//! element sums E_iα = Σ_links Σ_β K_{iα;jβ} B_jβ over its own links, in link order (f64
-//! sums); (3) push-pull: top-down, E_child += push(E_parent) with the half-space rule; at a
-//! leaf B′ = e + (1 − F_ii) ρ n·E (b_0 ≥ 0, DESIGN §3), an internal element pulls
-//! B′ = Σ_k (A_k / A) P_kᵀ B′_k; then B ← B′. The residual is ‖B′ − B‖∞ / the largest
-//! emittance and the sweep's "unshot power" Σ A |B′_0 − B_0|, both over the leaves as the
-//! sweep began (a leaf split during the sweep compares its pulled B′; the elements the sweep
-//! made have no B to compare): the solve has converged when a sweep refined nothing and both
-//! are below the tolerance (the shooting solver's criterion, ΔB being the change of B). The
-//! power falls every sweep; the ∞-norm can rise on a sweep that refines, by the new links'
-//! correction (bounded by the link error).
-//!
-//! **Parallel and deterministic.** Refinement work items (one per re-checked link or
-//! self-link) run as rayon tasks that read the arena and make only element *data*
-//! ([`ElementData::children`] is made once, shared); what they accept is collected in order
-//! and applied in sequence (splits and new ids in one fixed order). The gather is one task
-//! per element writing only its own E; push-pull runs in id order. Every floating-point sum
-//! has a fixed order, so the result is bit-identical for any thread count.
-//!
-//! `--max-elements` is checked at the start of each sweep's refinement: once the arena
-//! holds that many elements nothing is refined further (the documented stop); a sweep's
-//! refinement may overshoot the budget by what it splits.
+//! Each sweep (1) refines: the first sweep links every mutually facing pair of top-level
+//! elements, later sweeps re-check each stored link with the last sweep's B
+//! ([`crate::oracle::Oracle::recheck`]) and refine the self-links; (2) gathers
+//! E_iα = Σ_links Σ_β K_{iα;jβ} B_jβ per element; (3) pushes E down and pulls B′ up. Links
+//! live at their receiver in flat arrays ([`stored_link_bytes`] a link); emitters are named by
+//! stable ids of one growing arena, so refining an emitter splits it in its own tree.
+//! Refinement runs as rayon tasks whose results are applied in one fixed order, so the
+//! result is the same for any thread count. The derivation and the storage layout are in
+//! `docs/MATH.md` "Gathering".
 
 use super::driver::{Held, Sweep, SweepEnd};
 use super::element::{ElementData, ElementGeometry, ElementNode, NONE};

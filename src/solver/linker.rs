@@ -51,7 +51,7 @@ impl Scratch {
 }
 
 /// True when light can pass from `emitter` to `receiver`: each faces the other
-/// (conservative, DESIGN §3 "Facing test").
+/// (conservative, `docs/MATH.md` "Facing test").
 pub(crate) fn mutually_facing(emitter: &ElementGeometry, receiver: &ElementGeometry) -> bool {
     emitter.faces(receiver) && receiver.faces(emitter)
 }

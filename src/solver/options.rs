@@ -72,7 +72,7 @@ switch_enum! {
 }
 
 switch_enum! {
-    /// The projected-area estimate of a cluster emitter (DESIGN §3).
+    /// The projected-area estimate of a cluster emitter (`docs/MATH.md`).
     EmitterEstimate {
         /// Â = ⌊A⌋ + c (⌈A⌉ − ⌊A⌋), integrating to πA: a cluster of radiosity b emits bA.
         Energy = "energy",
@@ -82,7 +82,7 @@ switch_enum! {
 }
 
 switch_enum! {
-    /// The cluster normal in (3.11) and ΔB′ (DESIGN §3 "The cluster normal").
+    /// The cluster normal in (3.11) and ΔB′ (`docs/MATH.md` "The cluster normal").
     ClusterNormal {
         /// Unnormalised Σ A_k n_k / A_i: never creates energy.
         Sum = "sum",
@@ -92,7 +92,7 @@ switch_enum! {
 }
 
 switch_enum! {
-    /// The self-transfer factor F_ii used in ΔB′ = (1 − F_ii) ρ n·ΔE (DESIGN §3).
+    /// The self-transfer factor F_ii used in ΔB′ = (1 − F_ii) ρ n·ΔE (`docs/MATH.md`).
     SelfTransfer {
         /// The midpoint of the corrected bounds.
         Midpoint = "midpoint",
@@ -101,7 +101,7 @@ switch_enum! {
     }
 }
 
-/// Everything a solve takes besides the scene and the basis pair (DESIGN §4 defaults).
+/// Everything a solve takes besides the scene and the basis pair (`docs/CLI.md` defaults).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolveOptions {
     /// Which solver.
@@ -130,7 +130,7 @@ pub struct SolveOptions {
     pub cluster_normal: ClusterNormal,
     /// Self-transfer factor convention.
     pub self_transfer: SelfTransfer,
-    /// Half-space push rule (DESIGN §3 "Push/pull").
+    /// Half-space push rule (`docs/MATH.md` "Push/pull").
     pub half_space_push: HalfSpaceRule,
 }
 

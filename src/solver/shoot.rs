@@ -239,7 +239,7 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
     }
 
     /// The children of shooter `j`: the snapshot's, or below a snapshot leaf transient ones
-    /// carrying the push of its ΔB (DESIGN §3 "Parallel and deterministic").
+    /// carrying the push of its ΔB (`docs/MATH.md` "Parallel and deterministic").
     fn emitter_children(&self, j: &Emitter<'a, R, E>) -> Vec<Emitter<'a, R, E>> {
         if j.snap != NONE {
             let e = self.snapshot.entry(j.snap);

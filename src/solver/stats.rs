@@ -1,8 +1,8 @@
-//! Solve statistics: the stats JSON of DESIGN §4 (`bake --stats`), filled by every solver.
+//! Solve statistics: the stats JSON of `docs/CLI.md` (`bake --stats`), filled by every solver.
 
 use serde::Serialize;
 
-/// What a solve reports. Keys are the contract of DESIGN §4.
+/// What a solve reports. Keys are the contract of `docs/CLI.md`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct SolveStats {
     /// The solver that ran (shoot, gather, dense).
@@ -40,7 +40,7 @@ pub struct SolveStats {
     pub link_bytes: u64,
     /// Visibility rays traced.
     pub rays: u64,
-    /// Negative radiosities clamped to zero (DESIGN §3 "No negative radiosity").
+    /// Negative radiosities clamped to zero (`docs/MATH.md` "No negative radiosity").
     pub clamps: u64,
     /// Bytes of the geometric model (meshes and cluster tables).
     pub model_bytes: u64,

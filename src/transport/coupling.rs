@@ -1,24 +1,11 @@
-//! Galerkin coupling (report (3.9)–(3.10); DESIGN §3 "Galerkin coupling", "Clusters as
-//! emitters and receivers"):
-//!
-//! K_{iα;jβ} = (1/A_i) ∫_{A_i} Φ_iα(x) ∫_{A_j} m(x, y) Φ_jβ(y) dA_y dA_x,
-//!
-//! a 3-vector per (α, β), by product cubature on both elements' domains (weights summing to
-//! 1 per element), visibility per node pair, and the emitter's projected area towards each
-//! receiver node: ≈ Σ_p Σ_q w_p w_q Φ_iα(x_p) Φ_jβ(y_q) vis(x_p, y_q) Â_j(−r̂) r̂ / (π |r|²).
-//! Because the bases are orthonormal for the area-normalised inner product, the division by
-//! ∫ Φ_iα² dA of (3.9) is the division by A_i that the weights already carry (exact on planar
-//! elements; for clusters an approximation, DESIGN §3 "Bases").
-//!
-//! **Near and touching pairs.** The 1/r² kernel defeats fixed cubature when the elements are
-//! closer than a few times their size (shared edges, contact). There (i) the receiver's
-//! domain is split adaptively into sub-cells near the emitter (up to
-//! [`MAX_RECEIVER_SPLITS`] levels), so the outer integral follows the log-singular integrand;
-//! (ii) for a planar emitter the constant term of the inner integral is Lambert's exact
-//! polygon formula in vector form (clipped to the receiver's front half-space for a planar
-//! receiver) times the mean visibility over the emitter's nodes; (iii) the higher terms use the
-//! emitter split into [`EMITTER_NEAR_SPLITS`]-level sub-cells. The kernel is zero at r = 0,
-//! so nothing is ever NaN or infinite.
+//! Galerkin coupling (report (3.9)–(3.10)): K_{iα;jβ} = (1/A_i) ∫ Φ_iα(x) ∫ m(x, y) Φ_jβ(y)
+//! dA_y dA_x, a 3-vector per (α, β), by product cubature on both domains with visibility per
+//! node pair and the emitter's projected area towards each receiver node ([`coupling`],
+//! [`coupling_observed`], which also reports every node pair to a [`PairObserver`] such as
+//! the oracle's samples). [`InnerIntegral`] holds the emitter side; a [`NearField`] says how
+//! near and touching pairs are treated (receiver sub-cells, Lambert's exact polygon integral
+//! for a planar emitter's constant term, emitter sub-cells). The derivation, and why the
+//! hierarchical solvers use no sub-cells, are in `docs/MATH.md` "Galerkin coupling".
 
 use super::cubature::{Node, RectangleRule, TriangleRule};
 use super::element::ElementShape;
@@ -54,7 +41,7 @@ impl NearField {
 }
 
 /// How an element's surface projects towards a direction: the factor max(0, ±r·n) dA
-/// integrated over the element (DESIGN §3).
+/// integrated over the element (`docs/MATH.md`).
 pub enum Projection<'a> {
     /// A planar element with unit front normal n and area A: A max(0, n·ω).
     Planar {
@@ -262,7 +249,7 @@ impl<R: Basis> EmitterNodes<R> {
 }
 
 /// Sees every node pair a coupling evaluates, so that the refinement oracle can bound the
-/// transfer at the receiver's nodes with the coupling's own rays (DESIGN §3 "Oracle":
+/// transfer at the receiver's nodes with the coupling's own rays (`docs/MATH.md` "Oracle":
 /// "reusing the coupling rays").
 pub trait PairObserver {
     /// A receiver node x (world point) with the irradiance basis values Φ_α(x) there; the

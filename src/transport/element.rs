@@ -1,5 +1,5 @@
 //! Element shapes in world space: the rectangle frame of a cluster element and the triangle
-//! of a sub-face element (DESIGN §3 "Element frames"), with the maps between their basis
+//! of a sub-face element (`docs/MATH.md` "Element frames"), with the maps between their basis
 //! domains and world points.
 
 use crate::basis::{Domain, RectFrame, TriangleChild};
@@ -81,7 +81,7 @@ pub fn barycentric(c: &[DVec3; 3], x: DVec3) -> [f64; 2] {
     [(cc * r1 - b * r2) / det, (a * r2 - b * r1) / det]
 }
 
-/// The four children of 4-way midpoint subdivision in the corner order of DESIGN §3
+/// The four children of 4-way midpoint subdivision in the corner order of `docs/MATH.md`
 /// "Element frames" ([`TriangleChild::ALL`]): each child's affine map has a diagonal linear
 /// part in the parent's (u, v).
 pub fn triangle_children(c: &[DVec3; 3]) -> [[DVec3; 3]; 4] {

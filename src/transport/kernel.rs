@@ -20,7 +20,7 @@ pub fn transport_vector(x: DVec3, y: DVec3, n_y: DVec3) -> DVec3 {
 }
 
 /// The cluster form of the kernel, with the emitter's projected area towards the receiver
-/// folded in (DESIGN §3 "Clusters as emitters and receivers"): P r̂ / (π ‖r‖²), where
+/// folded in (`docs/MATH.md` "Clusters as emitters and receivers"): P r̂ / (π ‖r‖²), where
 /// `projected_area` is the emitter's projected area in the direction −r̂ (from the emitter
 /// towards x) for the part of the emitter a cubature node stands for. Zero for r = 0.
 pub fn cluster_kernel(x: DVec3, y: DVec3, projected_area: f64) -> DVec3 {
@@ -88,7 +88,7 @@ mod tests {
     #[test]
     fn lambert_vector_gives_the_closed_forms() {
         let sq = unit_square_facing_down(1.0);
-        // Point under a corner at height 1: F = 0.138532 (DESIGN §6).
+        // Point under a corner at height 1: F = 0.138532 (`docs/VALIDATION.md`).
         let e = polygon_irradiance_vector(DVec3::ZERO, &sq);
         assert!((e.z - 0.138_532).abs() < 1e-6, "{e}");
         // Under the centre: 0.239456.

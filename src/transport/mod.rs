@@ -1,4 +1,4 @@
-//! Light transport (report §3.2, (3.9)–(3.11); DESIGN §3 "Galerkin coupling"): cubature
+//! Light transport (report §3.2, (3.9)–(3.11); `docs/MATH.md` "Galerkin coupling"): cubature
 //! rules, and (with the transport issue) the transport vector m(x, y), Galerkin coupling
 //! coefficients and form-factor bounds.
 

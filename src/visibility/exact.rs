@@ -64,7 +64,7 @@ pub struct NearestPoint {
     pub distance: f64,
 }
 
-/// Exact visibility over a BVH of all placed triangles (DESIGN §3 "Visibility": the
+/// Exact visibility over a BVH of all placed triangles (`docs/MATH.md` "Visibility": the
 /// reference mode). Triangles are stored in world space (f32: corner v0 and edges
 /// e1 = v1 − v0, e2 = v2 − v0) in BVH leaf order.
 #[derive(Clone, Debug)]
@@ -481,7 +481,7 @@ impl ExactVisibility {
 
     /// The nearest surface point of `p`: the closest point over all triangles; among
     /// triangles within [`nearest_tie_slack`] of the smallest distance, the lowest
-    /// (instance, triangle) index wins (DESIGN §4 `--probes`). `None` for an empty scene or
+    /// (instance, triangle) index wins (`docs/CLI.md` `--probes`). `None` for an empty scene or
     /// a non-finite `p`.
     pub fn nearest_point(&self, p: Vec3, counters: &mut RayCounters) -> Option<NearestPoint> {
         if self.nodes.is_empty() || !p.is_finite() {

@@ -1,5 +1,5 @@
 //! Triangles a visibility query ignores: the receiver's and the emitter's own clusters
-//! (DESIGN §3 "Visibility").
+//! (`docs/MATH.md` "Visibility").
 
 use std::ops::Range;
 

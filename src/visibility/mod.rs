@@ -1,4 +1,4 @@
-//! Visibility (report §3.3.1; DESIGN §3 "Visibility"): the [`Visibility`] trait, answered
+//! Visibility (report §3.3.1; `docs/MATH.md` "Visibility"): the [`Visibility`] trait, answered
 //! exactly by [`ExactVisibility`] (ray–triangle tests over a binned-SAH BVH of every placed
 //! triangle, collapsed 4-wide for rays) and, through the same trait, by the multiresolution
 //! estimate through the face cluster hierarchy, [`MultiresVisibility`].

@@ -1,49 +1,12 @@
-//! Multiresolution visibility through the face cluster hierarchy (report §3.3.1; DESIGN §3
-//! "Visibility").
-//!
-//! A segment x → y (x the **receiver** end, y the **emitter** end, as
-//! [`crate::transport`] queries it) is tested against every instance whose root box it
-//! crosses (a linear list of world-space root boxes: scenes have few instances). Inside an
-//! instance the ray is taken into model space (x ↦ R⁻¹(x − t)/s) and the cluster tree is
-//! descended while the ray crosses a cluster's box. A cluster stops the descent when its
-//! shadow on the receiver is small,
-//!
-//! diam(box) · |x − y| / |c − y| < κ · h,
-//!
-//! c the box centre, h the spacing of the receiver's cubature nodes (see [`NodeSpacing`]);
-//! there it has the two-sided opacity
-//!
-//! α = clamp(max(Â(r̂), Â(−r̂)) / A_box(r̂), 0, 1),
-//!
-//! Â the energy-preserving projected-area estimate
-//! ([`ClusterHierarchy::projected_area_estimate`]), A_box the box's silhouette area
-//! ([`Obb::projected_area`]), r̂ the ray direction; all three are ratios of lengths or of
-//! areas, so they are the same in model and in world space. The transmittance is
-//! τ = Π (1 − α) over the stops; a one-triangle leaf is tested exactly (τ = 0 on a hit).
-//!
-//! **End points.** A cluster whose box lies within one box diagonal of x or y
-//! (dist(p, box) ≤ diam(box), plus the rounding slack) is descended into, never an opaque
-//! stop: the boxes of a surface's clusters overlap their neighbours and bulge out of a
-//! curved surface, so a stop there would shade a receiver point by the clusters around it.
-//! Measured on two plates with a 400-triangle sphere between them (dense solver, surface
-//! error against exact visibility): with stops allowed everywhere 44% at h = 0.3 |x − y|;
-//! with only the boxes holding x or y descended 40% at 0.3, 34% at 0.2; with this rule
-//! 1.0% at 0.2 and 2.3% at 0.5. Near the ends the descent
-//! thus refines geometrically down to the leaves, whose exact triangle tests decide.
-//!
-//! **Exclusions.** Keys follow [`ExactVisibility::build`](super::ExactVisibility::build): a
-//! per-model table `face_keys[model][mesh_face]`, by default the mesh face index. Each
-//! internal cluster stores the smallest and largest key of its faces, [k_min, k_max]. A
-//! cluster is skipped when [k_min, k_max] lies inside one excluded range (then every face
-//! of it is excluded); a leaf when its key is excluded. A cluster whose [k_min, k_max]
-//! meets an excluded range is descended into and never used as an opaque stop: so the
-//! ancestors of the receiver's and the emitter's clusters (the model root included) still
-//! shadow, and a statue shadows itself. With the depth-first keys of
-//! [`ClusterHierarchy::faces`] the span is the cluster's exact key range; with other keys
-//! the overlap test is conservative (it may descend a cluster that holds no excluded face,
-//! which only costs time and moves the answer towards exact visibility).
-//!
-//! κ → 0 never stops above the leaves, so the answer tends to exact visibility.
+//! Multiresolution visibility through the face cluster hierarchy (report §3.3.1):
+//! [`MultiresVisibility`] descends each crossed instance's cluster tree until a cluster's
+//! shadow on the receiver is small (diam(box) · |x − y| / |c − y| < κ h, h the spacing of the
+//! receiver's cubature nodes, [`NodeSpacing`]), takes there the cluster's two-sided opacity
+//! clamp(max(Â(r̂), Â(−r̂)) / A_box(r̂), 0, 1) and multiplies the transmittances; one-triangle
+//! leaves are tested exactly. Boxes near either end of the segment and the ancestors of the
+//! excluded clusters are always descended, so surfaces do not shade themselves by their
+//! neighbours' boxes and a statue still shadows itself. The rules and their measurements are
+//! in `docs/MATH.md` "Visibility"; κ → 0 tends to exact visibility.
 
 use super::exact::{Stack, check_face_keys, intersect, open_segment, scene_guard};
 use super::{Exclusion, RayCounters, Visibility};
@@ -402,7 +365,7 @@ fn ray_obb(b: &Box3, o: Vec3, d: Vec3, t0: f32, t1: f32, grow: f32) -> bool {
 
 impl MultiresVisibility {
     /// Builds the structure from the scene and one hierarchy per model
-    /// ([`crate::cluster::build_scene`]), with shadow-size factor `kappa` (κ ≥ 0; DESIGN §3
+    /// ([`crate::cluster::build_scene`]), with shadow-size factor `kappa` (κ ≥ 0; `docs/MATH.md`
     /// default 1) and the default [`NodeSpacing`]. `face_keys` as in
     /// [`ExactVisibility::build`](super::ExactVisibility::build) (`None`: key = mesh face
     /// index).

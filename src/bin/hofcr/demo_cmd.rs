@@ -1,4 +1,4 @@
-//! `hofcr demo`: the main job (DESIGN §5) — bake `builtin:sculpture` (100 940 triangles) with
+//! `hofcr demo`: the main job (`docs/VALIDATION.md` "Scenes") — bake `builtin:sculpture` (100 940 triangles) with
 //! the shooting solver for constant/linear and linear/quadratic, write an image of each, a
 //! `.ply` and a `.glb` of the first, and print what it cost.
 

@@ -1,4 +1,4 @@
-//! `hofcr`: the command-line tool (DESIGN §4).
+//! `hofcr`: the command-line tool (`docs/CLI.md`).
 
 mod bake_cmd;
 mod chart;
@@ -365,7 +365,7 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     // Ctrl-C (or SIGTERM, SIGHUP) while an output is being written removes its temporary
-    // file before the process ends (DESIGN §4: nothing half-written is left behind).
+    // file before the process ends (`docs/CLI.md`: nothing half-written is left behind).
     hofcr::output::remove_temporaries_on_interrupt();
     let cli = Cli::parse();
     match run(cli) {

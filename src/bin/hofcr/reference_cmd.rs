@@ -1,4 +1,4 @@
-//! `hofcr reference`: the Monte Carlo yardstick (DESIGN §4, §6).
+//! `hofcr reference`: the Monte Carlo yardstick (docs/CLI.md, docs/VALIDATION.md).
 
 use crate::progress::progress;
 use crate::{Outcome, ReferenceArgs, load_scene_reporting};

@@ -138,7 +138,7 @@ impl<R: SubBasis<E>, E: Basis> ElementData<R, E> {
 
     /// The children's unshot radiosity from this element's ΔB = `unshot`: the push of its
     /// reflected part, plus (in the first iteration, `emission_unshot`, when ΔB still holds
-    /// the emittance) each child's own emittance (DESIGN §3 "Push/pull").
+    /// the emittance) each child's own emittance (`docs/MATH.md` "Push/pull").
     pub fn push_unshot(
         &self,
         ctx: &TreeContext<'_, E>,
@@ -284,7 +284,7 @@ impl<'s, E: Basis> TreeContext<'s, E> {
     }
 
     /// The emittance coefficients e_iα = (1/A) Σ_k ∫_{face k} e_k Φ_α dA of an element from
-    /// its own faces (never pushed from a parent, DESIGN §3 "Push/pull"); None when it
+    /// its own faces (never pushed from a parent, `docs/MATH.md` "Push/pull"); None when it
     /// emits nothing.
     pub(crate) fn emission<R: SubBasis<E>>(
         &self,

@@ -80,7 +80,7 @@ impl ElementGeometry {
     }
 
     /// True when light leaving this element's front can reach some point of `other`:
-    /// conservative (DESIGN §3 "Facing test"), exact only for a planar element, for which
+    /// conservative (`docs/MATH.md` "Facing test"), exact only for a planar element, for which
     /// some corner of `other` must lie strictly in front of its plane.
     pub fn faces(&self, other: &ElementGeometry) -> bool {
         if !self.planar {
@@ -202,7 +202,7 @@ impl<E: Basis> TreeContext<'_, E> {
     }
 }
 
-/// The element frame of a cluster: the box's mid-rectangle (DESIGN §3 "Element frames").
+/// The element frame of a cluster: the box's mid-rectangle (`docs/MATH.md` "Element frames").
 /// A box flat along an in-plane axis (a one-row cluster) gets a tiny extent there, so the
 /// frame stays valid.
 fn cluster_frame(obb: &crate::cluster::Obb) -> RectFrame {

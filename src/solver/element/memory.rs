@@ -14,7 +14,7 @@ pub struct ElementMemory {
     pub internal: usize,
     /// Leaf elements.
     pub leaves: usize,
-    /// The formula of report §4 (DESIGN §3 "Memory"): (12 + 24 N_b + 4 N_e²) per element
+    /// The formula of report §4 (`docs/MATH.md` "Memory"): (12 + 24 N_b + 4 N_e²) per element
     /// plus 36 N_e per leaf.
     pub formula_bytes: usize,
     /// The bytes held for what the formula counts (records' references, ΔB and ΔB′,

@@ -24,7 +24,7 @@ pub struct SnapshotEntry<R: SubBasis<E>, E: Basis> {
     pub children: u8,
 }
 
-/// The tree as it stood when an iteration began: what every shooter reads (DESIGN §3
+/// The tree as it stood when an iteration began: what every shooter reads (`docs/MATH.md`
 /// "Parallel and deterministic"). Ids: the top-level elements 0 … T−1, then every
 /// element's children consecutively, breadth first.
 pub struct Snapshot<R: SubBasis<E>, E: Basis> {

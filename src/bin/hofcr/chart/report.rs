@@ -1,5 +1,5 @@
 //! The two tables: the report's §4 experiment beside its own figures, and the error
-//! decomposition of DESIGN §6 (each report approximation switched on alone, then all).
+//! decomposition of `docs/VALIDATION.md` (each report approximation switched on alone, then all).
 
 use super::measure::{Run, bytes, measure};
 use super::reference::{VENUS_ROOM, load_benches};
@@ -178,10 +178,10 @@ pub fn report(args: &ChartArgs, loaded: &[Bench]) -> hofcr::Result<()> {
     let text = format!(
         "# The report's experiment (§4, Figs. 4.2–4.3) on `{}`\n\n\
          Four shooting iterations, link error × the emitter's power, multiresolution \
-         visibility, the DESIGN §3 corrections on. Preprocessing (hierarchies and \
+         visibility, the `docs/MATH.md` corrections on. Preprocessing (hierarchies and \
          visibility) {prepare_seconds:.2} s here against the report's 23 s; model {} against \
          its 24 MB. Surface error: against the Monte Carlo probes of \
-         `tests/data/venus-room-probes.csv` (DESIGN §6). The report's 165 KB does not match \
+         `tests/data/venus-room-probes.csv` (`docs/VALIDATION.md`). The report's 165 KB does not match \
          its own formula (≈ 221 KB for 2 403 constant/constant leaves); \"formula\" is the \
          report's formula (§4) for our elements.\n\n{}",
         bench.spec,
@@ -201,7 +201,7 @@ struct Config {
 
 const CONFIGS: [Config; 7] = [
     Config {
-        name: "DESIGN defaults",
+        name: "hofcr defaults",
         apply: |o| o,
     },
     Config {
@@ -348,8 +348,8 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
     let stem = args.out.join("decomposition");
     csv.write_csv(&stem)?;
     let text = format!(
-        "# Error decomposition (DESIGN §6)\n\n\
-         Each of the report's approximations switched on alone over the DESIGN defaults \
+        "# Error decomposition (`docs/VALIDATION.md`)\n\n\
+         Each of the report's approximations switched on alone over hofcr's defaults \
          (link error 1e-3, shooting), then `--paper-literal` (the emitter estimate, the \
          cluster normal and the self-transfer bound all the report's; the half-space push \
          rule is on in both). \"change\" is the surface error minus the defaults'; \"time \

@@ -1,6 +1,6 @@
 //! Chart (b): what the input size costs. `builtin:sculpture:N` samples one fixed surface at
-//! N triangles (DESIGN §5), so the same illumination is solved at every size: preprocessing
-//! should follow N, the solve and its memory should not (report §4, DESIGN §8 "ratio ≤ 1.5").
+//! N triangles (`docs/VALIDATION.md` "Scenes"), so the same illumination is solved at every size: preprocessing
+//! should follow N, the solve and its memory should not (report §4, `BENCHMARKS.md` "ratio ≤ 1.5").
 
 use super::ChartArgs;
 use super::plot::{Axis, Chart, MONTE_CARLO, Series, Stroke, pair_color};
