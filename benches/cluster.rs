@@ -20,13 +20,13 @@ fn sculpture(c: &mut Criterion) {
     for n in common::ALL_SIZES {
         let scene = load_scene(&common::sculpture(n)).expect("built-in scene");
         let w = ClusterWeights::default();
-        let (_, stats) = build_scene(&scene, &w, &mut |_, _| {}).expect("builds");
+        let (_, stats) = build_scene(&scene, &[], &w, &mut |_, _| {}).expect("builds");
         eprintln!(
             "sculpture:{n}: {} triangles, {} clusters, depth {}, {:.1} bytes/triangle",
             stats.triangles, stats.clusters, stats.depth, stats.bytes_per_triangle
         );
         g.bench_function(format!("{n}"), |b| {
-            b.iter(|| black_box(build_scene(&scene, &w, &mut |_, _| {}).expect("builds")))
+            b.iter(|| black_box(build_scene(&scene, &[], &w, &mut |_, _| {}).expect("builds")))
         });
     }
     g.finish();

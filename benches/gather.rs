@@ -18,7 +18,7 @@ mod common;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use hofcr::basis::BasisPair;
 use hofcr::mesh::load_scene;
-use hofcr::solver::SolveOptions;
+use hofcr::solver::{SolveOptions, SolverKind};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -31,21 +31,18 @@ fn bench_scene(c: &mut Criterion, name: &str, spec: &str, link_errors: &[f64]) {
     g.sample_size(10);
     g.measurement_time(Duration::from_secs(5));
     for &link_error in link_errors {
-        let options = SolveOptions {
-            link_error,
-            ..SolveOptions::default()
-        };
-        for solver in ["gather", "shoot"] {
+        for solver in [SolverKind::Gather, SolverKind::Shoot] {
+            let options = SolveOptions {
+                solver,
+                link_error,
+                ..SolveOptions::default()
+            };
             for threads in THREADS {
                 let pool = common::pool(threads);
                 let solve = || {
                     pool.install(|| {
                         let pair = BasisPair::ConstantLinear;
-                        if solver == "gather" {
-                            prepared.gather(pair, &options, &mut |_| {}).unwrap()
-                        } else {
-                            prepared.solve(pair, &options, &mut |_| {}).unwrap()
-                        }
+                        prepared.run(pair, &options, None, &mut |_| {}).unwrap()
                     })
                 };
                 if threads == 1 {

@@ -7,22 +7,27 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hofcr::basis::BasisPair;
-use hofcr::cluster::{ClusterHierarchy, ClusterWeights, read_hfc, write_hfc};
+use hofcr::cluster::{ClusterHierarchy, ClusterWeights, PrebuiltHierarchy};
 use hofcr::mesh::{Instance, Scene, Similarity, load_scene};
-use hofcr::solver::{SolveOptions, shoot_scene};
+use hofcr::model::{read_hfc, write_hfc};
+use hofcr::solver::{PreparedScene, SolveOptions};
 use std::hint::black_box;
 
-fn solve(scene: &Scene) -> f64 {
-    let r = shoot_scene(
+/// Prepares `scene` (reusing the hierarchies of `prebuilt`) and shoots it.
+fn solve(scene: &Scene, prebuilt: &[Option<PrebuiltHierarchy>]) -> f64 {
+    let options = SolveOptions::default();
+    PreparedScene::with_prebuilt(
         scene,
-        BasisPair::default(),
-        &SolveOptions::default(),
+        prebuilt,
+        &options,
         &ClusterWeights::default(),
         &mut |_, _| {},
-        &mut |_| {},
     )
-    .expect("solves");
-    r.stats.residual
+    .expect("prepares")
+    .run(BasisPair::default(), &options, None, &mut |_| {})
+    .expect("solves")
+    .stats
+    .residual
 }
 
 fn open_and_solve(c: &mut Criterion) {
@@ -57,19 +62,26 @@ fn open_and_solve(c: &mut Criterion) {
         let path = dir.path().join(format!("sculpture-{n}.hfc"));
         let bytes = write_hfc(&path, &single, &h, &w).expect("writes");
         eprintln!("sculpture:{n}: {bytes} bytes");
+        // The scene with the statue's model and hierarchy from the file.
         let with_file = || {
+            let file = read_hfc(&path).expect("opens");
+            let mut prebuilt = vec![None; scene.models.len()];
+            prebuilt[k] = Some(file.prebuilt());
             let mut s = scene.clone();
-            s.models[k] = read_hfc(&path).expect("opens").model;
-            s
+            s.models[k] = file.model;
+            (s, prebuilt)
         };
         g.bench_function(format!("open/{n}"), |b| {
             b.iter(|| black_box(read_hfc(&path).expect("opens").bytes))
         });
         g.bench_function(format!("build_and_solve/{n}"), |b| {
-            b.iter(|| black_box(solve(&scene)))
+            b.iter(|| black_box(solve(&scene, &[])))
         });
         g.bench_function(format!("open_and_solve/{n}"), |b| {
-            b.iter(|| black_box(solve(&with_file())))
+            b.iter(|| {
+                let (s, prebuilt) = with_file();
+                black_box(solve(&s, &prebuilt))
+            })
         });
     }
     g.finish();

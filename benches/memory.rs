@@ -1,5 +1,5 @@
 //! Memory, measured with a counting allocator ([`hofcr::heap::CountingAllocator`]) against
-//! the formulas of DESIGN §3 "Memory" / report §4 ([`hofcr::basis::memory`]).
+//! the formulas of `docs/MATH.md` "Memory" / report §4 ([`hofcr::basis::memory`]).
 //!
 //! * Per triangle, on `builtin:sculpture` at 10K and 100K triangles (and 1M with
 //!   `HOFCR_BENCH_1M=1`): the peak heap above the start and the retained heap (live after
@@ -7,17 +7,18 @@
 //!   hierarchies (`cluster::build_scene`) and of preparing it for a solve
 //!   (`PreparedScene::new`: hierarchies plus the exact BVH), in bytes per triangle, beside
 //!   the model formula 110 B per cluster + 12 per triangle + 12 per vertex
-//!   (`model_bytes`, ≈ 238 N; DESIGN target ≤ 238 N, aim 120 N) and the code's own
+//!   (`model_bytes`, ≈ 238 N; target ≤ 238 N, aim 120 N) and the code's own
 //!   accounting (`ClusterStats::model_bytes`, plus `visibility_bytes` for the prepare row).
 //!   Loading is compared with its part of the formula only (12 per triangle + 12 per vertex).
 //! * Per element, on the same scenes, for constant/constant, constant/linear,
 //!   linear/quadratic and cubic/cubic at the default options: a shooting solve's peak and
 //!   retained heap (above the prepared scene) per element and per leaf, beside the formula
 //!   (`stats.formula_bytes`, `element_bytes_internal`, `element_bytes_leaf`) and the solve's
-//!   own `stats.solution_bytes`. The retained heap is what the result keeps (the irradiance
-//!   map and the statistics), not the element tree, which the solve drops; the map holds a
-//!   per-face table (4 B per placed triangle) that grows with the scene, not the elements,
-//!   so a column gives the retained heap without it (measured as an empty map's heap).
+//!   own `stats.solution_bytes`. The retained heap is what the result keeps (the leaf table
+//!   and the statistics), not the element tree, which the solve drops; the leaf table holds
+//!   a per-face table (4 B per placed triangle) that grows with the scene, not the elements,
+//!   so a column gives the retained heap without it (measured as an empty leaf table's
+//!   heap).
 //!
 //! Everything runs on a one-thread rayon pool, so the counts are the same from run to run.
 //! It prints markdown tables and writes the same rows to `target/memory-bench.csv`.
@@ -32,10 +33,9 @@ use hofcr::basis::memory::{
     TRIANGLE_BYTES, VERTEX_BYTES, element_bytes_internal, element_bytes_leaf, model_bytes,
 };
 use hofcr::cluster::{ClusterWeights, build_scene};
-use hofcr::display::IrradianceMap;
 use hofcr::heap::{CountingAllocator, live_heap_bytes, peak_heap_bytes, start_peak};
 use hofcr::mesh::{Scene, load_scene};
-use hofcr::solver::SolveOptions;
+use hofcr::solver::{LeafTable, SolveOptions};
 use std::fmt::Write as _;
 
 #[global_allocator]
@@ -115,7 +115,7 @@ fn per_triangle(n: usize, t: &mut Table) {
     let (tris, verts) = model_counts(&scene);
     let w = ClusterWeights::default();
     let ((hierarchies, stats), build_peak, build_kept) =
-        measure(|| build_scene(&scene, &w, &mut |_, _| {}).expect("builds"));
+        measure(|| build_scene(&scene, &[], &w, &mut |_, _| {}).expect("builds"));
     let clusters = stats.clusters as u64;
     drop(hierarchies);
     let (prepared, prep_peak, prep_kept) = measure(|| common::prepare(&scene));
@@ -158,9 +158,12 @@ fn per_element(n: usize, t: &mut Table) {
     let options = SolveOptions::default();
     let prepared = common::prepare_with(&scene, &options);
     for pair in PAIRS {
-        let (r, peak, kept) =
-            measure(|| prepared.solve(pair, &options, &mut |_| {}).expect("solves"));
-        let (_, _, face_table) = measure(|| IrradianceMap::new(pair, &scene));
+        let (r, peak, kept) = measure(|| {
+            prepared
+                .run(pair, &options, None, &mut |_| {})
+                .expect("solves")
+        });
+        let (_, _, face_table) = measure(|| LeafTable::new(pair, &scene));
         let elements = r.stats.elements as f64;
         let leaves = r.stats.leaf_elements as f64;
         let formula = r.stats.formula_bytes as f64;

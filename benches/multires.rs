@@ -45,7 +45,7 @@ fn total(vis: &dyn Visibility, pairs: &[[Vec3; 2]], rc: &mut RayCounters) -> f32
 
 fn bench_scene(c: &mut Criterion, label: &str, scene: &Scene) {
     let exact = ExactVisibility::build(scene, None).unwrap();
-    let (h, _) = build_scene(scene, &ClusterWeights::default(), &mut |_, _| {}).unwrap();
+    let (h, _) = build_scene(scene, &[], &ClusterWeights::default(), &mut |_, _| {}).unwrap();
     let pairs = surface_pairs(scene, &exact);
     let mut rc = RayCounters::default();
     let reference: Vec<f32> = pairs

@@ -46,7 +46,8 @@ fn cases(
     for (label, pair, options) in runs {
         for threads in THREADS {
             let pool = common::pool(threads);
-            let solve = || pool.install(|| prepared.solve(*pair, options, &mut |_| {}).unwrap());
+            let solve =
+                || pool.install(|| prepared.run(*pair, options, None, &mut |_| {}).unwrap());
             if threads == 1 {
                 let r = solve();
                 println!(

@@ -11,7 +11,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::{DVec3, Vec3};
 use hofcr::basis::{Basis, BasisPair, PairVisitor, RectFrame, SubBasis};
 use hofcr::mesh::load_scene;
-use hofcr::solver::{SolveOptions, solve_dense};
+use hofcr::solver::{FaceKeys, PreparedScene, SolveOptions, SolverKind};
 use hofcr::transport::{InnerIntegral, Patch, coupling};
 use hofcr::visibility::{ExactVisibility, Exclusion, RayCounters, Visibility};
 use std::hint::black_box;
@@ -89,7 +89,11 @@ fn couplings(c: &mut Criterion) {
 fn dense(c: &mut Criterion) {
     let scene = load_scene("builtin:furnace").unwrap();
     let vis = ExactVisibility::build(&scene, None).unwrap();
+    // Prepared once: the dense solver on this visibility structure, keyed by mesh face.
+    let prepared =
+        PreparedScene::from_parts(&scene, Vec::new(), Box::new(vis), FaceKeys::Mesh).unwrap();
     let opts = SolveOptions {
+        solver: SolverKind::Dense,
         max_elements: Some(192),
         ..SolveOptions::default()
     };
@@ -99,7 +103,7 @@ fn dense(c: &mut Criterion) {
         g.bench_with_input(
             BenchmarkId::from_parameter(pair.to_string()),
             &pair,
-            |b, &pair| b.iter(|| solve_dense(&scene, pair, &opts, &vis).unwrap()),
+            |b, &pair| b.iter(|| prepared.run(pair, &opts, None, &mut |_| {}).unwrap()),
         );
     }
     g.finish();

@@ -12,9 +12,9 @@ mod common;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
-use hofcr::display::VertexTable;
 use hofcr::mesh::{Scene, load_scene};
 use hofcr::reference::{McOptions, MonteCarlo, surface_probes};
+use hofcr::solution::VertexTable;
 use hofcr::visibility::{ExactVisibility, Exclusion, RayCounters};
 use std::hint::black_box;
 use std::time::Duration;

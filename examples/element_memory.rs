@@ -1,4 +1,4 @@
-//! Bytes per solution element, measured two ways (DESIGN §3 "Memory", §9): the element
+//! Bytes per solution element, measured two ways (`docs/MATH.md` "Memory", `docs/ARCHITECTURE.md` "Dependencies"): the element
 //! hierarchy's own accounting ([`hofcr::solver::ElementMemory`]: the report's formula
 //! 12 + 24 N_b + 4 N_e² per element + 36 N_e per leaf, what is stored for it, and the rest),
 //! and a counting allocator's peak heap during the solve above the heap held before it.
@@ -34,7 +34,7 @@ fn main() -> hofcr::Result<()> {
         BasisPair::CubicCubic,
     ] {
         let before = hofcr::heap::start_peak();
-        let r = prepared.solve(pair, &options, &mut |_| {})?;
+        let r = prepared.run(pair, &options, None, &mut |_| {})?;
         let peak = hofcr::heap::peak_heap_bytes() - before;
         let m = r.memory;
         let n = (m.internal + m.leaves) as f64;

@@ -1,5 +1,5 @@
 //! Prints the memory formulas of report §4 for every valid basis pair, with the report's own
-//! worked figures beside the formula's where it gives them (DESIGN §3 "Memory" explains why
+//! worked figures beside the formula's where it gives them (`docs/MATH.md` "Memory" explains why
 //! they disagree), and the model size for a few face counts.
 //!
 //! `cargo run --release --example memory_formulas`

@@ -1,6 +1,6 @@
 //! Generates cached Monte Carlo reference irradiance at surface probes (the test data of
 //! `tests/data/`, read back by `hofcr::reference::read_reference_probes`): N probes spread
-//! uniformly by area with `surface_probes(scene, N, SEED)` (DESIGN §6), the Monte Carlo
+//! uniformly by area with `surface_probes(scene, N, SEED)` (`docs/VALIDATION.md`), the Monte Carlo
 //! estimator at each (K samples, in parallel), written as the probe CSV with the standard
 //! error columns.
 //!

@@ -1,5 +1,5 @@
 //! Surface error of a hierarchical solver (shooting or gathering) against cached Monte Carlo
-//! probes (DESIGN §6), with its time, its peak heap and its stored links:
+//! probes (`docs/VALIDATION.md`), with its time, its peak heap and its stored links:
 //!
 //! ```text
 //! cargo run --release --example shoot_accuracy -- SCENE PROBES.csv PAIR LINK_ERROR [exact|multires] [shoot|gather]
@@ -16,7 +16,8 @@
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
 use hofcr::reference::{Yardstick, read_reference_probes};
-use hofcr::solver::{PreparedScene, SolveOptions, VisibilityKind};
+use hofcr::solution::IrradianceMap;
+use hofcr::solver::{PreparedScene, SolveOptions, SolverKind, VisibilityKind};
 use std::path::Path;
 
 #[global_allocator]
@@ -30,7 +31,8 @@ fn main() -> hofcr::Result<()> {
         );
         std::process::exit(2);
     }
-    let scene = hofcr::mesh::load_scene(&args[1])?;
+    let loaded = hofcr::model::load_scene(&args[1])?;
+    let scene = loaded.scene;
     let reference = read_reference_probes(Path::new(&args[2]))?;
     let pair: BasisPair = args[3]
         .parse()
@@ -42,22 +44,28 @@ fn main() -> hofcr::Result<()> {
         Some("exact") => VisibilityKind::Exact,
         _ => VisibilityKind::Multires,
     };
-    let gather = args.get(6).map(String::as_str) == Some("gather");
+    let solver = match args.get(6).map(String::as_str) {
+        Some("gather") => SolverKind::Gather,
+        _ => SolverKind::Shoot,
+    };
     let options = SolveOptions {
+        solver,
         link_error,
         visibility,
         ..SolveOptions::default()
     };
-    let prepared =
-        PreparedScene::new(&scene, &options, &ClusterWeights::default(), &mut |_, _| {})?;
+    let prepared = PreparedScene::with_prebuilt(
+        &scene,
+        &loaded.prebuilt,
+        &options,
+        &ClusterWeights::default(),
+        &mut |_, _| {},
+    )?;
     let before = hofcr::heap::start_peak();
-    let r = if gather {
-        prepared.gather(pair, &options, &mut |_| {})?
-    } else {
-        prepared.solve(pair, &options, &mut |_| {})?
-    };
+    let r = prepared.run(pair, &options, None, &mut |_| {})?;
     let peak = hofcr::heap::peak_heap_bytes().saturating_sub(before);
-    let measured = Yardstick::new(&scene, &reference)?.error(&r.map)?;
+    let map = IrradianceMap::from(r.leaves);
+    let measured = Yardstick::new(&scene, &reference)?.error(&map)?;
     let (err, ratio) = (measured.relative, measured.mean_ratio);
     let s = &r.stats;
     println!(

@@ -4,25 +4,18 @@
 //! No GPU is needed: wgpu finds Mesa's llvmpipe (GL) or lavapipe (Vulkan).
 #![cfg(feature = "gpu")]
 
+mod common;
+
 use hofcr::basis::BasisPair;
-use hofcr::cluster::ClusterWeights;
 use hofcr::display::gpu::GpuRenderer;
-use hofcr::display::{Image, IrradianceMap, automatic_camera, render};
+use hofcr::display::{Image, automatic_camera, render};
 use hofcr::mesh::{Scene, load_scene};
 use hofcr::reference::luminance;
-use hofcr::solver::{SolveOptions, shoot_scene};
+use hofcr::solution::IrradianceMap;
+use hofcr::solver::SolveOptions;
 
 fn solve(scene: &Scene, pair: BasisPair) -> IrradianceMap {
-    shoot_scene(
-        scene,
-        pair,
-        &SolveOptions::default(),
-        &ClusterWeights::default(),
-        &mut |_, _| {},
-        &mut |_| {},
-    )
-    .unwrap()
-    .map
+    common::shoot(scene, pair, &SolveOptions::default()).map
 }
 
 fn lum(p: &hofcr::mesh::Rgb) -> f64 {

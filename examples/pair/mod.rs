@@ -22,6 +22,7 @@ use hofcr::basis::{Basis, BasisPair, SubBasis};
 use hofcr::cluster::ClusterWeights;
 use hofcr::display::{automatic_camera, automatic_exposure, render, write_image};
 use hofcr::reference::{MapError, Yardstick, read_reference_probes};
+use hofcr::solution::IrradianceMap;
 use hofcr::solver::{PreparedScene, SolveOptions};
 use hofcr::{Error, Result};
 use std::fmt;
@@ -181,7 +182,10 @@ pub struct Report {
 pub fn bake<R: SubBasis<E>, E: Basis>(args: &Args) -> Result<Report> {
     // `R: SubBasis<E>` holds for exactly the pairs of `BasisPair::ALL`, so this finds one.
     let pair = BasisPair::new(R::KIND, E::KIND).map_err(|e| Error::Option(e.to_string()))?;
-    let scene = hofcr::mesh::load_scene(&args.scene)?;
+    // The model loader: `.hfc` models (alone or placed by a TOML scene) bring their
+    // hierarchies.
+    let loaded = hofcr::model::load_scene(&args.scene)?;
+    let scene = loaded.scene;
     // Read (and checked) before the solve, so a bad probes file fails fast.
     let reference = match &args.probes {
         Some(p) => Some(read_reference_probes(p)?),
@@ -191,18 +195,24 @@ pub fn bake<R: SubBasis<E>, E: Basis>(args: &Args) -> Result<Report> {
         link_error: args.link_error,
         ..SolveOptions::default()
     };
-    let prepared =
-        PreparedScene::new(&scene, &options, &ClusterWeights::default(), &mut |_, _| {})?;
+    let prepared = PreparedScene::with_prebuilt(
+        &scene,
+        &loaded.prebuilt,
+        &options,
+        &ClusterWeights::default(),
+        &mut |_, _| {},
+    )?;
     let before = hofcr::heap::start_peak();
-    let result = prepared.solve(pair, &options, &mut |_| {})?;
+    let result = prepared.run(pair, &options, None, &mut |_| {})?;
     let peak_heap_bytes = hofcr::heap::peak_heap_bytes().saturating_sub(before);
+    let map = IrradianceMap::from(result.leaves);
     let error = match &reference {
-        Some(r) => Some(Yardstick::new(&scene, r)?.error(&result.map)?),
+        Some(r) => Some(Yardstick::new(&scene, r)?.error(&map)?),
         None => None,
     };
     let t = Instant::now();
     let camera = scene.camera.unwrap_or_else(|| automatic_camera(&scene));
-    let image = render(&scene, &result.map, &camera, args.size[0], args.size[1])?;
+    let image = render(&scene, &map, &camera, args.size[0], args.size[1])?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io {
             path: dir.to_path_buf(),

@@ -5,7 +5,7 @@
 //! (The length and CRC refusals are covered by the unit and integration tests.)
 #![no_main]
 
-use hofcr::cluster::parse_hfc;
+use hofcr::model::parse_hfc;
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 

@@ -162,7 +162,8 @@ mod tests {
                 };
                 assert!((sum - exact).abs() < 1e-13, "n {n} degree {degree}: {sum}");
             }
-            // And not one degree more (the even degree is the informative one).
+            // And not one degree more (the even degree is the informative one; its error
+            // falls from 0.67 at n = 1 to 1.8e-7 at n = 12, far above the 1e-13 of exactness).
             let r = gauss_legendre(n);
             let d = 2 * n as i32;
             let q: f64 = r
@@ -171,7 +172,7 @@ mod tests {
                 .zip(r.weights())
                 .map(|(x, w)| w * x.powi(d))
                 .sum();
-            assert!((q - 2.0 / (f64::from(d) + 1.0)).abs() > 1e-6, "n {n}");
+            assert!((q - 2.0 / (f64::from(d) + 1.0)).abs() > 1e-10, "n {n}");
         }
     }
 

@@ -1,6 +1,22 @@
-//! Helpers shared by the integration tests.
+//! Helpers shared by the integration test binaries (each declares `mod common;`): running
+//! the binary, test files and data, solves through `PreparedScene::run` with short call
+//! sites ([`solve`], [`shoot`], [`gather`], [`dense`]), and the error measures several
+//! modules use (furnace, radiosity and Monte Carlo reference errors). Generated meshes are
+//! in [`meshes`].
 #![allow(dead_code)]
 
+pub mod meshes;
+
+use hofcr::basis::BasisPair;
+use hofcr::cluster::ClusterWeights;
+use hofcr::mesh::Scene;
+use hofcr::reference::{read_reference_probes, relative_surface_error, surface_probes};
+use hofcr::solution::{IrradianceMap, Probe, probe_irradiance};
+use hofcr::solver::{
+    ElementMemory, FaceKeys, IterationReport, PreparedScene, SolveOptions, SolveStats, Solved,
+    SolverKind, VisibilityKind,
+};
+use hofcr::visibility::{ExactVisibility, RayCounters, Visibility};
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -33,6 +49,13 @@ pub fn shared_mesh(name: &str) -> Option<PathBuf> {
     }
 }
 
+/// The path of `name` in `tests/data`.
+pub fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
 /// Writes `text` to `name` inside `dir` and returns the path.
 pub fn write(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -40,43 +63,98 @@ pub fn write(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-/// A shooting solve with the default cluster weights and no progress reporting.
-pub fn shoot(
-    scene: &hofcr::mesh::Scene,
-    pair: hofcr::basis::BasisPair,
-    options: &hofcr::solver::SolveOptions,
-) -> hofcr::solver::ShootingResult {
-    hofcr::solver::shoot_scene(
-        scene,
-        pair,
-        options,
-        &hofcr::cluster::ClusterWeights::default(),
-        &mut |_, _| {},
-        &mut |_| {},
-    )
-    .unwrap()
+/// A solve as the tests use it: the map of its leaves, with the rest of its [`Solved`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Solution {
+    /// The solved leaves, as an irradiance map.
+    pub map: IrradianceMap,
+    /// The statistics.
+    pub stats: SolveStats,
+    /// The element hierarchy's bytes.
+    pub memory: ElementMemory,
+    /// The report of every iteration.
+    pub iterations: Vec<IterationReport>,
 }
 
-/// A gathering solve with the default cluster weights and no progress reporting.
-pub fn gather(
-    scene: &hofcr::mesh::Scene,
-    pair: hofcr::basis::BasisPair,
-    options: &hofcr::solver::SolveOptions,
-) -> hofcr::solver::GatheringResult {
-    hofcr::solver::gather_scene(
-        scene,
+impl From<Solved> for Solution {
+    fn from(s: Solved) -> Solution {
+        Solution {
+            map: IrradianceMap::from(s.leaves),
+            stats: s.stats,
+            memory: s.memory,
+            iterations: s.iterations,
+        }
+    }
+}
+
+/// A solve by `options.solver` (prepared with the default cluster weights, the report's
+/// oracle, no progress reporting).
+pub fn solve(scene: &Scene, pair: BasisPair, options: &SolveOptions) -> Solution {
+    solve_reporting(scene, pair, options, &mut |_| {})
+}
+
+/// [`solve`], calling `on_iteration` after every iteration.
+pub fn solve_reporting(
+    scene: &Scene,
+    pair: BasisPair,
+    options: &SolveOptions,
+    on_iteration: &mut dyn FnMut(&IterationReport),
+) -> Solution {
+    PreparedScene::new(scene, options, &ClusterWeights::default(), &mut |_, _| {})
+        .unwrap()
+        .run(pair, options, None, on_iteration)
+        .unwrap()
+        .into()
+}
+
+/// `options` with `solver`.
+pub fn with_solver(options: &SolveOptions, solver: SolverKind) -> SolveOptions {
+    SolveOptions {
+        solver,
+        ..options.clone()
+    }
+}
+
+/// A shooting solve ([`solve`] with [`SolverKind::Shoot`]).
+pub fn shoot(scene: &Scene, pair: BasisPair, options: &SolveOptions) -> Solution {
+    solve(scene, pair, &with_solver(options, SolverKind::Shoot))
+}
+
+/// A gathering solve ([`solve`] with [`SolverKind::Gather`]).
+pub fn gather(scene: &Scene, pair: BasisPair, options: &SolveOptions) -> Solution {
+    solve(scene, pair, &with_solver(options, SolverKind::Gather))
+}
+
+/// The dense solver on the visibility structure `vis` (keyed by mesh face, as built with
+/// `None` keys; cloned into the preparation).
+pub fn try_dense<V: Visibility + Clone + 'static>(
+    scene: &Scene,
+    pair: BasisPair,
+    options: &SolveOptions,
+    vis: &V,
+) -> hofcr::Result<Solved> {
+    PreparedScene::from_parts(scene, Vec::new(), Box::new(vis.clone()), FaceKeys::Mesh)?.run(
         pair,
-        options,
-        &hofcr::cluster::ClusterWeights::default(),
-        &mut |_, _| {},
+        &with_solver(options, SolverKind::Dense),
+        None,
         &mut |_| {},
     )
-    .unwrap()
+}
+
+/// [`try_dense`]'s map and statistics (what `solve_dense` returned).
+pub fn dense<V: Visibility + Clone + 'static>(
+    scene: &Scene,
+    pair: BasisPair,
+    options: &SolveOptions,
+    vis: &V,
+) -> (IrradianceMap, SolveStats) {
+    let s = try_dense(scene, pair, options, vis).unwrap();
+    (IrradianceMap::from(s.leaves), s.stats)
 }
 
 /// A small corner for the dense comparisons: a 1 m floor and wall (4×4 grids of triangle
 /// pairs, ρ = 0.6) under a 0.3 m square light of 10 W/m².
-pub fn corner_scene() -> hofcr::mesh::Scene {
+pub fn corner_scene() -> Scene {
     let dir = tempfile::tempdir().unwrap();
     let toml = write(
         dir.path(),
@@ -91,19 +169,13 @@ pub fn corner_scene() -> hofcr::mesh::Scene {
 }
 
 /// The dense solver's map of `scene` (at most 4 096 elements, exact visibility `vis`).
-pub fn dense_map(
-    scene: &hofcr::mesh::Scene,
-    pair: hofcr::basis::BasisPair,
-    vis: &hofcr::visibility::ExactVisibility,
-) -> hofcr::display::IrradianceMap {
-    let options = hofcr::solver::SolveOptions {
+pub fn dense_map(scene: &Scene, pair: BasisPair, vis: &ExactVisibility) -> IrradianceMap {
+    let options = SolveOptions {
         max_elements: Some(4096),
-        visibility: hofcr::solver::VisibilityKind::Exact,
-        ..hofcr::solver::SolveOptions::default()
+        visibility: VisibilityKind::Exact,
+        ..SolveOptions::default()
     };
-    hofcr::solver::solve_dense(scene, pair, &options, vis)
-        .unwrap()
-        .0
+    dense(scene, pair, &options, vis).0
 }
 
 /// Runs `f` on a rayon pool of `threads` threads (the determinism tests).
@@ -113,4 +185,55 @@ pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
         .build()
         .unwrap()
         .install(f)
+}
+
+/// Irradiance max(0, n·E) of `map` at `probes`.
+pub fn irradiance(map: &IrradianceMap, vis: &ExactVisibility, probes: &[Probe]) -> Vec<[f64; 3]> {
+    probe_irradiance(map, vis, probes)
+        .into_iter()
+        .map(|c| c.0.map(f64::from))
+        .collect()
+}
+
+/// Radiosity b = e + ρ max(0, n·E) of `map` at each probe's nearest surface point.
+pub fn probe_radiosity(scene: &Scene, map: &IrradianceMap, probes: &[Probe]) -> Vec<[f64; 3]> {
+    let vis = ExactVisibility::build(scene, None).unwrap();
+    let mut counters = RayCounters::default();
+    probes
+        .iter()
+        .map(|p| {
+            let n = vis.nearest_point(p.position, &mut counters).unwrap();
+            let b = map.radiosity(scene, n.instance, n.face, n.point.as_dvec3(), p.normal);
+            b.0.map(f64::from)
+        })
+        .collect()
+}
+
+/// The relative surface error of the radiosity of `map` against `exact(probe)` over 1 500
+/// surface probes.
+pub fn radiosity_error(
+    scene: &Scene,
+    map: &IrradianceMap,
+    exact: &dyn Fn(&Probe) -> [f64; 3],
+) -> f64 {
+    let probes = surface_probes(scene, 1500, 7);
+    let est = probe_radiosity(scene, map, &probes);
+    let truth: Vec<[f64; 3]> = probes.iter().map(exact).collect();
+    relative_surface_error(&truth, &est).unwrap()
+}
+
+/// The furnace error: [`radiosity_error`] against the constant radiosity `b`.
+pub fn furnace_error(scene: &Scene, map: &IrradianceMap, b: f64) -> f64 {
+    radiosity_error(scene, map, &|_| [b; 3])
+}
+
+/// The relative surface error of the irradiance of `map` at the cached Monte Carlo probes
+/// of `tests/data/<file>`.
+pub fn reference_error(scene: &Scene, map: &IrradianceMap, file: &str) -> f64 {
+    let reference = read_reference_probes(&data(file)).unwrap();
+    let probes: Vec<Probe> = reference.iter().map(|p| p.probe).collect();
+    let vis = ExactVisibility::build(scene, None).unwrap();
+    let est = irradiance(map, &vis, &probes);
+    let refv: Vec<[f64; 3]> = reference.iter().map(|p| p.irradiance).collect();
+    relative_surface_error(&refv, &est).unwrap()
 }

@@ -106,9 +106,9 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     let scene = &loaded.scene;
     let load_seconds = start.elapsed().as_secs_f64();
     let (map, mut stats) = solve(scene, &loaded.prebuilt, pair, &options, &weights)?;
-    let camera = camera_for(&scene, args.camera);
+    let camera = camera_for(scene, args.camera);
     write_outputs(
-        &scene,
+        scene,
         &args.scene,
         &map,
         &args.out,
@@ -118,7 +118,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     )?;
     if let (Some(path), Some(probes)) = (&args.probes, &probes) {
         // Nearest-point queries use the exact structure whatever the solve's visibility.
-        let nearest = ExactVisibility::build(&scene, None)?;
+        let nearest = ExactVisibility::build(scene, None)?;
         let values = probe_irradiance(&map, &nearest, probes);
         let out = args
             .probes_out

@@ -1,23 +1,23 @@
 //! The software renderer: per-pixel b from the irradiance map, depth order, near-plane
 //! clipping, and the image files.
 
-mod common;
+use crate::common;
 
 use hofcr::basis::BasisPair;
 use hofcr::display::{automatic_exposure, render, write_image};
 use hofcr::mesh::load_scene;
-use hofcr::solver::{SolveOptions, solve_dense};
+use hofcr::solver::SolveOptions;
 use hofcr::visibility::ExactVisibility;
 
 /// The furnace solved by the dense solver at one element per triangle.
-fn furnace() -> (hofcr::mesh::Scene, hofcr::display::IrradianceMap) {
+fn furnace() -> (hofcr::mesh::Scene, hofcr::solution::IrradianceMap) {
     let scene = load_scene("builtin:furnace").unwrap();
     let vis = ExactVisibility::build(&scene, None).unwrap();
     let opts = SolveOptions {
         max_elements: Some(192),
         ..SolveOptions::default()
     };
-    let (map, _) = solve_dense(&scene, BasisPair::default(), &opts, &vis).unwrap();
+    let (map, _) = common::dense(&scene, BasisPair::default(), &opts, &vis);
     (scene, map)
 }
 
@@ -59,8 +59,7 @@ fn the_nearest_surface_wins_and_backs_are_black() {
     );
     let scene = load_scene(toml.to_str().unwrap()).unwrap();
     let vis = ExactVisibility::build(&scene, None).unwrap();
-    let (map, _) =
-        solve_dense(&scene, BasisPair::default(), &SolveOptions::default(), &vis).unwrap();
+    let (map, _) = common::dense(&scene, BasisPair::default(), &SolveOptions::default(), &vis);
     let img = render(&scene, &map, &scene.camera.unwrap(), 101, 101).unwrap();
     let at = |x: u32, y: u32| img.pixels[(y * 101 + x) as usize].0;
     assert_eq!(
@@ -77,7 +76,8 @@ fn the_nearest_surface_wins_and_backs_are_black() {
 
 #[test]
 fn ply_export_carries_radiosity_and_colours() {
-    use hofcr::display::{VertexTable, vertex_exposure, write_radiosity_ply};
+    use hofcr::display::{vertex_exposure, write_radiosity_ply};
+    use hofcr::solution::VertexTable;
     let (scene, map) = furnace();
     let table = VertexTable::new(&scene);
     let irr = map.vertex_irradiance(&table);
@@ -118,7 +118,8 @@ fn ply_export_carries_radiosity_and_colours() {
 
 #[test]
 fn glb_reads_back_with_the_same_vertex_colours() {
-    use hofcr::display::{VertexTable, write_glb};
+    use hofcr::display::write_glb;
+    use hofcr::solution::VertexTable;
     let dir = tempfile::tempdir().unwrap();
     let scene = load_scene(concat!(
         env!("CARGO_MANIFEST_DIR"),

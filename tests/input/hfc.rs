@@ -1,22 +1,17 @@
-//! The `.hfc` model file (DESIGN §4): the tables survive a write and an open unchanged, a
+//! The `.hfc` model file (`docs/CLI.md`): the tables survive a write and an open unchanged, a
 //! bake from the `.hfc` equals the bake from its mesh byte for byte, broken files are
 //! refused with one line naming the file, and `hofcr info` describes it.
 
-mod common;
+use crate::common;
 
-use hofcr::cluster::{ClusterWeights, build_scene, read_hfc, write_hfc};
+use common::hofcr;
+use hofcr::cluster::{ClusterWeights, build_scene};
 use hofcr::error::Source;
 use hofcr::mesh::{Mesh, PlyEncoding, Rgb, load_scene, sculpture_surface, write_ply};
+use hofcr::model::{read_hfc, write_hfc};
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn hofcr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hofcr"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use std::process::Output;
 
 fn ok(o: &Output) -> String {
     assert!(
@@ -82,7 +77,7 @@ fn round_trip_keeps_every_table_and_is_not_rebuilt() {
         let ply = statue_ply(dir.path(), 2000, colours);
         let scene = load_scene(s(&ply)).unwrap();
         let w = ClusterWeights::default();
-        let (built, _) = build_scene(&scene, &w, &mut |_, _| {}).unwrap();
+        let (built, _) = build_scene(&scene, &[], &w, &mut |_, _| {}).unwrap();
         let hfc = ply.with_extension("hfc");
         let bytes = write_hfc(&hfc, &scene, &built[0], &w).unwrap();
         assert_eq!(bytes, std::fs::metadata(&hfc).unwrap().len());
@@ -94,7 +89,7 @@ fn round_trip_keeps_every_table_and_is_not_rebuilt() {
         assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
 
         let file = read_hfc(&hfc).unwrap();
-        let h = file.hierarchy().unwrap();
+        let h = &*file.hierarchy;
         assert!(h.is_mapped() && file.model.mesh.is_mapped());
         assert_eq!(h, &built[0], "every hierarchy table and the depth");
         assert_eq!(*file.model.mesh, *scene.models[0].mesh, "the mesh");
@@ -107,8 +102,9 @@ fn round_trip_keeps_every_table_and_is_not_rebuilt() {
         );
 
         // build_scene shares the stored hierarchy instead of building it again …
-        let from_file = load_scene(s(&hfc)).unwrap();
-        let (reused, stats) = build_scene(&from_file, &w, &mut |_, _| {}).unwrap();
+        let from_file = hofcr::model::load_scene(s(&hfc)).unwrap();
+        let (reused, stats) =
+            build_scene(&from_file.scene, &from_file.prebuilt, &w, &mut |_, _| {}).unwrap();
         assert!(reused[0].is_mapped(), "the prebuilt hierarchy is reused");
         assert_eq!(reused[0], built[0]);
         assert_eq!(stats.clusters, built[0].len());
@@ -117,7 +113,13 @@ fn round_trip_keeps_every_table_and_is_not_rebuilt() {
             planarity: 10.0,
             ..w
         };
-        let (rebuilt, _) = build_scene(&from_file, &other, &mut |_, _| {}).unwrap();
+        let (rebuilt, _) = build_scene(
+            &from_file.scene,
+            &from_file.prebuilt,
+            &other,
+            &mut |_, _| {},
+        )
+        .unwrap();
         assert!(!rebuilt[0].is_mapped());
     }
 }
@@ -314,7 +316,7 @@ proptest! {
         write_ply(&ply, &mesh, PlyEncoding::BinaryLittleEndian).unwrap();
         let scene = load_scene(s(&ply)).unwrap();
         let w = ClusterWeights::default();
-        let (h, _) = build_scene(&scene, &w, &mut |_, _| {}).unwrap();
+        let (h, _) = build_scene(&scene, &[], &w, &mut |_, _| {}).unwrap();
         let p = dir.path().join("s.hfc");
         write_hfc(&p, &scene, &h[0], &w).unwrap();
         let good = std::fs::read(&p).unwrap();

@@ -1,17 +1,17 @@
-//! Multiresolution visibility (DESIGN §3 "Visibility"): convergence to exact visibility as
+//! Multiresolution visibility (`docs/MATH.md` "Visibility"): convergence to exact visibility as
 //! κ → 0, the π/6 opacity of a sphere's cluster, two-sided opacity, self-shadowing of a
 //! statue, and the dense solver with multires against exact visibility.
 
-mod cluster_util;
+use crate::common;
 
-use cluster_util::{Rng, grid, mesh, sphere, torus};
+use crate::common::meshes::{Rng, grid, mesh, sphere, torus};
 use glam::{Quat, Vec3};
 use hofcr::basis::BasisPair;
 use hofcr::cluster::{ClusterHierarchy, ClusterWeights, build_scene};
 use hofcr::error::Source;
 use hofcr::mesh::{Instance, Material, Mesh, Model, Rgb, Scene, Similarity, VertexBlock};
 use hofcr::reference::{relative_surface_error, surface_probes};
-use hofcr::solver::{SolveOptions, solve_dense};
+use hofcr::solver::SolveOptions;
 use hofcr::visibility::{
     ExactVisibility, Exclusion, ExclusionItem, MultiresVisibility, NodeSpacing, RayCounters,
     Visibility,
@@ -29,7 +29,6 @@ fn scene_of(parts: Vec<(Mesh, Similarity, Option<Material>)>) -> Scene {
             mesh: Arc::new(m),
             source: source.clone(),
             source_vertices: None,
-            hierarchy: None,
         });
         scene.instances.push(Instance {
             name: format!("part{i}"),
@@ -81,7 +80,7 @@ fn perforated(n: usize) -> Mesh {
 }
 
 fn hierarchies(scene: &Scene) -> Vec<ClusterHierarchy> {
-    build_scene(scene, &ClusterWeights::default(), &mut |_, _| {})
+    build_scene(scene, &[], &ClusterWeights::default(), &mut |_, _| {})
         .unwrap()
         .0
 }
@@ -287,7 +286,7 @@ fn a_concave_model_shadows_itself() {
 fn self_shadowing(
     exact: &ExactVisibility,
     mv: &MultiresVisibility,
-    probes: &[hofcr::display::Probe],
+    probes: &[hofcr::solution::Probe],
 ) -> (f64, f64, usize, usize) {
     let mut rc = RayCounters::default();
     let (mut blocked, mut blocked_tau, mut open, mut open_tau) = (0usize, 0.0f64, 0usize, 0.0f64);
@@ -352,7 +351,7 @@ fn dense_solver_with_multires_is_within_two_percent_of_exact() {
     };
     let exact = ExactVisibility::build(&scene, None).unwrap();
     let pair = BasisPair::default();
-    let (map_e, stats_e) = solve_dense(&scene, pair, &opts, &exact).unwrap();
+    let (map_e, stats_e) = common::dense(&scene, pair, &opts, &exact);
     assert!(stats_e.converged);
     let probes = surface_probes(&scene, 3000, 17);
     let mut rc = RayCounters::default();
@@ -360,7 +359,7 @@ fn dense_solver_with_multires_is_within_two_percent_of_exact() {
         .iter()
         .map(|p| exact.nearest_point(p.position, &mut rc).unwrap())
         .collect();
-    let sample = |m: &hofcr::display::IrradianceMap| -> Vec<[f64; 3]> {
+    let sample = |m: &hofcr::solution::IrradianceMap| -> Vec<[f64; 3]> {
         near.iter()
             .zip(&probes)
             .map(|(n, p)| {
@@ -377,7 +376,7 @@ fn dense_solver_with_multires_is_within_two_percent_of_exact() {
         let mv = MultiresVisibility::new(&scene, h.clone(), None, 1.0)
             .unwrap()
             .with_spacing(NodeSpacing::Relative(spacing));
-        let (map_m, stats_m) = solve_dense(&scene, pair, &opts, &mv).unwrap();
+        let (map_m, stats_m) = common::dense(&scene, pair, &opts, &mv);
         assert!(stats_m.converged);
         let err = relative_surface_error(&reference, &sample(&map_m)).unwrap();
         eprintln!(

@@ -3,13 +3,14 @@
 //! flat under a fixed normal and a linear one varies linearly along the element, and a map
 //! baked by the command line, written and read back renders the same image.
 
-mod common;
+use crate::common;
 
 use glam::{DVec3, Vec3};
 use hofcr::basis::{BasisPair, RectFrame, RgbVector};
-use hofcr::display::{IrradianceMap, LeafData, VertexTable};
 use hofcr::mesh::{Rgb, load_scene};
+use hofcr::solution::{IrradianceMap, VertexTable};
 use hofcr::solver::SolveOptions;
+use hofcr::solver::{LeafData, LeafTable};
 use hofcr::transport::ElementShape;
 
 /// The CSV's irradiance column at every used vertex equals the area-weighted mean over its
@@ -22,7 +23,7 @@ fn csv_vertex_irradiance_is_the_maps_e_at_the_vertex() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("v.csv");
     let irr = r.map.vertex_irradiance(&table);
-    hofcr::display::write_vertex_csv(&csv, &table, &irr, None).unwrap();
+    hofcr::solution::write_vertex_csv(&csv, &table, &irr, None).unwrap();
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut checked = 0;
     for (row, line) in table.rows().iter().zip(text.lines().skip(1)) {
@@ -58,7 +59,7 @@ fn csv_vertex_irradiance_is_the_maps_e_at_the_vertex() {
 /// +z) is one rectangle leaf with the given coefficients.
 fn square_map(coeffs: &[RgbVector], pair: BasisPair) -> (hofcr::mesh::Scene, IrradianceMap) {
     let scene = load_scene("builtin:plates").unwrap();
-    let mut map = IrradianceMap::new(pair, &scene);
+    let mut map = LeafTable::new(pair, &scene);
     let frame = RectFrame::new(DVec3::new(0.5, 0.5, 0.0), DVec3::X, DVec3::Y, [0.5, 0.5]).unwrap();
     let leaf = map
         .add_leaf(
@@ -75,7 +76,7 @@ fn square_map(coeffs: &[RgbVector], pair: BasisPair) -> (hofcr::mesh::Scene, Irr
     for f in 0..scene.model_of(&scene.instances[0]).mesh.triangle_count() {
         map.set_face_element(0, f as u32, leaf).unwrap();
     }
-    (scene, map)
+    (scene, IrradianceMap::from(map))
 }
 
 /// A constant-basis planar element under a fixed normal is flat; a linear one varies

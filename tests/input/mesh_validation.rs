@@ -1,7 +1,7 @@
 //! Every validation error of the foundation issue gives a clear one-line message naming the
 //! file (and the line or element where known), never a panic.
 
-mod common;
+use crate::common;
 
 use common::write;
 use hofcr::mesh::load_scene;

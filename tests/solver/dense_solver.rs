@@ -1,11 +1,13 @@
 //! The dense Galerkin solver against closed forms: the furnace for all 15 pairs and the
 //! plates against Lambert's formula.
 
+use crate::common;
+
 use hofcr::basis::BasisPair;
-use hofcr::display::VertexTable;
 use hofcr::mesh::load_scene;
 use hofcr::reference::point_to_parallel_rectangle;
-use hofcr::solver::{SolveOptions, solve_dense};
+use hofcr::solution::VertexTable;
+use hofcr::solver::SolveOptions;
 use hofcr::visibility::ExactVisibility;
 
 #[test]
@@ -18,7 +20,7 @@ fn furnace_gives_b_equal_two_for_every_pair() {
         ..SolveOptions::default()
     };
     for pair in BasisPair::ALL {
-        let (map, stats) = solve_dense(&scene, pair, &opts, &vis).unwrap();
+        let (map, stats) = common::dense(&scene, pair, &opts, &vis);
         assert!(stats.converged, "{pair}: {stats:?}");
         assert_eq!(stats.leaf_elements, 192);
         let irr = map.vertex_irradiance(&table);
@@ -55,8 +57,7 @@ fn plates_match_lamberts_formula_at_every_receiver_vertex() {
     let scene = load_scene("builtin:plates").unwrap();
     let vis = ExactVisibility::build(&scene, None).unwrap();
     let table = VertexTable::new(&scene);
-    let (map, stats) =
-        solve_dense(&scene, BasisPair::default(), &SolveOptions::default(), &vis).unwrap();
+    let (map, stats) = common::dense(&scene, BasisPair::default(), &SolveOptions::default(), &vis);
     assert!(stats.converged);
     let irr = map.vertex_irradiance(&table);
     let mut checked = 0;
@@ -90,11 +91,12 @@ fn the_budget_is_refused_clearly() {
         max_elements: Some(100),
         ..SolveOptions::default()
     };
-    let e = solve_dense(&scene, BasisPair::default(), &opts, &vis)
+    let e = common::try_dense(&scene, BasisPair::default(), &opts, &vis)
         .unwrap_err()
         .to_string();
+    // The library names the field; the binary shows it as `--max-elements`.
     assert!(
-        e.contains("544 triangles") && e.contains("--max-elements 100"),
+        e.contains("544 triangles") && e.contains("max_elements 100"),
         "{e}"
     );
 }

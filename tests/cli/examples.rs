@@ -5,13 +5,25 @@
 
 // `run` reads the process's arguments: it is the examples' entry point, not the test's.
 #[allow(dead_code)]
-#[path = "../examples/pair/mod.rs"]
+#[path = "../../examples/pair/mod.rs"]
 mod pair;
 
 use hofcr::basis::{Basis, BasisPair, Bilinear, Constant, Cubic, Linear, Quadratic, SubBasis};
 use pair::{Args, Report};
 use std::path::{Path, PathBuf};
+use std::sync::{RwLock, RwLockReadGuard};
 use std::time::Instant;
+
+/// The bakes measure a solve's peak heap with the counting allocator of
+/// `examples/pair/mod.rs`, which is the allocator of this whole test binary: another test
+/// freeing a large buffer (a decoded image) during a bake would lower the measured peak. The
+/// bakes hold this lock exclusively, every other test of the binary holds it shared.
+static HEAP: RwLock<()> = RwLock::new(());
+
+/// The shared hold on [`HEAP`] of a test that does not measure the heap.
+pub(super) fn heap_shared() -> RwLockReadGuard<'static, ()> {
+    HEAP.read().unwrap_or_else(|e| e.into_inner())
+}
 
 /// The surface error (%) each pair gave on `builtin:cornell` at link error 1e-3 (the
 /// examples' defaults), measured in release and in the test profile (the same figures to
@@ -119,6 +131,7 @@ fn check(report: &Report) {
 
 #[test]
 fn every_pair_bakes_the_cornell_box() {
+    let _heap = HEAP.write().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().expect("a temporary directory");
     let start = Instant::now();
     let reports = [
@@ -161,6 +174,7 @@ fn every_pair_bakes_the_cornell_box() {
 
 #[test]
 fn arguments_parse_as_documented() {
+    let _heap = heap_shared();
     let parse = |a: &[&str]| Args::parse::<Constant, Linear>(a.iter().map(|s| s.to_string()));
     let defaults = parse(&[]).expect("no arguments");
     assert_eq!(defaults.scene, "builtin:cornell");

@@ -1,8 +1,7 @@
 //! The face cluster hierarchy's statements (issue 3): coverage, areas, boxes, projected-area
 //! bounds and estimate, calipers, planarity, scale invariance, determinism, robustness.
 
-mod cluster_util;
-use cluster_util::*;
+use super::cluster_util::*;
 use glam::{DVec3, Vec3};
 use hofcr::cluster::{
     ClusterHierarchy, ClusterId, ClusterWeights, P2, build_scene, convex_hull, min_area_rect,
@@ -129,7 +128,7 @@ fn flat_grid_clusters_have_zero_planarity_error() {
 #[test]
 fn sphere_blend_is_two_thirds() {
     // A closed sphere: A_n = 0, D± = A/4 on every axis, so c = A / (3A/2) = 2/3, which
-    // makes a sphere π/6 opaque in its box (DESIGN §3 "Visibility").
+    // makes a sphere π/6 opaque in its box (`docs/MATH.md` "Visibility").
     let m = sphere(60, 120);
     let h = build(&m);
     let p = h.projected(h.root());
@@ -234,7 +233,8 @@ fn weights_parse_and_reject() {
     assert_eq!((w.planarity, w.orientation, w.shape), (1.0, 2.5, 0.0));
     for bad in ["1,2", "1,2,3,4", "a,1,1", "-1,1,1", "0,0,0", "inf,1,1", ""] {
         let e = bad.parse::<ClusterWeights>().unwrap_err().to_string();
-        assert!(e.contains("--cluster-weights"), "{bad}: {e}");
+        // The library names the setting; the binary shows it as `--cluster-weights`.
+        assert!(e.contains("cluster_weights"), "{bad}: {e}");
     }
 }
 
@@ -305,7 +305,6 @@ fn scene_builds_every_model_once_with_stats() {
             mesh: m.clone(),
             source: Source("gen".into()),
             source_vertices: None,
-            hierarchy: None,
         });
     }
     for (i, model) in [0u32, 0, 1].iter().enumerate() {
@@ -318,7 +317,7 @@ fn scene_builds_every_model_once_with_stats() {
         });
     }
     let mut calls = Vec::new();
-    let (hs, stats) = build_scene(&scene, &ClusterWeights::default(), &mut |d, t| {
+    let (hs, stats) = build_scene(&scene, &[], &ClusterWeights::default(), &mut |d, t| {
         calls.push((d, t))
     })
     .unwrap();
@@ -398,7 +397,7 @@ proptest! {
     fn any_accepted_mesh_builds(nv in 3usize..12, tris in prop::collection::vec((0u32..12, 0u32..12, 0u32..12), 1..60), seed in any::<u64>(), scale in -20i32..20) {
         // Few vertices and many triangles: non-manifold edges, duplicated and oppositely
         // wound faces, coincident vertices, pieces; whatever Mesh::new accepts must build.
-        let mut r = cluster_util::Rng::new(seed);
+        let mut r = super::cluster_util::Rng::new(seed);
         let s = 2f32.powi(scale);
         let mut p: Vec<Vec3> = (0..nv).map(|_| Vec3::new(r.f32(), r.f32(), r.f32()) * s).collect();
         p[nv - 1] = p[0];
@@ -432,7 +431,7 @@ proptest! {
         let h = build(&m);
         let id = ClusterId(pick % h.len() as u32);
         let p = h.projected(id);
-        let mut r = cluster_util::Rng::new(seed);
+        let mut r = super::cluster_util::Rng::new(seed);
         for _ in 0..64 {
             let w = DVec3::new(f64::from(r.f32()) - 0.5, f64::from(r.f32()) - 0.5, f64::from(r.f32()) - 0.5);
             prop_assume!(w.length() > 1e-3);

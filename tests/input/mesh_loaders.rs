@@ -1,6 +1,6 @@
 //! Loaders on small files the tests write themselves, and on the shared scans.
 
-mod common;
+use crate::common;
 
 use common::{shared_mesh, write};
 use hofcr::mesh::{Scene, load_scene, read_obj, read_ply};

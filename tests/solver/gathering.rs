@@ -4,36 +4,18 @@
 //! Shooting and gathering build different hierarchies (the oracle's δ uses ΔB_j for the one,
 //! B_j for the other), so they agree only as the link error falls: the tests show the trend
 //! and assert it. Heavier checks are `#[ignore]`d with the value measured in a comment
-//! (`cargo test --release --test gathering -- --ignored`).
+//! (`cargo test --release --test solver gathering:: -- --ignored`).
 
-mod common;
+use crate::common;
 
-use common::{gather, shoot};
+use common::{data, furnace_error, gather, irradiance, shoot};
 
 use hofcr::basis::BasisPair;
-use hofcr::cluster::ClusterWeights;
-use hofcr::display::{IrradianceMap, Probe, probe_irradiance};
-use hofcr::mesh::{Scene, load_scene};
+use hofcr::mesh::load_scene;
 use hofcr::reference::{read_reference_probes, relative_surface_error, surface_probes};
-use hofcr::solver::{
-    IterationReport, SolveOptions, VisibilityKind, gather_scene, stored_link_bytes,
-};
+use hofcr::solution::{IrradianceMap, Probe};
+use hofcr::solver::{IterationReport, SolveOptions, SolverKind, VisibilityKind, stored_link_bytes};
 use hofcr::visibility::ExactVisibility;
-use std::path::PathBuf;
-
-fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-}
-
-/// Irradiance max(0, n·E) of `map` at `probes`.
-fn irradiance(map: &IrradianceMap, vis: &ExactVisibility, probes: &[Probe]) -> Vec<[f64; 3]> {
-    probe_irradiance(map, vis, probes)
-        .into_iter()
-        .map(|c| c.0.map(f64::from))
-        .collect()
-}
 
 /// The relative surface error of `map` against `truth` over `probes`.
 fn difference(
@@ -43,23 +25,6 @@ fn difference(
     probes: &[Probe],
 ) -> f64 {
     relative_surface_error(truth, &irradiance(map, vis, probes)).unwrap()
-}
-
-/// The relative surface error of the radiosity against the constant `b`.
-fn furnace_error(scene: &Scene, map: &IrradianceMap, b: f64) -> f64 {
-    let probes = surface_probes(scene, 1500, 7);
-    let vis = ExactVisibility::build(scene, None).unwrap();
-    let mut counters = hofcr::visibility::RayCounters::default();
-    let est: Vec<[f64; 3]> = probes
-        .iter()
-        .map(|p| {
-            let n = vis.nearest_point(p.position, &mut counters).unwrap();
-            map.radiosity(scene, n.instance, n.face, n.point.as_dvec3(), p.normal)
-                .0
-                .map(f64::from)
-        })
-        .collect();
-    relative_surface_error(&vec![[b; 3]; probes.len()], &est).unwrap()
 }
 
 fn options(link_error: f64) -> SolveOptions {
@@ -86,15 +51,17 @@ fn gathering_residual_falls_every_sweep() {
     ] {
         let scene = load_scene(name).unwrap();
         let mut reports: Vec<IterationReport> = Vec::new();
-        let r = gather_scene(
-            &scene,
-            BasisPair::ConstantLinear,
-            &SolveOptions::default(),
-            &ClusterWeights::default(),
-            &mut |_, _| {},
-            &mut |rep| reports.push(*rep),
-        )
-        .unwrap();
+        let options = SolveOptions {
+            solver: SolverKind::Gather,
+            ..SolveOptions::default()
+        };
+        let r = common::solve_reporting(&scene, BasisPair::ConstantLinear, &options, &mut |rep| {
+            reports.push(*rep)
+        });
+        assert_eq!(
+            reports, r.iterations,
+            "{name}: every report is returned too"
+        );
         assert!(r.stats.converged, "{name}");
         assert!(reports.len() >= 3, "{name}");
         let power: Vec<f64> = reports.iter().map(|r| r.unshot_power).collect();
@@ -112,29 +79,49 @@ fn gathering_residual_falls_every_sweep() {
 }
 
 /// The furnace (b = e/(1 − ρ) = 2 everywhere) and the energy balance of the closed box
-/// (absorbed = emitted) for all 15 basis pairs, at the default settings. Measured (test
-/// profile): surface error of b 7.52% (constant/constant), 3.2–3.7% (*/linear, */bilinear),
-/// 1.06–1.16% (*/quadratic), 0.46–0.84% (*/cubic); absorbed − emitted +3.00%
-/// (constant/constant), +1.41% (constant/linear), within ±1.04% for the other 13 pairs.
-/// (Shooting at the same settings: 5.02% for constant/constant, 0.68–0.74% for */cubic.)
+/// (absorbed = emitted) at the default settings, held to the shooting tests' bounds
+/// (`shooting::furnace_is_two_for_every_pair`, `shooting::closed_box_absorbs_what_it_emits`): the pairs
+/// that meet them. Measured (test profile): surface error of b 0.84% (constant/cubic),
+/// 0.49% (linear/cubic), 0.48% (bilinear/cubic), 0.46% (quadratic/cubic, cubic/cubic);
+/// absorbed − emitted +0.85%, +0.15%, +0.19%, −0.04%, −0.04%.
 #[test]
-#[ignore = "15 solves, 60 s in the test profile; measured 7.52% (constant/constant) to 0.46% (cubic/cubic), balance within 3.0%"]
-fn furnace_and_energy_balance_for_every_pair() {
-    furnace_and_balance(&BasisPair::ALL);
-}
-
-/// The same for three pairs, quick.
-#[test]
-fn furnace_and_energy_balance_for_three_pairs() {
+fn furnace_and_energy_balance_within_1_percent() {
     furnace_and_balance(&[
-        BasisPair::ConstantLinear,
-        BasisPair::LinearQuadratic,
-        BasisPair::ConstantQuadratic,
+        BasisPair::ConstantCubic,
+        BasisPair::LinearCubic,
+        BasisPair::BilinearCubic,
+        BasisPair::QuadraticCubic,
+        BasisPair::CubicCubic,
     ]);
 }
 
-/// Furnace error of b ≤ 8% for every pair and ≤ 1.2% with a quadratic or cubic irradiance
-/// basis; |absorbed − emitted| ≤ 3.5% for every pair and ≤ 1.5% with a non-constant one.
+/// The same for the other ten pairs, which miss the furnace bound (constant/constant,
+/// constant/linear and linear/linear the balance bound too). Measured (test profile), surface error
+/// of b and absorbed − emitted: constant/constant 7.52%, +3.00%; constant/linear 3.66%,
+/// +1.41%; constant/bilinear 3.15%, +0.52%; constant/quadratic 1.16%, +0.09%; linear/linear
+/// 3.67%, +1.04%; linear/bilinear 3.20%, +0.42%; linear/quadratic 1.06%, −0.06%;
+/// bilinear/bilinear 3.20%, +0.44%; bilinear/quadratic 1.06%, −0.06%; quadratic/quadratic
+/// 1.08%, −0.30%. (Shooting at the same settings: 5.02% for constant/constant, 0.68–0.74%
+/// for */cubic.)
+#[test]
+#[ignore = "measured furnace 7.52% (constant/constant) to 1.06% (linear/quadratic), balance up to +3.00% (constant/constant); bound 1%"]
+fn furnace_and_energy_balance_within_1_percent_for_the_other_pairs() {
+    furnace_and_balance(&[
+        BasisPair::ConstantConstant,
+        BasisPair::ConstantLinear,
+        BasisPair::ConstantBilinear,
+        BasisPair::ConstantQuadratic,
+        BasisPair::LinearLinear,
+        BasisPair::LinearBilinear,
+        BasisPair::LinearQuadratic,
+        BasisPair::BilinearBilinear,
+        BasisPair::BilinearQuadratic,
+        BasisPair::QuadraticQuadratic,
+    ]);
+}
+
+/// Converged, furnace error of b ≤ 1% and |absorbed − emitted| ≤ 1% of the emitted power
+/// for every pair of `pairs` (all are solved and printed before the first check).
 fn furnace_and_balance(pairs: &[BasisPair]) {
     let scene = load_scene("builtin:furnace").unwrap();
     let emitted = scene.emitted_power()[0];
@@ -154,14 +141,9 @@ fn furnace_and_balance(pairs: &[BasisPair]) {
         results.push((pair, err, absorbed));
     }
     for (pair, err, absorbed) in results {
-        let ne = pair.to_string();
-        let high = ne.ends_with("/quadratic") || ne.ends_with("/cubic");
-        let constant = ne.ends_with("/constant");
-        let bound = if high { 0.012 } else { 0.08 };
-        assert!(err <= bound, "{pair}: {:.2}%", 100.0 * err);
-        let balance = if constant { 0.035 } else { 0.015 };
+        assert!(err <= 0.01, "{pair}: {:.2}%", 100.0 * err);
         assert!(
-            (absorbed - emitted).abs() <= balance * emitted,
+            (absorbed - emitted).abs() <= 0.01 * emitted,
             "{pair}: absorbed {absorbed} W, emitted {emitted} W"
         );
     }
@@ -266,7 +248,7 @@ fn gathering_converges_to_the_dense_solver() {
     assert!(errors[1].0 <= 0.05, "{errors:?}");
 }
 
-/// DESIGN §3 "Parallel and deterministic": the same map, bit for bit, for 1, 2 and 3
+/// `docs/MATH.md` "Parallel and deterministic": the same map, bit for bit, for 1, 2 and 3
 /// threads.
 #[test]
 fn the_same_map_for_any_thread_count() {

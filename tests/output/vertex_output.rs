@@ -1,14 +1,14 @@
-//! The per-vertex table and the CSV files of DESIGN §4.
+//! The per-vertex table and the CSV files of `docs/CLI.md`.
 
-mod common;
+use crate::common;
 
 use common::write;
-use hofcr::display::{
+use hofcr::error::Source;
+use hofcr::mesh::{Rgb, load_scene};
+use hofcr::solution::{
     ExtraColumns, Probe, STANDARD_ERROR_COLUMNS, VERTEX_CSV_HEADER, VertexTable,
     default_probes_out, parse_probes, read_probes, write_probe_csv, write_vertex_csv,
 };
-use hofcr::error::Source;
-use hofcr::mesh::{Rgb, load_scene};
 
 #[test]
 fn rows_follow_file_order_per_instance_with_unused_vertices() {

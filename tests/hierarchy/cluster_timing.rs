@@ -1,8 +1,7 @@
-//! Rough timings and weight calibration (ignored; `cargo test --release --test
-//! cluster_timing -- --ignored --nocapture`).
+//! Rough timings and weight calibration (ignored; `cargo test --release --test hierarchy
+//! cluster_timing:: -- --ignored --nocapture`).
 
-mod cluster_util;
-use cluster_util::*;
+use super::cluster_util::*;
 use hofcr::cluster::{ClusterHierarchy, ClusterWeights};
 use std::time::Instant;
 
@@ -53,7 +52,7 @@ fn timing() {
 #[ignore]
 fn calibrate() {
     let mut meshes = vec![("torus", torus_of(100_000))];
-    if let Some(p) = shared_data("venus.ply") {
+    if let Some(p) = shared_mesh("venus.ply") {
         meshes.push(("venus", read_scan(&p)));
     }
     let w = ClusterWeights::default();
@@ -101,7 +100,8 @@ fn sculpture_1m() {
     let scene = hofcr::mesh::load_scene("builtin:sculpture:1000000").unwrap();
     let t = Instant::now();
     let (_, stats) =
-        hofcr::cluster::build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {}).unwrap();
+        hofcr::cluster::build_scene(&scene, &[], &ClusterWeights::default(), &mut |_, _| {})
+            .unwrap();
     println!("sculpture 1M: {:.3}s {stats:?}", t.elapsed().as_secs_f64());
 }
 
@@ -123,7 +123,7 @@ fn contract_1m() {
 #[test]
 #[ignore]
 fn venus() {
-    let Some(p) = shared_data("venus.ply") else {
+    let Some(p) = shared_mesh("venus.ply") else {
         return;
     };
     let m = read_scan(&p);
@@ -150,7 +150,7 @@ fn small_scene() {
     for _ in 0..20 {
         let t = Instant::now();
         let (_, stats) =
-            hofcr::cluster::build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {})
+            hofcr::cluster::build_scene(&scene, &[], &ClusterWeights::default(), &mut |_, _| {})
                 .unwrap();
         println!(
             "sculpture 10K: {:.4}s {}",
@@ -164,7 +164,8 @@ fn small_scene() {
         .unwrap();
     let t = Instant::now();
     pool.install(|| {
-        hofcr::cluster::build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {}).unwrap()
+        hofcr::cluster::build_scene(&scene, &[], &ClusterWeights::default(), &mut |_, _| {})
+            .unwrap()
     });
     println!("1 thread: {:.4}s", t.elapsed().as_secs_f64());
 }

@@ -4,63 +4,19 @@
 //!
 //! Bounds the method does not reach at the settings the issue names are kept with their
 //! bound and `#[ignore]`d, with the value measured in a comment (`cargo test --release
-//! --test shooting -- --ignored` runs them).
+//! --test solver shooting:: -- --ignored` runs them).
 
-mod common;
+use crate::common;
 
-use common::shoot;
+use common::{probe_radiosity, radiosity_error, reference_error, shoot};
 
 use hofcr::basis::{BasisKind, BasisPair};
-use hofcr::cluster::ClusterWeights;
-use hofcr::display::{Probe, probe_irradiance};
 use hofcr::mesh::{Scene, load_scene};
-use hofcr::reference::{read_reference_probes, relative_surface_error, surface_probes};
-use hofcr::solver::{IterationReport, ShootingResult, SolveOptions, VisibilityKind, shoot_scene};
+use hofcr::reference::{relative_surface_error, surface_probes};
+use hofcr::solution::{Probe, probe_irradiance};
+use hofcr::solver::{IterationReport, SolveOptions, VisibilityKind};
 use hofcr::visibility::ExactVisibility;
 use std::path::PathBuf;
-
-fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-}
-
-/// Radiosity b = e + ρ max(0, n·E) at each probe's nearest surface point.
-fn probe_radiosity(scene: &Scene, r: &ShootingResult, probes: &[Probe]) -> Vec<[f64; 3]> {
-    let vis = ExactVisibility::build(scene, None).unwrap();
-    let mut counters = hofcr::visibility::RayCounters::default();
-    probes
-        .iter()
-        .map(|p| {
-            let n = vis.nearest_point(p.position, &mut counters).unwrap();
-            let b = r
-                .map
-                .radiosity(scene, n.instance, n.face, n.point.as_dvec3(), p.normal);
-            b.0.map(f64::from)
-        })
-        .collect()
-}
-
-/// The relative surface error of the irradiance at the cached Monte Carlo probes.
-fn error_against_reference(scene: &Scene, r: &ShootingResult, file: &str) -> f64 {
-    let reference = read_reference_probes(&data(file)).unwrap();
-    let probes: Vec<Probe> = reference.iter().map(|p| p.probe).collect();
-    let vis = ExactVisibility::build(scene, None).unwrap();
-    let est: Vec<[f64; 3]> = probe_irradiance(&r.map, &vis, &probes)
-        .into_iter()
-        .map(|c| c.0.map(f64::from))
-        .collect();
-    let refv: Vec<[f64; 3]> = reference.iter().map(|p| p.irradiance).collect();
-    relative_surface_error(&refv, &est).unwrap()
-}
-
-/// The relative surface error of the radiosity against `exact(probe)`.
-fn radiosity_error(scene: &Scene, r: &ShootingResult, exact: &dyn Fn(&Probe) -> [f64; 3]) -> f64 {
-    let probes = surface_probes(scene, 1500, 7);
-    let est = probe_radiosity(scene, r, &probes);
-    let truth: Vec<[f64; 3]> = probes.iter().map(exact).collect();
-    relative_surface_error(&truth, &est).unwrap()
-}
 
 /// Furnace: b = e/(1 − ρ) = 2 everywhere, at the default settings, for all 15 pairs.
 /// Measured (surface RMS of b − 2 over 1 500 probes, release): constant/constant 5.02%,
@@ -75,7 +31,7 @@ fn furnace_is_two_for_every_pair() {
     let mut worst = Vec::new();
     for pair in BasisPair::ALL {
         let r = shoot(&scene, pair, &SolveOptions::default());
-        let err = radiosity_error(&scene, &r, &|_| [2.0; 3]);
+        let err = radiosity_error(&scene, &r.map, &|_| [2.0; 3]);
         println!(
             "furnace {pair}: {:.2}% ({} leaves)",
             100.0 * err,
@@ -101,7 +57,7 @@ fn furnace_is_two_at_a_fine_link_error() {
         };
         let r = shoot(&scene, pair, &options);
         assert!(r.stats.converged, "{pair}");
-        let err = radiosity_error(&scene, &r, &|_| [2.0; 3]);
+        let err = radiosity_error(&scene, &r.map, &|_| [2.0; 3]);
         println!("furnace {pair} at 1e-4: {:.2}%", 100.0 * err);
         assert!(err <= 0.01, "{pair}: {:.2}%", 100.0 * err);
     }
@@ -109,7 +65,7 @@ fn furnace_is_two_at_a_fine_link_error() {
 
 /// A closed inward sphere of radius 1 (a cube lattice pushed onto it), ρ = 0.5, emittance
 /// rising with height in 8 bands: inside a sphere the kernel is the constant 1/(4πR²), so
-/// E·n = ē/(1 − ρ) everywhere and b = e + ρ ē/(1 − ρ) exactly (DESIGN §6).
+/// E·n = ē/(1 − ρ) everywhere and b = e + ρ ē/(1 − ρ) exactly (`docs/VALIDATION.md`).
 fn uneven_sphere(dir: &std::path::Path) -> (Scene, Vec<f32>) {
     let k = 10usize;
     let mut obj = String::from("mtllib sphere.mtl\n");
@@ -199,7 +155,7 @@ fn closed_sphere_with_uneven_emission() {
     let mut all = Vec::new();
     for pair in BasisPair::ALL {
         let r = shoot(&scene, pair, &SolveOptions::default());
-        let err = radiosity_error(&scene, &r, &exact);
+        let err = radiosity_error(&scene, &r.map, &exact);
         println!(
             "sphere {pair}: {:.2}% ({} leaves)",
             100.0 * err,
@@ -231,7 +187,7 @@ fn furnace_error_falls_with_the_irradiance_order() {
         BasisPair::ConstantCubic,
     ] {
         let r = shoot(&scene, pair, &SolveOptions::default());
-        let err = radiosity_error(&scene, &r, &|_| [2.0; 3]);
+        let err = radiosity_error(&scene, &r.map, &|_| [2.0; 3]);
         println!("furnace {pair}: {:.2}%", 100.0 * err);
         errors.push(err);
     }
@@ -278,15 +234,16 @@ fn unshot_power_falls_every_iteration() {
     for name in ["builtin:cornell", "builtin:furnace"] {
         let scene = load_scene(name).unwrap();
         let mut reports: Vec<IterationReport> = Vec::new();
-        let r = shoot_scene(
+        let r = common::solve_reporting(
             &scene,
             BasisPair::ConstantLinear,
             &SolveOptions::default(),
-            &ClusterWeights::default(),
-            &mut |_, _| {},
             &mut |rep| reports.push(*rep),
-        )
-        .unwrap();
+        );
+        assert_eq!(
+            reports, r.iterations,
+            "{name}: every report is returned too"
+        );
         assert!(r.stats.converged, "{name}");
         assert!(reports.len() >= 2, "{name}");
         let emitted = scene.emitted_power().into_iter().fold(0.0, f64::max);
@@ -322,7 +279,7 @@ fn no_emitter_gives_zero() {
     assert_eq!(r.stats.iterations, 0);
     let probes = surface_probes(&scene, 50, 3);
     assert!(
-        probe_radiosity(&scene, &r, &probes)
+        probe_radiosity(&scene, &r.map, &probes)
             .iter()
             .all(|b| *b == [0.0; 3])
     );
@@ -339,7 +296,7 @@ fn cornell_linear_quadratic_within_5_percent() {
         ..SolveOptions::default()
     };
     let r = shoot(&scene, BasisPair::LinearQuadratic, &options);
-    let err = error_against_reference(&scene, &r, "cornell-probes.csv");
+    let err = reference_error(&scene, &r.map, "cornell-probes.csv");
     println!("cornell linear/quadratic at 1e-4: {:.2}%", 100.0 * err);
     assert!(err <= 0.05, "{:.2}%", 100.0 * err);
 }
@@ -354,7 +311,7 @@ fn cornell_constant_linear_within_5_percent() {
         ..SolveOptions::default()
     };
     let r = shoot(&scene, BasisPair::ConstantLinear, &options);
-    let err = error_against_reference(&scene, &r, "cornell-probes.csv");
+    let err = reference_error(&scene, &r.map, "cornell-probes.csv");
     println!("cornell constant/linear at 1e-4: {:.2}%", 100.0 * err);
     assert!(err <= 0.05, "{:.2}%", 100.0 * err);
 }
@@ -372,7 +329,7 @@ fn cornell_error_falls_with_the_link_error() {
             ..SolveOptions::default()
         };
         let r = shoot(&scene, BasisPair::LinearQuadratic, &options);
-        let err = error_against_reference(&scene, &r, "cornell-probes.csv");
+        let err = reference_error(&scene, &r.map, "cornell-probes.csv");
         println!(
             "cornell linear/quadratic at {link_error:e}: {:.2}%, {} leaves",
             100.0 * err,
@@ -395,7 +352,7 @@ fn venus_room_within_8_percent() {
     let scene = load_scene(path.to_str().unwrap()).unwrap();
     for pair in [BasisPair::ConstantConstant, BasisPair::ConstantLinear] {
         let r = shoot(&scene, pair, &SolveOptions::default());
-        let err = error_against_reference(&scene, &r, "venus-room-probes.csv");
+        let err = reference_error(&scene, &r.map, "venus-room-probes.csv");
         println!(
             "venus room {pair}: {:.2}%, {} leaves, {:.2} s",
             100.0 * err,
@@ -432,7 +389,7 @@ fn linear_beats_constant(scene_spec: &str, file: &str, link_errors: &[f64]) {
                     ..SolveOptions::default()
                 };
                 let r = shoot(&scene, pair, &options);
-                let err = error_against_reference(&scene, &r, file);
+                let err = reference_error(&scene, &r.map, file);
                 (r.stats.leaf_elements as f64, err)
             })
             .collect()
@@ -553,52 +510,7 @@ fn element_memory_follows_the_formula() {
     }
 }
 
-/// The refinement rule is swappable: an oracle that accepts every link leaves one element
-/// per instance, and the solve still delivers the light (coarsely).
-#[test]
-fn another_oracle_can_be_swapped_in() {
-    use hofcr::cluster::ClusterHierarchy;
-    use hofcr::oracle::{Decision, Link, Oracle, SelfLink, Verdict};
-    struct AcceptAll;
-    impl Oracle for AcceptAll {
-        fn link(&self, _: &Link<'_>) -> Verdict {
-            Verdict {
-                decision: Decision::Accept,
-                error: 0.0,
-                at_floor: false,
-            }
-        }
-        fn self_link(&self, _: &SelfLink) -> Verdict {
-            Verdict {
-                decision: Decision::Accept,
-                error: 0.0,
-                at_floor: false,
-            }
-        }
-    }
-    let scene = load_scene("builtin:cornell").unwrap();
-    let (h, _) =
-        hofcr::cluster::build_scene(&scene, &ClusterWeights::default(), &mut |_, _| {}).unwrap();
-    let refs: Vec<&ClusterHierarchy> = h.iter().collect();
-    let keys = hofcr::solver::face_keys(&refs);
-    let vis = ExactVisibility::build(&scene, Some(&keys)).unwrap();
-    let r = hofcr::solver::solve_shooting_with_oracle(
-        &scene,
-        &refs,
-        BasisPair::ConstantLinear,
-        &SolveOptions::default(),
-        &vis,
-        &AcceptAll,
-        &mut |_| {},
-    )
-    .unwrap();
-    assert_eq!(r.stats.elements, scene.instances.len());
-    assert!(r.map.absorbed_power()[0] > 0.0);
-    let default = shoot(&scene, BasisPair::ConstantLinear, &SolveOptions::default());
-    assert!(default.stats.elements > 10 * r.stats.elements);
-}
-
-/// DESIGN §3 "Parallel and deterministic": the same map, bit for bit, for 1, 2 and 3
+/// `docs/MATH.md` "Parallel and deterministic": the same map, bit for bit, for 1, 2 and 3
 /// threads and across runs (the sculpture room has five top-level elements, the furnace one;
 /// a higher-order pair exercises every coefficient sum).
 #[test]

@@ -2,7 +2,7 @@
 //! Markdown, a reference computed for a scene without one is cached and reused, and bad
 //! options are refused before any work.
 
-mod common;
+use crate::common;
 
 use common::hofcr;
 use std::path::Path;
@@ -42,6 +42,7 @@ fn csv_rows(path: &Path) -> Vec<Vec<String>> {
 
 #[test]
 fn error_time_charts_a_sweep_and_caches_its_reference() {
+    let _heap = super::examples::heap_shared();
     let dir = tempfile::tempdir().unwrap();
     let (out, cache) = (dir.path().join("charts"), dir.path().join("cache"));
     let args = [
@@ -101,6 +102,7 @@ fn error_time_charts_a_sweep_and_caches_its_reference() {
 
 #[test]
 fn convergence_scaling_and_decomposition_write_their_files() {
+    let _heap = super::examples::heap_shared();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("charts");
     let o = dir.path().to_str().unwrap();
@@ -149,6 +151,7 @@ fn convergence_scaling_and_decomposition_write_their_files() {
 
 #[test]
 fn bad_chart_options_are_refused_before_any_work() {
+    let _heap = super::examples::heap_shared();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("charts");
     for (args, says) in [

@@ -1,4 +1,4 @@
-//! DESIGN §7 "Where methods fail" (issue 12, items 1 and 3): every case gives a bounded,
+//! `docs/VALIDATION.md` "Where methods fail" (issue 12, items 1 and 3): every case gives a bounded,
 //! sensible answer or a clear error — never a panic, NaN, negative radiosity, a hang or a
 //! half-written file. Through the library and through the binary. Every figure quoted in a
 //! comment was measured in the test profile (opt-level 2) on the 2-core CI machine.
@@ -10,12 +10,12 @@
 //! `furnace_and_energy_balance_for_three_pairs`); a scene with no emitter
 //! (`tests/gathering.rs` `no_emitter_gives_zero`).
 
-mod common;
+use crate::common;
 
 use common::{hofcr, stderr, write};
 use hofcr::basis::{BasisPair, HalfSpaceRule};
-use hofcr::display::{IrradianceMap, VertexTable};
 use hofcr::mesh::{Scene, load_scene};
+use hofcr::solution::{IrradianceMap, VertexTable};
 use hofcr::solver::{SolveOptions, VisibilityKind};
 use std::path::Path;
 use std::process::Command;
@@ -801,7 +801,7 @@ fn receiver_touching_an_emitter_is_finite_and_bounded() {
 /// the library. Measured: 10 triangles kept, 2 dropped with a warning; the floor-only
 /// vertices within 2.8% of the same floor without the defects; the vertices on the fin
 /// and on the down-facing face average those in (0.23 against 0.67 W/m²), as the vertex
-/// irradiance of DESIGN §3 defines.
+/// irradiance of `docs/MATH.md` defines.
 #[test]
 fn degenerate_duplicate_and_non_manifold_geometry_bakes() {
     let dir = tempfile::tempdir().unwrap();
@@ -851,7 +851,7 @@ f 7 8 11\n";
         let c = bake(dir.path(), clean.to_str().unwrap(), &["--solver", solver]);
         // The floor vertices whose faces are floor faces only (OBJ vertices 1, 4, 5, 6;
         // vertex 1 also carries the duplicated face): the others average in the fin and
-        // the down-facing face, as the vertex irradiance of DESIGN §3 defines.
+        // the down-facing face, as the vertex irradiance of `docs/MATH.md` defines.
         let worst = [0usize, 3, 4, 5]
             .into_iter()
             .map(|v| (b.rows[v][7] - c.rows[v][7]).abs() / c.rows[v][7])
@@ -894,7 +894,7 @@ fn one_triangle_and_a_lonely_emitter() {
         let b = bake(dir.path(), toml.to_str().unwrap(), &["--solver", solver]);
         assert_sane(&b.rows, solver);
         // The triangle's vertices: point under a corner of the unit light at height 1:
-        // F = 0.138532, E = 1.38532 W/m² exactly (DESIGN §6).
+        // F = 0.138532, E = 1.38532 W/m² exactly (`docs/VALIDATION.md`).
         let irr: Vec<f64> = b.rows[..3].iter().map(|r| r[7]).collect();
         println!("one triangle {solver}: vertex irr {irr:.4?} (exact at the corners 1.3853)");
         assert!(b.stats["converged"].as_bool().unwrap(), "{solver}");
@@ -1134,7 +1134,9 @@ fn element_budget_is_the_documented_stop() {
 
 /// Spawns `hofcr ARGS` and sends it `sig` once `ready(dir)` holds (polled every
 /// millisecond, at most `limit` seconds); returns its exit status and whether the signal
-/// was sent before it ended.
+/// was sent before it ended. The child starts with `sig`'s default action: the binary keeps
+/// a signal it inherits as ignored ignored (as `cargo test &` from a script would hand it
+/// SIGINT), and the handler is what is tested here.
 #[cfg(unix)]
 fn interrupt_when(
     args: &[&str],
@@ -1142,12 +1144,19 @@ fn interrupt_when(
     limit: f64,
     ready: impl Fn() -> bool,
 ) -> (std::process::ExitStatus, bool) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hofcr"))
-        .args(args)
+    use std::os::unix::process::CommandExt;
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hofcr"));
+    cmd.args(args)
         .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+        .stderr(std::process::Stdio::null());
+    // SAFETY: signal(2) is async-signal-safe; the closure allocates nothing.
+    unsafe {
+        cmd.pre_exec(move || {
+            libc::signal(sig, libc::SIG_DFL);
+            Ok(())
+        });
+    }
+    let mut child = cmd.spawn().unwrap();
     let t = std::time::Instant::now();
     let mut sent = false;
     while t.elapsed().as_secs_f64() < limit {
@@ -1248,7 +1257,7 @@ fn interrupted_bake_leaves_no_file_behind() {
 /// A mesh too large to cluster in the memory there is: `bake builtin:sculpture:3000000`
 /// under an address-space limit of 1.5 GB (it needs ~2.1 GB at the measured 670 bytes per
 /// triangle) is refused with one line before the hierarchy is built. Measured before
-/// `Scene::check_clustering_memory`: the bake aborted after 31 s of clustering with
+/// `cluster::check_clustering_memory`: the bake aborted after 31 s of clustering with
 /// "memory allocation of 479999840 bytes failed" and a backtrace (SIGABRT, status 134).
 #[cfg(unix)]
 #[test]

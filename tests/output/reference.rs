@@ -3,15 +3,15 @@
 //! furnace by χ² over all points; its error falls as 1/√N; its output does not depend on the
 //! thread count; the `hofcr reference` command.
 
-mod common;
+use crate::common;
 
 use glam::{DVec3, Vec3};
-use hofcr::display::{Probe, VertexTable};
 use hofcr::mesh::load_scene;
 use hofcr::reference::{
     McOptions, MonteCarlo, PointEstimate, lambert_polygon, parallel_rectangles,
     perpendicular_rectangles, point_to_parallel_rectangle, relative_surface_error, surface_probes,
 };
+use hofcr::solution::{Probe, VertexTable};
 
 fn no_progress(_: u64) {}
 
@@ -162,7 +162,7 @@ fn probes_under_the_emitter_match_the_corner_formula() {
         .iter()
         .map(|&(x, y)| [point_to_parallel_rectangle(x, y, [0.0, 1.0], [0.0, 1.0], 1.0); 3])
         .collect();
-    // Centre 0.239456, corner 0.138532 (DESIGN §6).
+    // Centre 0.239456, corner 0.138532 (`docs/VALIDATION.md`).
     assert!((expect[0][0] - 0.239456).abs() < 1e-6 && (expect[1][0] - 0.138532).abs() < 1e-6);
     for (e, x) in est.iter().zip(&expect) {
         let z = (e.irradiance[0] - x[0]) / e.std_error[0];
@@ -414,7 +414,7 @@ fn plates_at_1mm_and_10km() {
 }
 
 /// A tighter χ² on the plates (16 384 samples per vertex, ~3 s in release).
-/// `cargo test --release --test reference -- --ignored`
+/// `cargo test --release --test output reference:: -- --ignored`
 #[test]
 #[ignore]
 fn plates_vertices_tight() {

@@ -1,12 +1,11 @@
 //! The hierarchy on the shared scans (`../shared/data`; each test skips with a message when
 //! its file is absent).
 
-mod cluster_util;
-use cluster_util::*;
+use super::cluster_util::*;
 use hofcr::cluster::{ClusterHierarchy, ClusterId, ClusterWeights};
 
 fn build_scan(file: &str) -> Option<(hofcr::mesh::Mesh, ClusterHierarchy)> {
-    let m = read_scan(&shared_data(file)?);
+    let m = read_scan(&shared_mesh(file)?);
     let h = ClusterHierarchy::build(&m, &ClusterWeights::default()).expect("scans build");
     Some((m, h))
 }

@@ -8,10 +8,10 @@
 //! disk with `read_hfc` and `read_irrmap`. Every seed of `fuzz/corpus/<target>/seed-*` must
 //! read back `Ok`.
 
-use hofcr::cluster::read_hfc;
-use hofcr::display::read_irrmap;
 use hofcr::error::Source;
 use hofcr::mesh::{parse_mtl, parse_obj, parse_toml_scene, read_ply};
+use hofcr::model::read_hfc;
+use hofcr::solution::read_irrmap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 

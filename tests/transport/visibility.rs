@@ -24,7 +24,6 @@ fn scene_of(parts: MeshParts, transforms: &[Similarity]) -> Scene {
         mesh: Arc::new(mesh),
         source: Source("test".into()),
         source_vertices: None,
-        hierarchy: None,
     });
     for (i, t) in transforms.iter().enumerate() {
         scene.blocks.push(VertexBlock {

@@ -1,4 +1,4 @@
-//! The built-in scenes of DESIGN §5: counts, areas, closure, emitted power, and the
+//! The built-in scenes of `docs/VALIDATION.md` "Scenes": counts, areas, closure, emitted power, and the
 //! sculpture sampling one fixed surface at any size.
 
 use hofcr::error::Source;

@@ -1,14 +1,16 @@
 //! The `.irrmap` file: round trips (identical map, identical rendered image) and every
 //! corrupt-file case refused with an error naming the file.
 
+use crate::common;
 use glam::{DVec3, Vec3};
 use hofcr::basis::{BasisPair, RectFrame, RgbVector};
-use hofcr::display::{
-    IRRMAP_MAGIC, IrradianceMap, LeafData, read_irrmap, render, scene_geometry_hash, write_image,
-    write_irrmap,
-};
+use hofcr::display::{render, write_image};
 use hofcr::mesh::{Rgb, Scene, load_scene};
-use hofcr::solver::{SolveOptions, solve_dense};
+use hofcr::solution::{
+    IRRMAP_MAGIC, IrradianceMap, read_irrmap, scene_geometry_hash, write_irrmap,
+};
+use hofcr::solver::SolveOptions;
+use hofcr::solver::{LeafData, LeafTable};
 use hofcr::transport::{ElementShape, triangle_children};
 use hofcr::visibility::ExactVisibility;
 use std::path::{Path, PathBuf};
@@ -43,7 +45,7 @@ impl Lcg {
 fn hand_map(scene: &Scene) -> IrradianceMap {
     let pair = BasisPair::LinearQuadratic;
     let n_e = pair.irradiance_count();
-    let mut map = IrradianceMap::new(pair, scene);
+    let mut map = LeafTable::new(pair, scene);
     let mut rng = Lcg(7);
     let leaf = |shape, area, n: DVec3, depth| LeafData {
         shape,
@@ -103,15 +105,13 @@ fn hand_map(scene: &Scene) -> IrradianceMap {
         map.set_face_element(1, f, emitter).unwrap();
     }
     map.check_complete().unwrap();
-    map
+    IrradianceMap::from(map)
 }
 
 /// `builtin:plates` solved by the dense solver.
 fn dense_plates(scene: &Scene) -> IrradianceMap {
     let vis = ExactVisibility::build(scene, None).unwrap();
-    solve_dense(scene, BasisPair::default(), &SolveOptions::default(), &vis)
-        .unwrap()
-        .0
+    common::dense(scene, BasisPair::default(), &SolveOptions::default(), &vis).0
 }
 
 fn assert_round_trip(scene: &Scene, map: &IrradianceMap, path: &Path) {
@@ -120,7 +120,7 @@ fn assert_round_trip(scene: &Scene, map: &IrradianceMap, path: &Path) {
     assert_eq!(&file.map, map, "the map read back differs");
     assert_eq!(file.scene_spec, "builtin:plates");
     assert_eq!(file.geometry_hash, scene_geometry_hash(scene));
-    assert_eq!(file.version, 1);
+    assert_eq!(file.version, 2);
     assert_eq!(file.bytes, std::fs::metadata(path).unwrap().len());
     file.check_scene(scene).unwrap();
     let cam = scene.camera.unwrap();
@@ -166,7 +166,7 @@ fn a_solved_map_round_trips_with_identical_queries() {
     let path = dir.path().join("plates.irrmap");
     assert_round_trip(&scene, &map, &path);
     let back = read_irrmap(&path).unwrap().map;
-    let table = hofcr::display::VertexTable::new(&scene);
+    let table = hofcr::solution::VertexTable::new(&scene);
     assert_eq!(
         map.vertex_irradiance(&table),
         back.vertex_irradiance(&table)
@@ -203,20 +203,12 @@ fn exr_images_hold_linear_radiance() {
     }
 }
 
-/// FNV-1a 64, to re-seal a file after editing a field past the checksum test.
-fn fnv1a64(data: &[u8]) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for &b in data {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
+/// Re-seals a file after editing a field past the checksum test: the trailing CRC-32 (IEEE)
+/// of every byte before it.
 fn reseal(bytes: &mut [u8]) {
-    let n = bytes.len() - 8;
-    let sum = fnv1a64(&bytes[..n]);
-    bytes[n..].copy_from_slice(&sum.to_le_bytes());
+    let n = bytes.len() - 4;
+    let crc = crc32fast::hash(&bytes[..n]);
+    bytes[n..].copy_from_slice(&crc.to_le_bytes());
 }
 
 /// Writes `bytes` to `name` in `dir`, reads it back and returns the error message, which
@@ -247,12 +239,34 @@ fn corrupt_files_are_refused_naming_the_file() {
     assert!(refused(d, "text.irrmap", b"hello, world, this is not a map").contains("bad magic"));
 
     let mut b = bytes.clone();
-    b[8..12].copy_from_slice(&2u32.to_le_bytes());
+    b[8..12].copy_from_slice(&3u32.to_le_bytes());
     let e = refused(d, "version.irrmap", &b);
-    assert!(e.contains("unknown .irrmap version 2"), "{e}");
+    assert!(e.contains("unknown .irrmap version 3"), "{e}");
+    // A version-1 file (FNV-1a trailer) is refused as older, before its checksum is read.
+    let mut b = bytes.clone();
+    b[8..12].copy_from_slice(&1u32.to_le_bytes());
+    let e = refused(d, "version1.irrmap", &b);
+    assert!(
+        e.contains(".irrmap version 1 is older than this build's version 2"),
+        "{e}"
+    );
 
     let n = bytes.len();
-    for cut in [0, 5, 8, 11, 20, 43, 44, 60, n / 3, n / 2, n - 9, n - 1] {
+    for cut in [
+        0,
+        5,
+        8,
+        11,
+        20,
+        43,
+        44,
+        60,
+        n / 3,
+        n / 2,
+        n - 9,
+        n - 5,
+        n - 1,
+    ] {
         let e = refused(d, &format!("cut{cut}.irrmap"), &bytes[..cut]);
         assert!(e.contains("truncated"), "cut at {cut}: {e}");
     }
@@ -284,7 +298,7 @@ fn corrupt_files_are_refused_naming_the_file() {
     // Structural checks behind a valid checksum: a face pointing past the elements, a
     // non-finite coefficient, a bad shape tag.
     let mut b = bytes.clone();
-    let last_face = n - 8 - 4;
+    let last_face = n - 4 - 4;
     b[last_face..last_face + 4].copy_from_slice(&1000u32.to_le_bytes());
     reseal(&mut b);
     assert!(refused(d, "face.irrmap", &b).contains("out of range"));

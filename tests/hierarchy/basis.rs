@@ -481,7 +481,8 @@ fn triangle_children_reproduce<B: Basis>(c: &[f64], p: [f64; 2]) {
         }
         let pushed = mat_vec(&m, &c);
         let on_child = dot(&pushed, &values::<B>(Domain::Triangle, p));
-        // The parent point of child point p, from the corners in DESIGN's order.
+        // The parent point of child point p, from the corners in the order of `docs/MATH.md`
+        // "Element frames".
         let [c0, c1, c2] = child.corners();
         let q = [
             c0[0] + p[0] * (c1[0] - c0[0]) + p[1] * (c2[0] - c0[0]),
@@ -522,7 +523,7 @@ proptest! {
 #[test]
 fn triangle_children_follow_the_design_corner_order() {
     // Midpoints of a 3D triangle, and each child's barycentric map composed with the
-    // parent's, must agree with the corners DESIGN §3 lists.
+    // parent's, must agree with the corners `docs/MATH.md` lists.
     let p = [
         DVec3::new(0.3, -1.0, 2.0),
         DVec3::new(2.0, 0.5, -0.5),
@@ -990,7 +991,7 @@ fn frames_reject_bad_input_and_map_to_themselves() {
 #[test]
 fn memory_formulas_and_the_reports_figures() {
     use BasisPair::*;
-    // DESIGN §3 "Memory": 72/180, 228/444, 652/1012.
+    // `docs/MATH.md` "Memory": 72/180, 228/444, 652/1012.
     for (pair, internal, leaf) in [
         (ConstantLinear, 72, 180),
         (LinearQuadratic, 228, 444),

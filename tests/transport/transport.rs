@@ -1,0 +1,281 @@
+//! Coupling against closed forms (`docs/VALIDATION.md`), reciprocity, convergence with the order, and
+//! finite values for coincident, touching and back-facing pairs.
+
+use glam::{DVec3, Vec3};
+use hofcr::basis::{
+    Basis, BasisPair, Bilinear, Constant, Cubic, Domain, Linear, PairVisitor, Quadratic, RectFrame,
+    SubBasis,
+};
+use hofcr::reference::{
+    parallel_rectangles, perpendicular_rectangles, point_to_parallel_rectangle,
+};
+use hofcr::transport::{InnerIntegral, Patch, coupling, polygon_irradiance_vector};
+use hofcr::visibility::{Exclusion, RayCounters, Visibility};
+
+/// Nothing occludes: isolates the coupling from visibility.
+struct Clear;
+impl Visibility for Clear {
+    fn transmittance(&self, _: Vec3, _: Vec3, _: &Exclusion, c: &mut RayCounters) -> f32 {
+        c.rays += 1;
+        1.0
+    }
+}
+
+/// A planar rectangle patch: centre, in-plane axes (front = x × y), half-extents.
+fn rect(center: DVec3, x: DVec3, y: DVec3, half: [f64; 2]) -> Patch<'static> {
+    Patch::rectangle(RectFrame::new(center, x, y, half).unwrap())
+}
+
+fn tri(c: [DVec3; 3]) -> Patch<'static> {
+    Patch::triangle(c)
+}
+
+/// F_ij = n_i · K_{i0;j0} for the constant pair.
+fn form_factor(i: &Patch, j: &Patch, order: usize) -> f64 {
+    let inner = InnerIntegral::<Constant>::new(j, order, &Clear, &Exclusion::NONE);
+    let mut k = [DVec3::ZERO; 1];
+    coupling::<Constant, Constant>(i, &inner, order, &mut RayCounters::default(), &mut k);
+    i.planar_normal().unwrap().dot(k[0])
+}
+
+#[test]
+fn parallel_rectangles_match_the_closed_form() {
+    for (a, b) in [(1.0, 1.0), (2.0, 1.0), (0.5, 3.0), (4.0, 0.25)] {
+        for c in [0.2, 0.5, 1.0, 3.0] {
+            let lower = rect(DVec3::ZERO, DVec3::X, DVec3::Y, [a / 2.0, b / 2.0]);
+            let upper = rect(
+                DVec3::new(0.0, 0.0, c),
+                DVec3::Y,
+                DVec3::X,
+                [b / 2.0, a / 2.0],
+            );
+            let f = form_factor(&lower, &upper, 4);
+            let exact = parallel_rectangles(a, b, c);
+            assert!(
+                (f - exact).abs() < 5e-3 * exact,
+                "{a}×{b} at {c}: {f} vs {exact}"
+            );
+        }
+    }
+    // the pinned value of `docs/VALIDATION.md`.
+    let lower = rect(DVec3::ZERO, DVec3::X, DVec3::Y, [0.5, 0.5]);
+    let upper = rect(DVec3::Z, DVec3::Y, DVec3::X, [0.5, 0.5]);
+    assert!((form_factor(&lower, &upper, 4) - 0.199_825).abs() < 1e-3);
+}
+
+#[test]
+fn perpendicular_rectangles_sharing_an_edge_match_the_closed_form() {
+    for (w, h, l) in [
+        (1.0, 1.0, 1.0),
+        (1.0, 2.0, 1.0),
+        (2.0, 1.0, 1.0),
+        (0.5, 0.5, 2.0),
+        (3.0, 1.0, 0.5),
+    ] {
+        // Rectangle 1 in the xy plane, x ∈ [0, w], y ∈ [0, l], facing +z; rectangle 2 in the
+        // yz plane, z ∈ [0, h], facing +x; the shared edge is the y axis.
+        let r1 = rect(
+            DVec3::new(w / 2.0, l / 2.0, 0.0),
+            DVec3::X,
+            DVec3::Y,
+            [w / 2.0, l / 2.0],
+        );
+        let r2 = rect(
+            DVec3::new(0.0, l / 2.0, h / 2.0),
+            DVec3::Y,
+            DVec3::Z,
+            [l / 2.0, h / 2.0],
+        );
+        let f = form_factor(&r1, &r2, 4);
+        let exact = perpendicular_rectangles(w, h, l);
+        assert!(
+            (f - exact).abs() < 5e-3 * exact,
+            "w {w} h {h} l {l}: {f} vs {exact}"
+        );
+    }
+}
+
+#[test]
+fn point_to_rectangle_within_0_2_percent() {
+    let emitter = rect(DVec3::new(0.5, 0.5, 1.0), DVec3::Y, DVec3::X, [0.5, 0.5]);
+    let inner = InnerIntegral::<Constant>::new(&emitter, 4, &Clear, &Exclusion::NONE);
+    for (x, y, h) in [
+        (0.5, 0.5, 0.0),
+        (0.0, 0.0, 0.0),
+        (0.2, 0.9, 0.5),
+        (1.5, 0.5, 0.0),
+        (0.5, 0.5, 0.95),
+    ] {
+        let p = DVec3::new(x, y, h);
+        let e = inner.at(p, Some(DVec3::Z), &mut RayCounters::default())[0];
+        let exact = point_to_parallel_rectangle(x, y, [0.0, 1.0], [0.0, 1.0], 1.0 - h);
+        assert!(
+            (e.z - exact).abs() < 2e-3 * exact,
+            "({x}, {y}, {h}): {} vs {exact}",
+            e.z
+        );
+    }
+}
+
+#[test]
+fn reciprocity_for_planar_triangles() {
+    let a = tri([
+        DVec3::ZERO,
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+    ]);
+    let cases = [
+        [
+            DVec3::new(0.0, 0.0, 1.0),
+            DVec3::new(0.0, 2.0, 1.5),
+            DVec3::new(1.0, 0.0, 1.2),
+        ],
+        [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(0.0, 0.0, 1.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        ],
+        [
+            DVec3::new(2.0, 2.0, 0.3),
+            DVec3::new(-1.0, 1.0, 0.5),
+            DVec3::new(0.5, -1.0, 0.4),
+        ],
+    ];
+    for c in cases {
+        // Wind b so that its front faces a.
+        let n = (c[1] - c[0]).cross(c[2] - c[0]);
+        let towards_a = DVec3::new(0.3, 0.3, 0.0) - (c[0] + c[1] + c[2]) / 3.0;
+        let c = if n.dot(towards_a) > 0.0 {
+            c
+        } else {
+            [c[0], c[2], c[1]]
+        };
+        let b = tri(c);
+        let (fab, fba) = (form_factor(&a, &b, 4), form_factor(&b, &a, 4));
+        assert!(fab > 0.0 && fba > 0.0);
+        let (l, r) = (a.area * fab, b.area * fba);
+        assert!(
+            (l - r).abs() < 5e-3 * l.max(r),
+            "A_i F_ij {l} vs A_j F_ji {r}"
+        );
+    }
+}
+
+#[test]
+fn nothing_is_nan_for_coincident_touching_and_back_facing_pairs() {
+    let a = tri([DVec3::ZERO, DVec3::X, DVec3::Y]);
+    let flipped = tri([DVec3::ZERO, DVec3::Y, DVec3::X]);
+    let touching = tri([DVec3::X, DVec3::Y, DVec3::new(0.3, 0.3, 1e-9)]);
+    let behind = tri([
+        DVec3::new(0.0, 0.0, -1.0),
+        DVec3::new(0.0, 1.0, -1.0),
+        DVec3::new(1.0, 0.0, -1.0),
+    ]);
+    for (i, j) in [
+        (&a, &a),
+        (&a, &flipped),
+        (&flipped, &a),
+        (&a, &touching),
+        (&touching, &a),
+        (&a, &behind),
+        (&behind, &a),
+    ] {
+        struct V;
+        impl PairVisitor for V {
+            type Output = Box<dyn Fn(&Patch, &Patch) -> Vec<DVec3>>;
+            fn visit<R: SubBasis<E>, E: Basis>(self) -> Self::Output {
+                Box::new(|i, j| {
+                    let inner =
+                        InnerIntegral::<R>::new(j, E::CUBATURE_ORDER, &Clear, &Exclusion::NONE);
+                    let mut k = vec![DVec3::ZERO; E::N * R::N];
+                    coupling::<R, E>(
+                        i,
+                        &inner,
+                        E::CUBATURE_ORDER,
+                        &mut RayCounters::default(),
+                        &mut k,
+                    );
+                    k
+                })
+            }
+        }
+        for pair in BasisPair::ALL {
+            let k = pair.dispatch(V)(i, j);
+            assert!(k.iter().all(|v| v.is_finite()), "{pair}: {k:?}");
+        }
+    }
+    // Back-facing pairs transfer nothing.
+    assert_eq!(form_factor(&a, &behind, 3), 0.0);
+    assert_eq!(form_factor(&behind, &a, 3), 0.0);
+}
+
+/// The L2 error, over a receiver under a tilted emitter, of E(x) = Σ_α K_α Φ_α(x) against
+/// the exact point irradiance vector, for irradiance basis E.
+fn reconstruction_error<E: Basis>() -> f64
+where
+    Constant: SubBasis<E>,
+{
+    let receiver = rect(DVec3::ZERO, DVec3::X, DVec3::Y, [1.0, 1.0]);
+    let corners = [
+        DVec3::new(-0.4, -0.3, 0.8),
+        DVec3::new(0.2, 0.9, 1.3),
+        DVec3::new(0.9, -0.5, 0.6),
+    ];
+    // Front towards the receiver: reverse the winding if needed.
+    let n = (corners[1] - corners[0]).cross(corners[2] - corners[0]);
+    let corners = if n.z < 0.0 {
+        corners
+    } else {
+        [corners[0], corners[2], corners[1]]
+    };
+    let emitter = tri(corners);
+    let order = 6;
+    let inner = InnerIntegral::<Constant>::new(&emitter, order, &Clear, &Exclusion::NONE);
+    let mut k = vec![DVec3::ZERO; E::N];
+    coupling::<Constant, E>(
+        &receiver,
+        &inner,
+        order,
+        &mut RayCounters::default(),
+        &mut k,
+    );
+    let mut err = 0.0;
+    let mut norm = 0.0;
+    let m = 24;
+    for j in 0..m {
+        for i in 0..m {
+            let p = [
+                -1.0 + (2 * i + 1) as f64 / m as f64,
+                -1.0 + (2 * j + 1) as f64 / m as f64,
+            ];
+            let x = DVec3::new(p[0], p[1], 0.0);
+            let exact = polygon_irradiance_vector(x, &corners);
+            let phi = E::eval(Domain::Rectangle, p);
+            let approx = k
+                .iter()
+                .zip(phi.as_ref())
+                .fold(DVec3::ZERO, |a, (k, f)| a + *k * *f);
+            err += (approx - exact).length_squared();
+            norm += exact.length_squared();
+        }
+    }
+    (err / norm).sqrt()
+}
+
+#[test]
+fn irradiance_coefficients_converge_as_the_order_rises() {
+    let e = [
+        reconstruction_error::<Constant>(),
+        reconstruction_error::<Linear>(),
+        reconstruction_error::<Quadratic>(),
+        reconstruction_error::<Cubic>(),
+    ];
+    for w in e.windows(2) {
+        assert!(w[1] < 0.8 * w[0], "errors {e:?}");
+    }
+    let bilinear = reconstruction_error::<Bilinear>();
+    assert!(
+        bilinear <= e[1] * 1.0001 && bilinear >= e[2] * 0.9999,
+        "bilinear {bilinear}, {e:?}"
+    );
+}
