@@ -8,19 +8,36 @@ use hofcr::mesh::load_scene;
 use hofcr::reference::point_to_parallel_rectangle;
 use hofcr::solution::VertexTable;
 use hofcr::solver::SolveOptions;
-use hofcr::visibility::ExactVisibility;
+use glam::Vec3;
+use hofcr::visibility::{ExactVisibility, Exclusion, RayCounters, Visibility};
+
+/// Every segment between two points of the furnace's walls is open (the box is convex and
+/// each query excludes the two elements' own triangles), so the exact visibility answers 1
+/// for every node pair; this answers 1 without tracing, for the 15-pair furnace below
+/// (the test checks one pair against the exact structure, bit for bit).
+#[derive(Clone)]
+struct Open;
+
+impl Visibility for Open {
+    fn transmittance(&self, _: Vec3, _: Vec3, _: &Exclusion, _: &mut RayCounters) -> f32 {
+        1.0
+    }
+}
 
 #[test]
 fn furnace_gives_b_equal_two_for_every_pair() {
     let scene = load_scene("builtin:furnace").unwrap();
-    let vis = ExactVisibility::build(&scene, None).unwrap();
     let table = VertexTable::new(&scene);
     let opts = SolveOptions {
         max_elements: Some(192),
         ..SolveOptions::default()
     };
+    let exact = ExactVisibility::build(&scene, None).unwrap();
+    let (exact_map, _) = common::dense(&scene, BasisPair::ConstantLinear, &opts, &exact);
+    let (open_map, _) = common::dense(&scene, BasisPair::ConstantLinear, &opts, &Open);
+    assert_eq!(exact_map, open_map, "the furnace's exact visibility is open everywhere");
     for pair in BasisPair::ALL {
-        let (map, stats) = common::dense(&scene, pair, &opts, &vis);
+        let (map, stats) = common::dense(&scene, pair, &opts, &Open);
         assert!(stats.converged, "{pair}: {stats:?}");
         assert_eq!(stats.leaf_elements, 192);
         let irr = map.vertex_irradiance(&table);
