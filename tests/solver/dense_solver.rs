@@ -3,12 +3,12 @@
 
 use crate::common;
 
+use glam::Vec3;
 use hofcr::basis::BasisPair;
 use hofcr::mesh::load_scene;
 use hofcr::reference::point_to_parallel_rectangle;
 use hofcr::solution::VertexTable;
 use hofcr::solver::SolveOptions;
-use glam::Vec3;
 use hofcr::visibility::{ExactVisibility, Exclusion, RayCounters, Visibility};
 
 /// Every segment between two points of the furnace's walls is open (the box is convex and
@@ -35,7 +35,10 @@ fn furnace_gives_b_equal_two_for_every_pair() {
     let exact = ExactVisibility::build(&scene, None).unwrap();
     let (exact_map, _) = common::dense(&scene, BasisPair::ConstantLinear, &opts, &exact);
     let (open_map, _) = common::dense(&scene, BasisPair::ConstantLinear, &opts, &Open);
-    assert_eq!(exact_map, open_map, "the furnace's exact visibility is open everywhere");
+    assert_eq!(
+        exact_map, open_map,
+        "the furnace's exact visibility is open everywhere"
+    );
     for pair in BasisPair::ALL {
         let (map, stats) = common::dense(&scene, pair, &opts, &Open);
         assert!(stats.converged, "{pair}: {stats:?}");
