@@ -1,13 +1,16 @@
 //! Display (report §3.5): the software renderer with its images (PNG, OpenEXR, Radiance
 //! HDR), the GPU renderer's scene (and, with the `gpu` feature, the renderer itself) and
 //! the PLY/glTF mesh exports with vertex colours, all drawn from a
-//! [`crate::solution::IrradianceMap`].
+//! [`crate::solution::IrradianceMap`]; and the presentation of measurements, line charts
+//! ([`chart`], PNG and SVG) and tables ([`table`], CSV and Markdown).
 
+pub mod chart;
 mod export;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 mod gpu_scene;
 mod render;
+pub mod table;
 
 pub use export::{vertex_exposure, write_glb, write_radiosity_ply};
 pub use gpu_scene::{

@@ -29,6 +29,21 @@ pub struct CachedReference {
     pub computed_seconds: Option<f64>,
 }
 
+/// A short, file-safe name for a SCENE spec: the builtin name or the file stem, every
+/// character other than an ASCII letter or digit replaced by `-` (`builtin:sculpture:10000`
+/// → `sculpture-10000`, `scenes/venus-room.toml` → `venus-room`).
+pub fn short_name(spec: &str) -> String {
+    let base = spec.strip_prefix("builtin:").unwrap_or_else(|| {
+        Path::new(spec)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or(spec)
+    });
+    base.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+        .collect()
+}
+
 /// What a cached reference depends on: the geometry, every triangle's material and vertex
 /// colours, the sample count and the seeds. (`DefaultHasher` may change between Rust
 /// releases; a changed key only means computing the reference again.)
@@ -93,6 +108,14 @@ pub fn cached_reference(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn short_names_are_file_safe() {
+        assert_eq!(short_name("builtin:cornell"), "cornell");
+        assert_eq!(short_name("scenes/venus-room.toml"), "venus-room");
+        assert_eq!(short_name("builtin:sculpture:10000"), "sculpture-10000");
+        assert_eq!(short_name("a b/c d.obj"), "c-d");
+    }
 
     #[test]
     fn the_reference_key_follows_materials_and_samples() {

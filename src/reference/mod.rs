@@ -8,7 +8,9 @@
 pub mod cache;
 pub mod form_factors;
 
-pub use cache::{CACHE_PROBE_SEED, CACHE_PROBES, CachedReference, cached_reference, reference_key};
+pub use cache::{
+    CACHE_PROBE_SEED, CACHE_PROBES, CachedReference, cached_reference, reference_key, short_name,
+};
 pub use form_factors::{
     disk_to_coaxial_disk, lambert_polygon, parallel_rectangles, perpendicular_rectangles,
     point_to_coaxial_disk, point_to_parallel_rectangle, point_to_rectangle_corner,

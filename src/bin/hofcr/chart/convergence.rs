@@ -3,11 +3,11 @@
 //! the same scale; both: the residual ‖ΔB‖∞ / max emittance the stopping rule uses.
 
 use super::measure::{Run, measure};
-use super::plot::{Axis, Chart, Series, Stroke, pair_color};
-use super::table::Table;
 use super::{Bench, ChartArgs};
 use crate::progress::{progress, say};
 use hofcr::basis::BasisPair;
+use hofcr::display::chart::{Axis, Chart, Series, Stroke, pair_color};
+use hofcr::display::table::Table;
 use hofcr::solver::{SolveOptions, SolverKind};
 
 /// The solves charted: the default pair and a higher-order one, by both solvers.

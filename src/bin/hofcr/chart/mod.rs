@@ -17,12 +17,10 @@
 
 mod convergence;
 mod measure;
-mod plot;
 mod reference;
 mod report;
 mod scaling;
 mod sweep;
-mod table;
 
 use crate::Outcome;
 use clap::{Args, ValueEnum};

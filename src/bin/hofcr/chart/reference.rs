@@ -6,14 +6,12 @@ use crate::load_scene_reporting;
 use crate::progress::progress;
 use hofcr::mesh::Scene;
 use hofcr::reference::{
-    CACHE_PROBES, ReferenceProbe, Yardstick, cached_reference, read_reference_probes,
+    CACHE_PROBES, ReferenceProbe, Yardstick, cached_reference, read_reference_probes, short_name,
 };
 use std::path::{Path, PathBuf};
 
 /// A scene with committed reference probes (tests/data/README.md says how they were made).
 pub struct Standard {
-    /// Short name, used in file names and legends.
-    pub name: &'static str,
     /// The SCENE spec.
     pub spec: &'static str,
     /// The committed probes, relative to the repository root.
@@ -22,21 +20,18 @@ pub struct Standard {
 
 /// `builtin:cornell`.
 pub const CORNELL: Standard = Standard {
-    name: "cornell",
     spec: "builtin:cornell",
     probes: "tests/data/cornell-probes.csv",
 };
 
 /// The report's experiment: the Venus head in a room.
 pub const VENUS_ROOM: Standard = Standard {
-    name: "venus-room",
     spec: "scenes/venus-room.toml",
     probes: "tests/data/venus-room-probes.csv",
 };
 
 /// `builtin:sculpture` at its default size.
 pub const SCULPTURE: Standard = Standard {
-    name: "sculpture",
     spec: "builtin:sculpture",
     probes: "tests/data/sculpture-probes.csv",
 };
@@ -52,22 +47,6 @@ pub fn repository_path(relative: &str) -> PathBuf {
     }
     let there = Path::new(env!("CARGO_MANIFEST_DIR")).join(relative);
     if there.exists() { there } else { here }
-}
-
-/// A short name for a scene spec: the standard's, else the file stem or builtin name.
-pub fn short_name(spec: &str) -> String {
-    if let Some(s) = STANDARDS.iter().find(|s| s.spec == spec) {
-        return s.name.to_string();
-    }
-    let base = spec.strip_prefix("builtin:").unwrap_or_else(|| {
-        Path::new(spec)
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or(spec)
-    });
-    base.chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
-        .collect()
 }
 
 /// Loads every scene of `--scene` (default: Cornell and the Venus room) with its yardstick.
@@ -139,17 +118,4 @@ fn reference_for(
         None => eprintln!("chart: {spec}: cached reference {}", cached.path.display()),
     }
     Ok(cached.probes)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn short_names_are_file_safe() {
-        assert_eq!(short_name("builtin:cornell"), "cornell");
-        assert_eq!(short_name("scenes/venus-room.toml"), "venus-room");
-        assert_eq!(short_name("builtin:sculpture:10000"), "sculpture-10000");
-        assert_eq!(short_name("a b/c d.obj"), "c-d");
-    }
 }

@@ -3,10 +3,10 @@
 
 use super::measure::{Run, bytes, measure};
 use super::reference::{VENUS_ROOM, load_benches};
-use super::table::{Table, write_text};
 use super::{Bench, ChartArgs};
 use crate::progress::{progress, say};
 use hofcr::basis::{BasisPair, HalfSpaceRule};
+use hofcr::display::table::{Table, write_text};
 use hofcr::display::{automatic_camera, automatic_exposure, render, write_image};
 use hofcr::solver::{
     ClusterNormal, EmitterEstimate, PreparedScene, SelfTransfer, SolveOptions, VisibilityKind,

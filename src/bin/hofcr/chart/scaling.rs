@@ -3,11 +3,11 @@
 //! should follow N, the solve and its memory should not (report §4, `BENCHMARKS.md` "ratio ≤ 1.5").
 
 use super::ChartArgs;
-use super::plot::{Axis, Chart, MONTE_CARLO, Series, Stroke, pair_color};
-use super::table::Table;
 use crate::progress::{progress, say};
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
+use hofcr::display::chart::{Axis, Chart, MONTE_CARLO, Series, Stroke, pair_color};
+use hofcr::display::table::Table;
 use hofcr::solver::{PreparedScene, SolveOptions};
 use std::time::Instant;
 

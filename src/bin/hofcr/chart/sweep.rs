@@ -3,11 +3,11 @@
 //! estimator's own error against its time, at the probes and extrapolated to every vertex.
 
 use super::measure::{Run, measure};
-use super::plot::{Axis, Chart, MONTE_CARLO, Series, Stroke, pair_color};
-use super::table::Table;
 use super::{Bench, ChartArgs};
 use crate::progress::{progress, say};
 use hofcr::basis::BasisPair;
+use hofcr::display::chart::{Axis, Chart, MONTE_CARLO, Series, Stroke, pair_color};
+use hofcr::display::table::Table;
 use hofcr::reference::{McOptions, MonteCarlo};
 use hofcr::solution::VertexTable;
 use hofcr::solver::{SolveOptions, SolverKind};

@@ -1,8 +1,8 @@
 //! The rows behind every chart, written as CSV (for anyone re-plotting them) and as a
 //! Markdown table (for BENCHMARKS.md).
 
-use hofcr::Result;
-use hofcr::output::write_atomic;
+use crate::error::Result;
+use crate::output::write_atomic;
 use std::path::Path;
 
 /// A table of strings with a header.
@@ -60,7 +60,7 @@ impl Table {
 pub fn write_text(path: &Path, text: &str) -> Result<()> {
     write_atomic(path, |w| {
         w.write_all(text.as_bytes())
-            .map_err(|e| hofcr::Error::write(path, e))
+            .map_err(|e| crate::error::Error::write(path, e))
     })
 }
 

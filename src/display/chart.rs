@@ -2,8 +2,8 @@
 //! DejaVu Sans through ab_glyph, so no system font library is needed; the PNG is encoded by
 //! `image`, the crate's one PNG encoder).
 
-use hofcr::output::write_atomic;
-use hofcr::{Error, Result};
+use crate::error::{Error, Result};
+use crate::output::write_atomic;
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
@@ -12,7 +12,7 @@ use std::sync::Once;
 
 /// The font every chart's text uses, registered once under this family name.
 const FAMILY: &str = "sans-serif";
-static FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 /// Pixels of the PNG (and user units of the SVG).
@@ -46,8 +46,8 @@ const PALETTE: [RGBColor; 15] = [
 
 /// The palette index of a basis pair's curves, the same in every chart (a solver's curves
 /// share their pair's colour and differ by stroke).
-pub fn pair_color(pair: hofcr::basis::BasisPair) -> usize {
-    hofcr::basis::BasisPair::ALL
+pub fn pair_color(pair: crate::basis::BasisPair) -> usize {
+    crate::basis::BasisPair::ALL
         .iter()
         .position(|&p| p == pair)
         .unwrap_or(0)
