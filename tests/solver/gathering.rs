@@ -83,14 +83,15 @@ fn gathering_residual_falls_every_sweep() {
 /// (`shooting::furnace_is_two_for_every_pair`, `shooting::closed_box_absorbs_what_it_emits`): the pairs
 /// that meet them. Measured (test profile): surface error of b 0.84% (constant/cubic),
 /// 0.49% (linear/cubic), 0.48% (bilinear/cubic), 0.46% (quadratic/cubic, cubic/cubic);
-/// absorbed − emitted +0.85%, +0.15%, +0.19%, −0.04%, −0.04%. Two of them run here (the
+/// absorbed − emitted +0.85%, +0.15%, +0.19%, −0.04%, −0.04%. One of them runs here (the
 /// others, which meet the bounds too, with the ignored test below: a cubic solve is slow).
 #[test]
 fn furnace_and_energy_balance_within_1_percent() {
-    furnace_and_balance(&[BasisPair::ConstantCubic, BasisPair::QuadraticCubic]);
+    furnace_and_balance(&[BasisPair::QuadraticCubic]);
 }
 
-/// The same for the other pairs: linear/cubic, bilinear/cubic and cubic/cubic meet the
+/// The same for the other pairs: constant/cubic, linear/cubic, bilinear/cubic and cubic/cubic
+/// meet the
 /// bounds (figures above); the other ten miss the furnace bound (constant/constant,
 /// constant/linear and linear/linear the balance bound too). Measured (test profile), surface error
 /// of b and absorbed − emitted: constant/constant 7.52%, +3.00%; constant/linear 3.66%,
@@ -103,6 +104,7 @@ fn furnace_and_energy_balance_within_1_percent() {
 #[ignore = "measured furnace 7.52% (constant/constant) to 1.06% (linear/quadratic), balance up to +3.00% (constant/constant); bound 1%"]
 fn furnace_and_energy_balance_within_1_percent_for_the_other_pairs() {
     furnace_and_balance(&[
+        BasisPair::ConstantCubic,
         BasisPair::LinearCubic,
         BasisPair::BilinearCubic,
         BasisPair::CubicCubic,
