@@ -20,7 +20,7 @@ use super::reflector::Reflector;
 use super::tally::Tally;
 use crate::basis::{Basis, RgbVector, SubBasis, pull};
 use crate::error::Result;
-use crate::oracle::{Decision, SelfLink};
+use crate::oracle::Decision;
 use crate::rgb::Rgb;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
@@ -461,19 +461,13 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         }
         let gi = &side.geo;
         let internal = side.node != NONE && self.nodes[side.node as usize].children > 0;
-        let verdict = self.linker.oracle.self_link(&SelfLink {
-            area: gi.area,
-            normal_area: gi.normal_area(),
-            box_surface_area: gi.box_surface_area,
-            sample_sum: gi.sample_sum,
-            radiosity: side.b.as_ref()[0],
-            reflectance_max: gi.reflectance_max,
-            refinable: refinable && self.linker.floors_allow(side.data),
+        let verdict = self.linker.decide_self(
+            gi,
+            side.b.as_ref()[0],
+            refinable && self.linker.floors_allow(side.data),
             internal,
-        });
-        if verdict.at_floor {
-            out.tally.floor_accepts += 1;
-        }
+            &mut out.tally,
+        );
         if verdict.decision != Decision::RefineReceiver {
             return;
         }

@@ -8,7 +8,7 @@ use super::options::{ClusterNormal, EmitterEstimate, SolveOptions};
 use super::reflector::Reflector;
 use super::tally::Tally;
 use crate::basis::{Basis, SubBasis};
-use crate::oracle::{AreaBounds, Link, LinkSamples, LinkSide, Oracle, Verdict};
+use crate::oracle::{AreaBounds, Link, LinkSamples, LinkSide, Oracle, SelfLink, Verdict};
 use crate::rgb::Rgb;
 use crate::transport::{InnerIntegral, NearField, coupling_observed};
 use crate::visibility::{Exclusion, Visibility};
@@ -157,6 +157,33 @@ impl<E: Basis> Linker<'_, '_, E> {
             receiver_area_normal: self.area_normal(gi),
             emitter_radiosity,
             receiver_reflectance_max: gi.reflectance_max,
+        });
+        if verdict.at_floor {
+            tally.floor_accepts += 1;
+        }
+        verdict
+    }
+
+    /// The oracle's verdict on the self-link of element `gi` with B_i0 = `radiosity` (ΔB_i0
+    /// while shooting, B_i0 while gathering); `internal` when it has children already.
+    /// Counts an acceptance at a floor.
+    pub(crate) fn decide_self(
+        &self,
+        gi: &ElementGeometry,
+        radiosity: Rgb,
+        refinable: bool,
+        internal: bool,
+        tally: &mut Tally,
+    ) -> Verdict {
+        let verdict = self.oracle.self_link(&SelfLink {
+            area: gi.area,
+            normal_area: gi.normal_area(),
+            box_surface_area: gi.box_surface_area,
+            sample_sum: gi.sample_sum,
+            radiosity,
+            reflectance_max: gi.reflectance_max,
+            refinable,
+            internal,
         });
         if verdict.at_floor {
             tally.floor_accepts += 1;

@@ -27,7 +27,7 @@ use super::options::SolveOptions;
 use super::tally::Tally;
 use crate::basis::{Basis, RgbVector, SubBasis};
 use crate::error::Result;
-use crate::oracle::{Decision, SelfLink};
+use crate::oracle::Decision;
 use crate::rgb::Rgb;
 use rayon::prelude::*;
 
@@ -320,19 +320,13 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         // SELF-ORACLE(i): sub-face elements are planar and never see themselves.
         if !view.data.is_subface() {
             let refinable = self.receiver_refinable(node, *budget, &mut tally);
-            let verdict = self.linker.oracle.self_link(&SelfLink {
-                area: gi.area,
-                normal_area: gi.normal_area(),
-                box_surface_area: gi.box_surface_area,
-                sample_sum: gi.sample_sum,
-                radiosity: view.unshot.as_ref()[0],
-                reflectance_max: gi.reflectance_max,
+            let verdict = self.linker.decide_self(
+                gi,
+                view.unshot.as_ref()[0],
                 refinable,
-                internal: !node.is_leaf(),
-            });
-            if verdict.at_floor {
-                tally.floor_accepts += 1;
-            }
+                !node.is_leaf(),
+                &mut tally,
+            );
             if verdict.decision == Decision::RefineReceiver {
                 self.split(node, budget);
                 let kids = self.child_views(node, &view);
