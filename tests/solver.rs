@@ -6,6 +6,7 @@ mod common;
 
 /// One module per former test file, in `tests/solver/`.
 mod solver {
+    mod curved;
     mod dense_solver;
     mod gathering;
     mod oracle;

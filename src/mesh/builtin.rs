@@ -1,5 +1,6 @@
-//! The built-in scenes of `docs/VALIDATION.md` "Scenes": `cornell`, `sculpture[:N]`, `furnace`, `plates`. They
-//! need nothing outside the repository.
+//! The built-in scenes of `docs/VALIDATION.md` "Scenes": `cornell`, `sculpture[:N]`,
+//! `furnace`, `plates`, and the curved-cluster cases `bumpy-sphere[:N]` and
+//! `smooth-sphere[:N]`. They need nothing outside the repository.
 
 use super::material::{Material, Rgb};
 use super::scene::{Camera, Model, Scene, Similarity};
@@ -10,7 +11,18 @@ use glam::Vec3;
 use std::sync::Arc;
 
 /// The names `builtin:NAME` accepts.
-pub const BUILTIN_NAMES: [&str; 4] = ["cornell", "sculpture", "furnace", "plates"];
+pub const BUILTIN_NAMES: [&str; 6] = [
+    "cornell",
+    "sculpture",
+    "furnace",
+    "plates",
+    "bumpy-sphere",
+    "smooth-sphere",
+];
+
+/// The default triangle count of `builtin:bumpy-sphere` and `builtin:smooth-sphere` (an
+/// icosphere subdivided five times).
+pub const SPHERE_DEFAULT_TRIANGLES: usize = 20_480;
 
 /// The default triangle count of `builtin:sculpture`.
 pub const SCULPTURE_DEFAULT_TRIANGLES: usize = 100_000;
@@ -27,10 +39,14 @@ pub fn builtin_scene(spec: &str) -> Result<Scene> {
         }
         None => (spec, None),
     };
-    if count.is_some() && name != "sculpture" {
+    let counted = ["sculpture", "bumpy-sphere", "smooth-sphere"];
+    if count.is_some() && !counted.contains(&name) {
         return Err(Error::invalid(
             &source,
-            format!("builtin:{name} takes no triangle count (only builtin:sculpture:N does)"),
+            format!(
+                "builtin:{name} takes no triangle count (builtin:sculpture:N, \
+                 builtin:bumpy-sphere:N and builtin:smooth-sphere:N do)"
+            ),
         ));
     }
     match name {
@@ -47,6 +63,16 @@ pub fn builtin_scene(spec: &str) -> Result<Scene> {
         }
         "furnace" => furnace(),
         "plates" => plates(),
+        "bumpy-sphere" | "smooth-sphere" => {
+            let n = count.unwrap_or(SPHERE_DEFAULT_TRIANGLES);
+            if !(20..=20 * 4usize.pow(10)).contains(&n) {
+                return Err(Error::invalid(
+                    &source,
+                    format!("triangle count {n} is outside 20..={}", 20 * 4usize.pow(10)),
+                ));
+            }
+            sphere_room(name == "bumpy-sphere", n)
+        }
         _ => Err(Error::invalid(
             &source,
             format!(
@@ -567,6 +593,169 @@ fn plates() -> Result<Scene> {
     scene.camera = Some(Camera {
         eye: Vec3::new(2.5, -1.5, 0.5),
         at: Vec3::new(0.5, 0.5, 0.5),
+        up: Vec3::Z,
+        fov_deg: 40.0,
+    });
+    Ok(scene)
+}
+
+/// The radius of the bumpy sphere at polar angle θ and azimuth φ:
+/// r = 0.5 (1 + 0.06 sin 7θ sin 9φ + 0.02 sin(41θ + 3φ) cos 37φ) (m).
+pub fn bumpy_radius(theta: f64, phi: f64) -> f64 {
+    0.5 * (1.0
+        + 0.06 * (7.0 * theta).sin() * (9.0 * phi).sin()
+        + 0.02 * (41.0 * theta + 3.0 * phi).sin() * (37.0 * phi).cos())
+}
+
+/// A unit icosphere subdivided `level` times (20·4^level triangles, counter-clockwise
+/// around the outward normal).
+fn icosphere(level: u32) -> (Vec<glam::DVec3>, Vec<[u32; 3]>) {
+    use glam::DVec3;
+    use std::collections::HashMap;
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut v: Vec<DVec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
+    .collect();
+    let mut f: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..level {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut next = Vec::with_capacity(4 * f.len());
+        let mut midpoint = |a: u32, b: u32, v: &mut Vec<DVec3>| -> u32 {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                v.push((v[a as usize] + v[b as usize]).normalize());
+                (v.len() - 1) as u32
+            })
+        };
+        for [a, b, c] in f {
+            let (ab, bc, ca) = (
+                midpoint(a, b, &mut v),
+                midpoint(b, c, &mut v),
+                midpoint(c, a, &mut v),
+            );
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        f = next;
+    }
+    (v, f)
+}
+
+/// `builtin:bumpy-sphere[:N]` and `builtin:smooth-sphere[:N]`: a closed sphere of radius
+/// 0.5 m (with the bumps of [`bumpy_radius`] when `bumpy`; ρ = 0.7) 5 cm above a 4 m square
+/// floor (ρ = 0.6) beside one wall (ρ = 0.6), under one 0.6 m square light 2.5 m up
+/// (40 W/m²): curved clusters lit from above and from below. N selects the icosphere level
+/// whose 20·4^level triangles are nearest.
+fn sphere_room(bumpy: bool, n: usize) -> Result<Scene> {
+    let level = (0..=10u32)
+        .min_by_key(|&l| (20usize * 4usize.pow(l)).abs_diff(n))
+        .unwrap_or(5);
+    let (unit, triangles) = icosphere(level);
+    let centre = Vec3::new(0.0, 0.0, 0.55);
+    let positions = unit
+        .iter()
+        .map(|p| {
+            let r = if bumpy {
+                bumpy_radius(p.z.clamp(-1.0, 1.0).acos(), p.y.atan2(p.x))
+            } else {
+                0.5
+            };
+            centre + (*p * r).as_vec3()
+        })
+        .collect();
+    let name = if bumpy {
+        "bumpy-sphere"
+    } else {
+        "smooth-sphere"
+    };
+    let mut scene = Scene::default();
+    add_part(
+        &mut scene,
+        name,
+        rectangle_grid(
+            "floor",
+            Vec3::new(-2.0, -2.0, 0.0),
+            Vec3::X * 4.0,
+            Vec3::Y * 4.0,
+            16,
+            16,
+            material("floor", [0.6; 3], [0.0; 3]),
+        ),
+    )?;
+    add_part(
+        &mut scene,
+        name,
+        rectangle_grid(
+            "wall",
+            Vec3::new(-1.2, -2.0, 0.0),
+            Vec3::Y * 4.0,
+            Vec3::Z * 2.5,
+            16,
+            10,
+            material("wall", [0.6; 3], [0.0; 3]),
+        ),
+    )?;
+    add_part(
+        &mut scene,
+        name,
+        MeshParts {
+            name: "sphere".into(),
+            triangle_materials: vec![0; triangles.len()],
+            positions,
+            triangles,
+            materials: vec![material("sphere", [0.7; 3], [0.0; 3])],
+            vertex_reflectance: None,
+        },
+    )?;
+    add_part(
+        &mut scene,
+        name,
+        rectangle_grid(
+            "light",
+            Vec3::new(-0.3, -0.3, 2.5),
+            Vec3::Y * 0.6,
+            Vec3::X * 0.6,
+            1,
+            1,
+            material("light", [0.0; 3], [40.0; 3]),
+        ),
+    )?;
+    scene.camera = Some(Camera {
+        eye: Vec3::new(2.6, 1.2, 1.4),
+        at: Vec3::new(0.0, 0.0, 0.6),
         up: Vec3::Z,
         fov_deg: 40.0,
     });

@@ -52,6 +52,44 @@ pub enum Projection<'a> {
     Cluster(&'a (dyn Fn(DVec3) -> f64 + Sync)),
 }
 
+/// An oriented box in world space: a cluster element's bounding box, inside which a
+/// visibility query of the element ignores what it crosses (`docs/MATH.md` "Visibility").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shell {
+    /// The centre.
+    pub centre: DVec3,
+    /// Unit axes.
+    pub axes: [DVec3; 3],
+    /// Half-extents along the axes.
+    pub half: [f64; 3],
+}
+
+impl Shell {
+    /// The parameter interval [t0, t1] ⊆ [0, 1] of the segment p + t d inside the box, or
+    /// None when it misses.
+    pub fn clip(&self, p: DVec3, d: DVec3) -> Option<(f64, f64)> {
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let q = p - self.centre;
+        for k in 0..3 {
+            let (o, v, h) = (q.dot(self.axes[k]), d.dot(self.axes[k]), self.half[k]);
+            if v.abs() < 1e-300 {
+                if o.abs() > h {
+                    return None;
+                }
+                continue;
+            }
+            let (a, b) = ((-h - o) / v, (h - o) / v);
+            let (a, b) = if a < b { (a, b) } else { (b, a) };
+            t0 = t0.max(a);
+            t1 = t1.min(b);
+            if t0 > t1 {
+                return None;
+            }
+        }
+        Some((t0, t1))
+    }
+}
+
 /// An element as the coupling sees it.
 pub struct Patch<'a> {
     /// Its domain in world space (cubature nodes are placed on it).
@@ -65,6 +103,10 @@ pub struct Patch<'a> {
     /// Σ A_k n_k direction; `None` for a cluster that is not planar (its vector irradiance
     /// takes light from every direction).
     pub front: Option<DVec3>,
+    /// A cluster element's box: the part of a visibility segment inside it is not tested
+    /// (its nodes lie on the box's mid-rectangle, under or over its own surface); `None`
+    /// for planar elements, whose nodes lie on their surface.
+    pub shell: Option<Shell>,
 }
 
 impl Patch<'static> {
@@ -78,6 +120,7 @@ impl Patch<'static> {
                 normal: a.normalize_or_zero(),
             },
             front: Some(a.normalize_or_zero()),
+            shell: None,
         }
     }
 
@@ -90,6 +133,7 @@ impl Patch<'static> {
                 normal: frame.normal(),
             },
             front: Some(frame.normal()),
+            shell: None,
         }
     }
 }
@@ -320,11 +364,51 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
         }
     }
 
+    /// τ(x, y) over the part of the segment outside the receiver's and the emitter's boxes
+    /// (the whole segment for planar elements).
+    fn transmittance(
+        &self,
+        x: DVec3,
+        y: DVec3,
+        xf: glam::Vec3,
+        receiver_shell: Option<&Shell>,
+        counters: &mut RayCounters,
+    ) -> f64 {
+        let d = y - x;
+        let start = receiver_shell
+            .and_then(|s| s.clip(x, d))
+            .filter(|(t0, _)| *t0 <= 0.0)
+            .map_or(0.0, |(_, t1)| t1);
+        let end = self
+            .emitter
+            .shell
+            .as_ref()
+            .and_then(|s| s.clip(x, d))
+            .filter(|(_, t1)| *t1 >= 1.0)
+            .map_or(1.0, |(t0, _)| t0);
+        if start <= 0.0 && end >= 1.0 {
+            return f64::from(self.visibility.transmittance(
+                xf,
+                y.as_vec3(),
+                self.exclude,
+                counters,
+            ));
+        }
+        if start >= end {
+            return 1.0;
+        }
+        let (a, b) = (x + d * start, x + d * end);
+        f64::from(
+            self.visibility
+                .transmittance(a.as_vec3(), b.as_vec3(), self.exclude, counters),
+        )
+    }
+
     /// ∫_{A_j} m(x, y) Φ_jβ(y) dA_y for every β: the irradiance vector at `x` due to each
     /// radiosity basis function of the emitter (W/m² per unit coefficient). With a planar
     /// receiver normal `n_x`, only emitter points in front of x count.
     pub fn at(&self, x: DVec3, n_x: Option<DVec3>, counters: &mut RayCounters) -> R::Array<DVec3> {
-        self.at_observed(x, n_x, counters, &mut NoObserver)
+        self.at_observed(x, n_x, None, counters, &mut NoObserver)
     }
 
     /// [`InnerIntegral::at`], reporting every emitter node to `observer`.
@@ -332,6 +416,7 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
         &self,
         x: DVec3,
         n_x: Option<DVec3>,
+        receiver_shell: Option<&Shell>,
         counters: &mut RayCounters,
         observer: &mut dyn PairObserver,
     ) -> R::Array<DVec3> {
@@ -355,11 +440,7 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
                 continue;
             }
             let p = self.emitter.projected_area(-r / len);
-            let vis =
-                f64::from(
-                    self.visibility
-                        .transmittance(xf, y.as_vec3(), self.exclude, counters),
-                );
+            let vis = self.transmittance(x, *y, xf, receiver_shell, counters);
             observer.emitter_node(*y, vis, true);
             vis_sum += w * vis;
             w_sum += w;
@@ -420,7 +501,7 @@ pub fn coupling_observed<R: SubBasis<E>, E: Basis>(
             let x = receiver.shape.world(p);
             let phi = E::eval(domain, p);
             observer.receiver_node(x, phi.as_ref());
-            let v = inner.at_observed(x, n_x, counters, observer);
+            let v = inner.at_observed(x, n_x, receiver.shell.as_ref(), counters, observer);
             for (a, fa) in phi.as_ref().iter().enumerate() {
                 for (b, vb) in v.as_ref().iter().enumerate() {
                     out[a * R::N + b] += *vb * (w * fa);

@@ -9,7 +9,7 @@ mod kernel;
 
 pub use coupling::{
     EMITTER_NEAR_SPLITS, InnerIntegral, MAX_RECEIVER_SPLITS, NEAR_FACTOR, NearField, NoObserver,
-    PairObserver, Patch, Projection, coupling, coupling_observed,
+    PairObserver, Patch, Projection, Shell, coupling, coupling_observed,
 };
 pub use cubature::{MAX_ORDER, Node, RectangleRule, TriangleRule};
 pub use element::{ElementShape, barycentric, triangle_children};

@@ -8,7 +8,7 @@ use crate::cluster::ProjectedArea;
 use crate::oracle::AreaBounds;
 use crate::rgb::Rgb;
 use crate::solver::ClusterNormal;
-use crate::transport::{ElementShape, Patch, Projection, barycentric};
+use crate::transport::{ElementShape, Patch, Projection, Shell, barycentric};
 use crate::visibility::ExclusionItem;
 use glam::{DVec3, Vec3};
 
@@ -44,6 +44,9 @@ pub struct ElementGeometry {
     pub sample_sum: f64,
     /// The faces the visibility queries ignore for this element (its own).
     pub exclusion: ExclusionItem,
+    /// A cluster element's box, inside which its visibility queries ignore what they cross
+    /// (None for a sub-face element).
+    pub shell: Option<Shell>,
 }
 
 impl ElementGeometry {
@@ -99,6 +102,7 @@ impl ElementGeometry {
                 area: self.area,
                 projection: Projection::Planar { normal },
                 front: Some(normal),
+                shell: None,
             },
             // A planar cluster's rectangle need not match its outline, so it keeps the
             // cluster projection (no polygon formula), but as a receiver it takes light
@@ -114,6 +118,7 @@ impl ElementGeometry {
                     normal: self.frame_normal,
                 },
                 front: Some(self.frame_normal),
+                shell: None,
             },
             AreaBounds::Cluster(_) => Patch {
                 shape: self.shape,
@@ -123,6 +128,7 @@ impl ElementGeometry {
                     .planar
                     .then(|| self.area_normal.try_normalize())
                     .flatten(),
+                shell: self.shell,
             },
         }
     }
@@ -168,6 +174,7 @@ impl<E: Basis> TreeContext<'_, E> {
                         instance,
                         keys: sf.position..sf.position + 1,
                     },
+                    shell: None,
                 };
             }
             Domain::Cluster(cid) => cid,
@@ -198,6 +205,11 @@ impl<E: Basis> TreeContext<'_, E> {
                 instance,
                 keys: range.start as u32..range.end as u32,
             },
+            shell: Some(Shell {
+                centre: obb.centre.as_dvec3(),
+                axes: obb.axes.map(Vec3::as_dvec3),
+                half: obb.half.as_dvec3().to_array(),
+            }),
         }
     }
 }
