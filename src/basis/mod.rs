@@ -14,6 +14,7 @@
 
 mod cubature;
 mod family;
+pub mod harmonics;
 pub mod memory;
 mod pair;
 mod push_pull;
@@ -25,6 +26,7 @@ pub use family::{
     ArrayItem, Basis, BasisKind, BasisVisitor, Bilinear, Constant, Cubic, Domain, Linear,
     Quadratic, UnknownBasis,
 };
+pub use harmonics::{RgbSh, SH_COUNT};
 pub use pair::{BasisPair, InvalidPair, PairVisitor, ParsePairError, SubBasis};
 pub use push_pull::{
     Affine2, ChildMap, Coefficient, HalfSpaceRule, PushPull, PushedIrradiance, RgbVector,

@@ -105,6 +105,13 @@ pub fn gpu_scene(scene: &Scene, map: &IrradianceMap) -> Result<GpuScene> {
             scene.name
         )));
     }
+    if map.elements().iter().any(|e| e.has_harmonics()) {
+        return Err(Error::Option(
+            "the GPU renderer draws vector irradiance only, and this map keeps harmonics on its \
+             curved leaves (--directional other than vector): use --renderer software"
+                .into(),
+        ));
+    }
     let matrices = [
         monomial_matrix(Domain::Rectangle)?,
         monomial_matrix(Domain::Triangle)?,

@@ -6,7 +6,7 @@
 //! `.irrmap` file ([`crate::solution::read_irrmap`]); it dereferences to its [`LeafTable`].
 
 use super::vertex_table::VertexTable;
-use crate::basis::{Basis, Cubic, RgbVector, TriangleChild};
+use crate::basis::{Basis, Coefficient, Cubic, RgbSh, RgbVector, TriangleChild};
 use crate::mesh::Scene;
 use crate::rgb::Rgb;
 use crate::solver::LeafTable;
@@ -101,10 +101,35 @@ impl IrradianceMap {
         RgbVector(e)
     }
 
-    /// Irradiance max(0, n·E(x)) per channel for a unit normal `n` (W/m²).
+    /// The harmonics of the incident radiance at domain coordinates `p` of a leaf that
+    /// keeps them: Σ_α L_α,lm Φ_α(p) (None for a leaf with the vector only).
+    pub fn evaluate_harmonics(&self, leaf: u32, p: [f64; 2]) -> Option<RgbSh> {
+        let (sh, _) = self.harmonics(leaf)?;
+        let el = &self.elements()[leaf as usize];
+        let phi = Cubic::eval(el.shape.domain(), p);
+        let mut out = RgbSh::default();
+        for (c, phi) in sh.iter().zip(phi.as_ref()) {
+            out.add_scaled(*phi as f32, c);
+        }
+        Some(out)
+    }
+
+    /// Irradiance per channel about the unit normal `n` at the point `x` of face `face` of
+    /// `instance` (W/m²): max(0, n·E(x)) of the vector, plus max(0, Σ_lm Â_l L_lm(x)
+    /// Y_lm(n)) of the harmonics where the leaf keeps them (`docs/MATH.md` "Directional
+    /// irradiance").
     pub fn irradiance(&self, instance: u32, face: u32, x: DVec3, n: Vec3) -> Rgb {
-        let e = self.irradiance_vector(instance, face, x);
-        Rgb(e.0.map(|v| n.dot(v).max(0.0)))
+        let Some((leaf, p)) = self.leaf_at(instance, face, x) else {
+            return Rgb::ZERO;
+        };
+        let e = self.evaluate(leaf, p);
+        let mut out = e.0.map(|v| n.dot(v).max(0.0));
+        if let Some(sh) = self.evaluate_harmonics(leaf, p) {
+            for (o, s) in out.iter_mut().zip(sh.irradiance(n)) {
+                *o += s.max(0.0);
+            }
+        }
+        Rgb(out)
     }
 
     /// Radiosity b(x) = e + ρ max(0, n·E(x)) per channel at the point `x` of face `face` of
@@ -172,11 +197,19 @@ impl IrradianceMap {
                 ElementShape::Rectangle(_) => rect.nodes(),
                 ElementShape::Triangle(_) => tri.nodes(),
             };
+            let moments = self.harmonics(i as u32).map(|(_, m)| *m);
             for n in nodes {
                 let e = self.evaluate(i as u32, [n.a, n.b]);
+                let sh = moments.and_then(|m| {
+                    self.evaluate_harmonics(i as u32, [n.a, n.b])
+                        .map(|s| s.mean_irradiance(&m))
+                });
                 for (c, pc) in p.iter_mut().enumerate() {
-                    let irr = el.area_normal.dot(e.0[c].as_dvec3()).max(0.0);
-                    *pc += n.w * (1.0 - f64::from(el.reflectance.0[c])) * irr;
+                    let mut irr = el.area_normal.dot(e.0[c].as_dvec3());
+                    if let Some(sh) = sh {
+                        irr += el.area * f64::from(sh[c]);
+                    }
+                    *pc += n.w * (1.0 - f64::from(el.reflectance.0[c])) * irr.max(0.0);
                 }
             }
         }

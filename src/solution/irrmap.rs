@@ -4,11 +4,13 @@
 //! (atomically), [`read_irrmap`] reads one back and [`parse_irrmap`] decodes the bytes of
 //! one, checking the container ([`crate::container`]), the counts, every record and every
 //! index; any failure is an [`Error::Invalid`] naming the file. The layout is in
-//! `docs/FORMATS.md` ".irrmap vector irradiance map".
+//! `docs/FORMATS.md` ".irrmap vector irradiance map" (version 3: with the harmonics of curved
+//! leaves).
 
 use super::IrradianceMap;
 use super::geometry_hash::scene_geometry_hash;
-use crate::basis::{BasisKind, BasisPair, RectFrame, RgbVector};
+use crate::basis::harmonics::SH_COUNT;
+use crate::basis::{BasisKind, BasisPair, RectFrame, RgbSh, RgbVector};
 use crate::container::{CHECKSUM_BYTES, Decoder, Format};
 use crate::error::{Error, Result, Source};
 use crate::mesh::Scene;
@@ -23,7 +25,7 @@ use std::path::{Path, PathBuf};
 pub const IRRMAP_MAGIC: [u8; 8] = *b"HOFCRIRR";
 
 /// The format version this build writes and reads.
-pub const IRRMAP_VERSION: u32 = 2;
+pub const IRRMAP_VERSION: u32 = 3;
 
 /// The container of the format.
 const IRRMAP: Format = Format {
@@ -35,11 +37,15 @@ const IRRMAP: Format = Format {
 };
 
 /// Bytes of the fixed part of the header (before the scene path).
-const HEADER_BYTES: usize = 44;
+const HEADER_BYTES: usize = 48;
 /// Bytes of one element record.
-const ELEMENT_BYTES: usize = 148;
+const ELEMENT_BYTES: usize = 152;
 /// Bytes of one coefficient vector (9 f32).
 const COEFF_BYTES: usize = 36;
+/// Bytes of one harmonic coefficient (27 f32).
+const SH_BYTES: usize = 108;
+/// Bytes of one leaf's harmonic moments (9 f32).
+const MOMENT_BYTES: usize = 36;
 
 /// A `.irrmap` file read back: the map and the identity of the scene it was baked from.
 #[derive(Clone, Debug, PartialEq)]
@@ -116,12 +122,16 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
     let n_c = count_u32(path, "coefficient vectors", coeffs.len())?;
     let n_i = count_u32(path, "instances", faces.len())?;
     let n_s = count_u32(path, "bytes of scene path", scene_spec.len())?;
+    let (sh, moments) = map.raw_harmonics();
+    let n_h = count_u32(path, "harmonic leaves", moments.len())?;
     let total_faces: usize = faces.iter().map(Vec::len).sum();
     let size = HEADER_BYTES
         + scene_spec.len()
         + 4 * faces.len()
         + ELEMENT_BYTES * elements.len()
         + COEFF_BYTES * coeffs.len()
+        + SH_BYTES * sh.len()
+        + MOMENT_BYTES * moments.len()
         + 4 * total_faces
         + CHECKSUM_BYTES;
     let mut w = IRRMAP.encoder(size);
@@ -135,12 +145,13 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
     w.u32(n_c);
     w.u32(n_i);
     w.u32(n_s);
+    w.u32(n_h);
     w.bytes(scene_spec.as_bytes());
     for f in faces {
         w.u32(count_u32(path, "faces", f.len())?);
     }
     for el in elements {
-        let (children, first) = el.raw_links();
+        let (children, first, harmonics) = el.raw_links();
         w.u8(match el.shape {
             ElementShape::Rectangle(_) => 0,
             ElementShape::Triangle(_) => 1,
@@ -149,6 +160,7 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
         w.u32(el.depth);
         w.u32(children);
         w.u32(first);
+        w.u32(harmonics);
         match &el.shape {
             ElementShape::Rectangle(f) => {
                 w.dvec3(f.center());
@@ -178,6 +190,16 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
             for x in v.to_array() {
                 w.f32(x);
             }
+        }
+    }
+    for c in sh {
+        for x in c.0.iter().flatten() {
+            w.f32(*x);
+        }
+    }
+    for m in moments {
+        for x in m {
+            w.f32(*x);
         }
     }
     for f in faces {
@@ -226,6 +248,7 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
     let n_c = r.u32();
     let n_i = r.u32();
     let n_s = r.u32();
+    let n_h = r.u32();
     let kind = |b: u8| {
         BasisKind::ALL
             .get(b as usize)
@@ -260,14 +283,17 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
     r.pos = HEADER_BYTES + n_s as usize;
     let face_counts: Vec<u32> = (0..n_i).map(|_| r.u32()).collect();
     let total_faces: u64 = face_counts.iter().map(|&f| u64::from(f)).sum();
+    let n_sh = u64::from(n_h) * u64::from(n_e);
     let expected = prefix
         + ELEMENT_BYTES as u64 * u64::from(n_el)
         + COEFF_BYTES as u64 * u64::from(n_c)
+        + SH_BYTES as u64 * n_sh
+        + MOMENT_BYTES as u64 * u64::from(n_h)
         + 4 * total_faces
         + CHECKSUM_BYTES as u64;
     if len < expected {
         return Err(bad(format!(
-            "truncated: {len} bytes, its counts ({n_el} elements, {n_c} coefficient vectors, {total_faces} faces) need {expected}"
+            "truncated: {len} bytes, its counts ({n_el} elements, {n_c} coefficient vectors, {n_h} harmonic leaves, {total_faces} faces) need {expected}"
         )));
     }
     if len > expected {
@@ -286,6 +312,7 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
         let depth = r.u32();
         let children = r.u32();
         let first = r.u32();
+        let harmonics = r.u32();
         let v: [f64; 11] = std::array::from_fn(|_| r.f64());
         let area = r.f64();
         let area_normal = r.dvec3();
@@ -316,7 +343,7 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
             reflectance,
             depth,
         };
-        elements.push(MapElement::from_raw(data, children, first));
+        elements.push(MapElement::from_raw(data, children, first, harmonics));
     }
     let coefficients: Vec<RgbVector> = (0..n_c)
         .map(|_| {
@@ -325,13 +352,26 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
             }))
         })
         .collect();
+    let sh_coefficients: Vec<RgbSh> = (0..n_sh)
+        .map(|_| RgbSh(std::array::from_fn(|_| std::array::from_fn(|_| r.f32()))))
+        .collect();
+    let sh_moments: Vec<[f32; SH_COUNT]> =
+        (0..n_h).map(|_| std::array::from_fn(|_| r.f32())).collect();
     let face_elements: Vec<Vec<u32>> = face_counts
         .iter()
         .map(|&n| (0..n).map(|_| r.u32()).collect())
         .collect();
     debug_assert_eq!(r.pos, body_len);
     let map = IrradianceMap::from(
-        LeafTable::from_parts(pair, elements, coefficients, face_elements).map_err(bad)?,
+        LeafTable::from_parts(
+            pair,
+            elements,
+            coefficients,
+            face_elements,
+            sh_coefficients,
+            sh_moments,
+        )
+        .map_err(bad)?,
     );
     Ok(IrrmapFile {
         path: path.to_path_buf(),

@@ -125,7 +125,12 @@ pub(crate) fn solve<R: SubBasis<E>, E: Basis>(
     } = args;
     options.validate()?;
     let start = Instant::now();
-    let mut tree = ElementTree::<R, E>::new(scene, hierarchies, options.half_space_push)?;
+    let mut tree = ElementTree::<R, E>::new(
+        scene,
+        hierarchies,
+        options.half_space_push,
+        options.directional,
+    )?;
     let run = {
         let (ctx, top) = tree.parts_mut();
         let linker = Linker {

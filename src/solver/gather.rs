@@ -16,9 +16,12 @@
 use super::driver::{Held, Sweep, SweepEnd};
 use super::element::{ElementData, ElementGeometry, ElementNode, NONE};
 use super::linker::{Linker, Scratch, mutually_facing};
+use super::options::Directional;
+use super::received::Received;
 use super::reflector::Reflector;
 use super::tally::Tally;
-use crate::basis::{Basis, RgbVector, SubBasis, pull};
+use crate::basis::harmonics::SH_COUNT;
+use crate::basis::{Basis, RgbSh, RgbVector, SubBasis, pull};
 use crate::error::Result;
 use crate::oracle::Decision;
 use crate::rgb::Rgb;
@@ -48,6 +51,11 @@ struct Links {
     gaps: Vec<f32>,
     /// K_{iα;jβ}, N_e N_b vectors per link (row-major α·N_b + β).
     k: Vec<Vec3>,
+    /// Per element, the index of its first harmonic block (a receiver that keeps harmonics
+    /// stores N_e N_b of them per link, in link order); one more entry at the end.
+    sh_start: Vec<u32>,
+    /// The harmonic coupling K^sh_{iα;jβ,lm} of those links.
+    k_sh: Vec<[f32; SH_COUNT]>,
 }
 
 impl Links {
@@ -63,6 +71,16 @@ impl Links {
         }
     }
 
+    /// The harmonic blocks of link `l` of element `id`, if it keeps harmonics.
+    fn sh_of(&self, id: usize, l: usize, block: usize) -> Option<&[[f32; SH_COUNT]]> {
+        let (first, end) = (*self.sh_start.get(id)?, *self.sh_start.get(id + 1)?);
+        if first == end {
+            return None;
+        }
+        let at = first as usize + (l - self.start[id] as usize) * block;
+        self.k_sh.get(at..at + block)
+    }
+
     /// The bytes held, headers and capacities included.
     fn bytes(&self) -> usize {
         use std::mem::size_of;
@@ -71,6 +89,8 @@ impl Links {
             + self.emitters.capacity() * size_of::<u32>()
             + self.gaps.capacity() * size_of::<f32>()
             + self.k.capacity() * size_of::<Vec3>()
+            + self.sh_start.capacity() * size_of::<u32>()
+            + self.k_sh.capacity() * size_of::<[f32; SH_COUNT]>()
     }
 }
 
@@ -84,6 +104,8 @@ struct Node<R: SubBasis<E>, E: Basis> {
     self_refined: bool,
     /// Its leaf update b = (1 − F_ii) ρ n·E.
     reflector: Reflector,
+    /// True when it keeps harmonics (curved, in a directional mode).
+    harmonics: bool,
     /// The unit normal of its push half-space.
     frame_normal: Vec3,
     /// ⌈ρ⌉, for the link re-checks.
@@ -118,6 +140,8 @@ struct NewLink {
     emitter: (u32, Vec<u8>),
     gap: f32,
     k: Vec<Vec3>,
+    /// The harmonic coupling, for a receiver that keeps harmonics.
+    k_sh: Option<Vec<[f32; SH_COUNT]>>,
 }
 
 /// What one refinement work item produced.
@@ -145,7 +169,7 @@ pub(crate) struct Gathering<'l, 'a, 's, R: SubBasis<E>, E: Basis> {
     b: Vec<R::Array<Rgb>>,
     links: Links,
     /// E per element after the last sweep's gather and push.
-    irradiance: Vec<E::Array<RgbVector>>,
+    irradiance: Vec<Received<E>>,
     /// The number of top-level elements (arena ids 0..top).
     top: usize,
 }
@@ -224,8 +248,11 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
     /// Appends an element with radiosity `b` and returns its id.
     fn push_node(&mut self, data: Arc<ElementData<R, E>>, b: R::Array<Rgb>) -> u32 {
         let geo = data.geometry(self.linker.ctx);
-        let reflector = self.linker.reflector(&geo, data.is_subface());
+        let reflector = self
+            .linker
+            .reflector(&geo, data.is_subface(), data.moments());
         self.nodes.push(Node {
+            harmonics: self.linker.keeps_harmonics(&geo),
             data,
             first_child: NONE,
             children: 0,
@@ -379,7 +406,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             for l in r.links {
                 let i = self.resolve(l.receiver.0, &l.receiver.1);
                 let j = self.resolve(l.emitter.0, &l.emitter.1);
-                added.push((i, j, l.gap, l.k));
+                added.push((i, j, l.gap, l.k, l.k_sh));
                 changed = true;
             }
         }
@@ -392,10 +419,11 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
     /// The stored links less the re-checked ones (`removed`, pairs (receiver, emitter):
     /// their refinement replaces them), plus `added`: per element its old links in order,
     /// then its new ones in the order made.
+    #[allow(clippy::type_complexity)]
     fn rebuild_links(
         &mut self,
         mut removed: Vec<(u32, u32)>,
-        mut added: Vec<(u32, u32, f32, Vec<Vec3>)>,
+        mut added: Vec<(u32, u32, f32, Vec<Vec3>, Option<Vec<[f32; SH_COUNT]>>)>,
     ) {
         let block = E::N * R::N;
         removed.sort_unstable();
@@ -407,25 +435,37 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             emitters: Vec::with_capacity(total),
             gaps: Vec::with_capacity(total),
             k: Vec::with_capacity(total * block),
+            sh_start: Vec::with_capacity(self.nodes.len() + 1),
+            k_sh: Vec::new(),
         };
         let mut next_added = added.into_iter().peekable();
         for id in 0..self.nodes.len() as u32 {
             new.start.push(new.emitters.len() as u32);
+            new.sh_start.push(new.k_sh.len() as u32);
+            let harmonics = self.nodes[id as usize].harmonics;
             for l in old.of(id as usize) {
                 let j = old.emitters[l];
                 if removed.binary_search(&(id, j)).is_err() {
                     new.emitters.push(j);
                     new.gaps.push(old.gaps[l]);
                     new.k.extend_from_slice(&old.k[l * block..(l + 1) * block]);
+                    if harmonics && let Some(sh) = old.sh_of(id as usize, l, block) {
+                        new.k_sh.extend_from_slice(sh);
+                    }
                 }
             }
-            while let Some((_, j, gap, k)) = next_added.next_if(|a| a.0 == id) {
+            while let Some((_, j, gap, k, k_sh)) = next_added.next_if(|a| a.0 == id) {
                 new.emitters.push(j);
                 new.gaps.push(gap);
                 new.k.extend_from_slice(&k);
+                if harmonics {
+                    new.k_sh
+                        .extend_from_slice(&k_sh.unwrap_or_else(|| vec![[0.0; SH_COUNT]; block]));
+                }
             }
         }
         new.start.push(new.emitters.len() as u32);
+        new.sh_start.push(new.k_sh.len() as u32);
         self.links = new;
     }
 
@@ -529,6 +569,10 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                     emitter: (s.base, s.path.clone()),
                     gap,
                     k: scratch.k.iter().map(|v| v.as_vec3()).collect(),
+                    k_sh: self
+                        .linker
+                        .keeps_harmonics(&r.geo)
+                        .then(|| scratch.k_sh.iter().map(|k| k.map(|v| v as f32)).collect()),
                 });
                 return;
             }
@@ -576,28 +620,57 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
 
     /// E_iα = Σ_links Σ_β K_{iα;jβ} B_jβ at every element, from its own links (f64 sums in
     /// link order; one task per element).
-    fn gather(&self) -> Vec<E::Array<RgbVector>> {
+    fn gather(&self) -> Vec<Received<E>> {
         let block = E::N * R::N;
+        let hybrid = self.linker.options.directional == Directional::Hybrid;
         self.nodes
             .par_iter()
             .enumerate()
-            .map(|(id, _)| {
+            .map(|(id, node)| {
                 let mut acc = [[DVec3::ZERO; 3]; 10];
+                let mut acc_sh = [[[0.0f64; SH_COUNT]; 3]; 10];
                 for l in self.links.of(id) {
-                    let bj = &self.b[self.links.emitters[l] as usize];
+                    let j = self.links.emitters[l] as usize;
+                    let bj = &self.b[j];
                     let k = &self.links.k[l * block..(l + 1) * block];
-                    for (alpha, a) in acc.iter_mut().take(E::N).enumerate() {
-                        for (beta, b) in bj.as_ref().iter().enumerate() {
+                    let k_sh = self.links.sh_of(id, l, block);
+                    // The hybrid mode keeps the light straight from the emitters (their
+                    // emittance) in the vector, the rest in the harmonics.
+                    let emission = self.nodes[j].data.emission();
+                    for beta in 0..R::N {
+                        let b = bj.as_ref()[beta].0;
+                        let (to_vector, to_sh) = match k_sh {
+                            None => (b, [0.0; 3]),
+                            Some(_) if hybrid => {
+                                let e = emission.as_ref()[beta].0;
+                                (e, [0, 1, 2].map(|c| b[c] - e[c]))
+                            }
+                            Some(_) => ([0.0; 3], b),
+                        };
+                        for alpha in 0..E::N {
                             let kv = k[alpha * R::N + beta].as_dvec3();
-                            for (ac, bc) in a.iter_mut().zip(b.0) {
+                            for (ac, bc) in acc[alpha].iter_mut().zip(to_vector) {
                                 *ac += kv * f64::from(bc);
+                            }
+                            if let Some(k_sh) = k_sh {
+                                let ks = &k_sh[alpha * R::N + beta];
+                                for (ac, bc) in acc_sh[alpha].iter_mut().zip(to_sh) {
+                                    for (a, k) in ac.iter_mut().zip(ks) {
+                                        *a += f64::from(*k) * f64::from(bc);
+                                    }
+                                }
                             }
                         }
                     }
                 }
-                let mut e = E::Array::<RgbVector>::default();
-                for (out, a) in e.as_mut().iter_mut().zip(&acc) {
+                let mut e = Received::<E>::zero(node.harmonics);
+                for (out, a) in e.vector.as_mut().iter_mut().zip(&acc) {
                     *out = RgbVector(a.map(|v| v.as_vec3()));
+                }
+                if let Some(sh) = &mut e.sh {
+                    for (out, a) in sh.as_mut().iter_mut().zip(&acc_sh) {
+                        *out = RgbSh(a.map(|c| c.map(|v| v as f32)));
+                    }
                 }
                 e
             })
@@ -625,30 +698,27 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
 
     /// Push-pull: E pushed down the tree (half-space rule) onto `e`; B′ = e + (1 − F_ii) ρ
     /// n·E at the leaves, pulled up to the internal elements.
-    fn push_pull(&self, e: &mut [E::Array<RgbVector>], tally: &mut Tally) -> Vec<R::Array<Rgb>> {
+    fn push_pull(&self, e: &mut [Received<E>], tally: &mut Tally) -> Vec<R::Array<Rgb>> {
         let ctx = self.linker.ctx;
         let half = self.linker.options.half_space_push;
         for id in 0..self.nodes.len() {
             let node = &self.nodes[id];
             for c in node.child_ids() {
                 let child = &self.nodes[c as usize];
-                let pushed = child
-                    .data
-                    .push_matrix(ctx)
-                    .push_irradiance(&e[id], child.frame_normal, half)
-                    .coeffs;
-                for (dst, src) in e[c as usize].as_mut().iter_mut().zip(pushed.as_ref()) {
-                    for ch in 0..3 {
-                        dst.0[ch] += src.0[ch];
-                    }
-                }
+                let pushed = e[id].push(
+                    child.data.push_matrix(ctx),
+                    child.frame_normal,
+                    half,
+                    child.harmonics,
+                );
+                e[c as usize].add(&pushed);
             }
         }
         let mut next = vec![R::Array::<Rgb>::default(); self.nodes.len()];
         for id in (0..self.nodes.len()).rev() {
             let node = &self.nodes[id];
             if node.children == 0 {
-                let mut b = node.reflector.reflect::<R, E>(&e[id], tally);
+                let mut b = node.reflector.reflect::<R, E>(&mut e[id], tally);
                 for (o, em) in b.as_mut().iter_mut().zip(node.data.emission().as_ref()) {
                     for ch in 0..3 {
                         o.0[ch] += em.0[ch];
@@ -673,7 +743,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
     }
 
     /// The element tree of arena element `id`, for the map and the memory accounting.
-    fn assemble(&self, id: u32, e: &[E::Array<RgbVector>]) -> ElementNode<R, E> {
+    fn assemble(&self, id: u32, e: &[Received<E>]) -> ElementNode<R, E> {
         let node = &self.nodes[id as usize];
         let children: Vec<ElementNode<R, E>> =
             node.child_ids().map(|c| self.assemble(c, e)).collect();

@@ -8,7 +8,8 @@
 //! says whether every face is covered. The queries (E at a point, vertex irradiance, absorbed
 //! power) are [`crate::solution::IrradianceMap`]'s.
 
-use crate::basis::{BasisPair, RgbVector};
+use crate::basis::harmonics::SH_COUNT;
+use crate::basis::{BasisPair, RgbSh, RgbVector};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
 use crate::rgb::Rgb;
@@ -35,6 +36,8 @@ pub struct MapElement {
     pub(crate) children: u32,
     /// First of the leaf's coefficients, or none for an internal element.
     pub(crate) coeffs: u32,
+    /// The index of the leaf's harmonics (a curved leaf that keeps them), or none.
+    pub(crate) sh: u32,
 }
 
 impl MapElement {
@@ -51,14 +54,22 @@ impl MapElement {
 
     /// An element with its raw child and coefficient indices (`u32::MAX` for none), for
     /// the `.irrmap` reader; [`LeafTable::from_parts`] checks them.
-    pub(crate) fn from_raw(data: LeafData, children: u32, coeffs: u32) -> MapElement {
-        data.into_element(children, coeffs)
+    pub(crate) fn from_raw(data: LeafData, children: u32, coeffs: u32, sh: u32) -> MapElement {
+        MapElement {
+            sh,
+            ..data.into_element(children, coeffs)
+        }
     }
 
-    /// The raw child and coefficient indices (`u32::MAX` for none), for the `.irrmap`
-    /// writer.
-    pub(crate) fn raw_links(&self) -> (u32, u32) {
-        (self.children, self.coeffs)
+    /// The raw child, coefficient and harmonics indices (`u32::MAX` for none), for the
+    /// `.irrmap` writer.
+    pub(crate) fn raw_links(&self) -> (u32, u32, u32) {
+        (self.children, self.coeffs, self.sh)
+    }
+
+    /// True for a leaf that keeps harmonics.
+    pub fn has_harmonics(&self) -> bool {
+        self.sh != NONE
     }
 }
 
@@ -73,6 +84,10 @@ pub struct LeafTable {
     elements: Vec<MapElement>,
     coefficients: Vec<RgbVector>,
     face_elements: Vec<Vec<u32>>,
+    /// N_e harmonic coefficients per leaf that keeps harmonics, in their order.
+    sh_coefficients: Vec<RgbSh>,
+    /// The harmonic moments of each such leaf.
+    sh_moments: Vec<[f32; SH_COUNT]>,
 }
 
 impl LeafTable {
@@ -88,6 +103,8 @@ impl LeafTable {
                 .iter()
                 .map(|i| vec![NONE; scene.model_of(i).mesh.triangle_count()])
                 .collect(),
+            sh_coefficients: Vec::new(),
+            sh_moments: Vec::new(),
         }
     }
 
@@ -101,14 +118,17 @@ impl LeafTable {
     /// [`LeafTable::set_face_element`] maintain checked: a leaf has no children and
     /// N_e coefficients inside `coefficients`; an internal element is a triangle with no
     /// coefficients whose four consecutive children come before it (so the tree has no
-    /// cycles); face entries name an element or none (`u32::MAX`); every number is finite,
-    /// areas are ≥ 0 and reflectances in [0, 1]. The error says what is wrong, naming the
-    /// element or face; the caller adds the file.
+    /// cycles); face entries name an element or none (`u32::MAX`); harmonics only on leaves,
+    /// inside `sh_moments` (and N_e per leaf inside `sh_coefficients`); every number is
+    /// finite, areas are ≥ 0 and reflectances in [0, 1]. The error says what is wrong,
+    /// naming the element or face; the caller adds the file.
     pub(crate) fn from_parts(
         pair: BasisPair,
         elements: Vec<MapElement>,
         coefficients: Vec<RgbVector>,
         face_elements: Vec<Vec<u32>>,
+        sh_coefficients: Vec<RgbSh>,
+        sh_moments: Vec<[f32; SH_COUNT]>,
     ) -> std::result::Result<LeafTable, String> {
         let n_e = pair.irradiance().coefficient_count();
         let n_el = elements.len();
@@ -136,8 +156,18 @@ impl LeafTable {
                         coefficients.len()
                     ));
                 }
+                if el.sh != NONE
+                    && (el.sh as usize >= sh_moments.len()
+                        || (el.sh as usize + 1) * n_e > sh_coefficients.len())
+                {
+                    return Err(format!(
+                        "element {i}: harmonics {} out of range ({} harmonic leaves)",
+                        el.sh,
+                        sh_moments.len()
+                    ));
+                }
             } else {
-                if el.coeffs != NONE {
+                if el.coeffs != NONE || el.sh != NONE {
                     return Err(format!(
                         "element {i}: an internal element holds coefficients"
                     ));
@@ -162,6 +192,16 @@ impl LeafTable {
         {
             return Err(format!("coefficient vector {k} is not finite"));
         }
+        let finite = |c: &[f32]| c.iter().all(|v| v.is_finite());
+        if let Some(k) = sh_coefficients
+            .iter()
+            .position(|c| !c.0.iter().all(|ch| finite(ch)))
+        {
+            return Err(format!("harmonic coefficient {k} is not finite"));
+        }
+        if let Some(k) = sh_moments.iter().position(|m| !finite(m)) {
+            return Err(format!("harmonic moments {k} are not finite"));
+        }
         for (inst, faces) in face_elements.iter().enumerate() {
             if let Some(f) = faces.iter().position(|&e| e != NONE && e as usize >= n_el) {
                 return Err(format!(
@@ -176,7 +216,50 @@ impl LeafTable {
             elements,
             coefficients,
             face_elements,
+            sh_coefficients,
+            sh_moments,
         })
+    }
+
+    /// The stored harmonic coefficients and moments (the `.irrmap` writer).
+    pub(crate) fn raw_harmonics(&self) -> (&[RgbSh], &[[f32; SH_COUNT]]) {
+        (&self.sh_coefficients, &self.sh_moments)
+    }
+
+    /// The harmonic coefficients (N_e of them) and moments of a leaf that keeps harmonics.
+    pub fn harmonics(&self, element: u32) -> Option<(&[RgbSh], &[f32; SH_COUNT])> {
+        let el = self.elements.get(element as usize)?;
+        if el.sh == NONE {
+            return None;
+        }
+        let k = el.sh as usize;
+        Some((
+            &self.sh_coefficients[k * self.n_e..(k + 1) * self.n_e],
+            &self.sh_moments[k],
+        ))
+    }
+
+    /// [`LeafTable::add_leaf`] for a curved leaf that keeps harmonics: its N_e harmonic
+    /// coefficients and its moments M_lm = Σ_f A_f Y_lm(n_f) / A.
+    pub fn add_leaf_with_harmonics(
+        &mut self,
+        element: LeafData,
+        coeffs: &[RgbVector],
+        sh: &[RgbSh],
+        moments: [f32; SH_COUNT],
+    ) -> Result<u32> {
+        if sh.len() != self.n_e {
+            return Err(Error::Option(format!(
+                "irradiance map: {} harmonic coefficients for a {} element",
+                sh.len(),
+                self.pair.irradiance()
+            )));
+        }
+        let idx = self.add_leaf(element, coeffs)?;
+        self.elements[idx as usize].sh = self.sh_moments.len() as u32;
+        self.sh_coefficients.extend_from_slice(sh);
+        self.sh_moments.push(moments);
+        Ok(idx)
     }
 
     /// The stored coefficient vectors of all leaves (the `.irrmap` writer).
@@ -342,6 +425,7 @@ impl LeafData {
             depth: self.depth,
             children,
             coeffs,
+            sh: NONE,
         }
     }
 }

@@ -4,9 +4,11 @@
 //! to unshot quantities (ΔB, ΔE), gathering to totals (B, E).
 
 use super::element::{ElementData, ElementGeometry, TreeContext};
-use super::options::{ClusterNormal, EmitterEstimate, SolveOptions};
+use super::options::{ClusterNormal, Directional, EmitterEstimate, SolveOptions};
+use super::received::keeps_harmonics;
 use super::reflector::Reflector;
 use super::tally::Tally;
+use crate::basis::harmonics::SH_COUNT;
 use crate::basis::{Basis, SubBasis};
 use crate::oracle::{AreaBounds, Link, LinkSamples, LinkSide, Oracle, SelfLink, Verdict};
 use crate::rgb::Rgb;
@@ -38,6 +40,8 @@ pub const SHOOTING_NEAR_FIELD: NearField = NearField {
 pub(crate) struct Scratch {
     pub(crate) samples: LinkSamples,
     pub(crate) k: Vec<DVec3>,
+    /// The harmonic coupling (same layout as `k`) of a receiver that keeps harmonics.
+    pub(crate) k_sh: Vec<[f64; SH_COUNT]>,
 }
 
 impl Scratch {
@@ -46,6 +50,7 @@ impl Scratch {
         Scratch {
             samples: LinkSamples::default(),
             k: vec![DVec3::ZERO; E::N * R::N],
+            k_sh: vec![[0.0; SH_COUNT]; E::N * R::N],
         }
     }
 }
@@ -83,8 +88,14 @@ impl<E: Basis> Linker<'_, '_, E> {
         }
     }
 
+    /// Whether element `gi` keeps harmonics in this solve.
+    pub(crate) fn keeps_harmonics(&self, gi: &ElementGeometry) -> bool {
+        keeps_harmonics(self.options.directional, gi.planar)
+    }
+
     /// Computes the coupling K_{iα;jβ} (3.9) of receiver `gi` and emitter `gj` into
-    /// `scratch.k`, filling the oracle's control points, and counts the link.
+    /// `scratch.k` (and the harmonic coupling into `scratch.k_sh` when the receiver keeps
+    /// harmonics), filling the oracle's control points, and counts the link.
     pub(crate) fn couple<R: SubBasis<E>>(
         &self,
         gi: &ElementGeometry,
@@ -92,6 +103,7 @@ impl<E: Basis> Linker<'_, '_, E> {
         scratch: &mut Scratch,
         tally: &mut Tally,
     ) {
+        let harmonics = self.keeps_harmonics(gi);
         let mean = self.options.emitter_estimate == EmitterEstimate::Mean;
         let estimate = |b: AreaBounds| {
             move |w: DVec3| {
@@ -119,8 +131,14 @@ impl<E: Basis> Linker<'_, '_, E> {
             self.order,
             &mut tally.counters,
             &mut scratch.k,
+            harmonics.then_some(scratch.k_sh.as_mut_slice()),
             &mut scratch.samples,
         );
+        if harmonics && self.options.directional == Directional::Fluence {
+            for k in &mut scratch.k_sh {
+                k[4..].fill(0.0);
+            }
+        }
         tally.links += 1;
     }
 
@@ -191,8 +209,14 @@ impl<E: Basis> Linker<'_, '_, E> {
         verdict
     }
 
-    /// The leaf update of element `gi` (a sub-face element when `subface`).
-    pub(crate) fn reflector(&self, gi: &ElementGeometry, subface: bool) -> Reflector {
-        Reflector::new(gi, subface, self.options)
+    /// The leaf update of element `gi` (a sub-face element when `subface`; `moments` when it
+    /// keeps harmonics).
+    pub(crate) fn reflector(
+        &self,
+        gi: &ElementGeometry,
+        subface: bool,
+        moments: Option<[f32; SH_COUNT]>,
+    ) -> Reflector {
+        Reflector::new(gi, subface, self.options, moments)
     }
 }

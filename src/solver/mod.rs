@@ -19,6 +19,7 @@ mod leaf_table;
 mod linker;
 mod options;
 mod prepared;
+mod received;
 mod reflector;
 mod shoot;
 mod stats;
@@ -35,7 +36,8 @@ pub use gather::stored_link_bytes;
 pub use leaf_table::{LeafData, LeafTable, MapElement};
 pub use linker::{MIN_LINK_ORDER, SHOOTING_NEAR_FIELD};
 pub use options::{
-    ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind,
+    VisibilityKind,
 };
 pub use prepared::{FaceKeys, PreparedScene, Solved, face_keys};
 pub use stats::SolveStats;

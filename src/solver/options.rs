@@ -92,6 +92,24 @@ switch_enum! {
 }
 
 switch_enum! {
+    /// How a curved element (one whose faces are not coplanar) keeps the direction of the
+    /// light it receives (`docs/MATH.md` "Directional irradiance"). Planar elements keep the
+    /// report's vector, which is exact for them, in every mode.
+    Directional {
+        /// The report's one irradiance vector per coefficient: light from several directions
+        /// cancels in max(0, n·ΣE).
+        Vector = "vector",
+        /// Harmonics of the incident radiance up to l = 1: the vector and the fluence.
+        Fluence = "fluence",
+        /// Harmonics up to l = 2 for all the light.
+        Harmonics = "harmonics",
+        /// The vector for the light straight from the emitters (exact for one source),
+        /// harmonics up to l = 2 for the rest.
+        Hybrid = "hybrid",
+    }
+}
+
+switch_enum! {
     /// The self-transfer factor F_ii used in ΔB′ = (1 − F_ii) ρ n·ΔE (`docs/MATH.md`).
     SelfTransfer {
         /// The midpoint of the corrected bounds.
@@ -132,6 +150,8 @@ pub struct SolveOptions {
     pub self_transfer: SelfTransfer,
     /// Half-space push rule (`docs/MATH.md` "Push/pull").
     pub half_space_push: HalfSpaceRule,
+    /// The directional irradiance of curved elements.
+    pub directional: Directional,
 }
 
 impl Default for SolveOptions {
@@ -157,15 +177,18 @@ impl SolveOptions {
         cluster_normal: ClusterNormal::Sum,
         self_transfer: SelfTransfer::Midpoint,
         half_space_push: HalfSpaceRule::On,
+        directional: Directional::Hybrid,
     };
 
-    /// Sets the four error-decomposition switches to the report's literal choices
-    /// (`--paper-literal`).
+    /// Sets the error-decomposition switches to the report's literal choices
+    /// (`--paper-literal`): the mean emitter estimate, the unit cluster normal, the upper
+    /// self-transfer bound, the half-space push and the vector irradiance.
     pub fn paper_literal(mut self) -> Self {
         self.emitter_estimate = EmitterEstimate::Mean;
         self.cluster_normal = ClusterNormal::Unit;
         self.self_transfer = SelfTransfer::Upper;
         self.half_space_push = HalfSpaceRule::On;
+        self.directional = Directional::Vector;
         self
     }
 

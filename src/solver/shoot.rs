@@ -23,9 +23,10 @@ use super::element::{
     ElementData, ElementGeometry, ElementNode, NONE, Snapshot, TreeContext, census, swap_unshot,
 };
 use super::linker::{Linker, Scratch, mutually_facing};
-use super::options::SolveOptions;
+use super::options::{Directional, SolveOptions};
+use super::received::Received;
 use super::tally::Tally;
-use crate::basis::{Basis, RgbVector, SubBasis};
+use crate::basis::{Basis, SubBasis};
 use crate::error::Result;
 use crate::oracle::Decision;
 use crate::rgb::Rgb;
@@ -189,7 +190,7 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         nodes: &mut [ElementNode<R, E>],
         views: Vec<Emitter<'a, R, E>>,
         lists: Vec<Vec<Emitter<'a, R, E>>>,
-        parent_de: Option<&E::Array<RgbVector>>,
+        parent_de: Option<&Received<E>>,
         budget: &mut u64,
         depth: u32,
     ) -> Tally {
@@ -268,36 +269,55 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         &self,
         node: &mut ElementNode<R, E>,
         view: Emitter<'a, R, E>,
-        parent_de: Option<&E::Array<RgbVector>>,
+        parent_de: Option<&Received<E>>,
         mut queue: Vec<Emitter<'a, R, E>>,
         budget: &mut u64,
         depth: u32,
     ) -> Tally {
         let mut tally = Tally::default();
         let gi = &view.geo;
+        let harmonics = self.linker.keeps_harmonics(gi);
         let mut de = match parent_de {
-            Some(up) => {
-                view.data
-                    .push_matrix(self.ctx)
-                    .push_irradiance(up, gi.frame_normal.as_vec3(), self.options.half_space_push)
-                    .coeffs
-            }
-            None => E::Array::<RgbVector>::default(),
+            Some(up) => up.push(
+                view.data.push_matrix(self.ctx),
+                gi.frame_normal.as_vec3(),
+                self.options.half_space_push,
+                harmonics,
+            ),
+            None => Received::zero(harmonics),
         };
+        // In the hybrid mode the light straight from the emitters (the first iteration's
+        // ΔB is their emittance) stays in the vector, exact for one source.
+        let direct_to_vector = self.options.directional == Directional::Hybrid && self.first;
         let mut scratch = Scratch::new::<R, E>();
         let mut child_lists: Vec<Vec<Emitter<'a, R, E>>> = Vec::new();
         while let Some(j) = queue.pop() {
             match self.link(node, gi, &j, &mut scratch, *budget, &mut tally) {
-                Decision::Accept => {
-                    for (alpha, d) in de.as_mut().iter_mut().enumerate() {
-                        for (beta, bj) in j.unshot.as_ref().iter().enumerate() {
-                            let k = scratch.k[alpha * R::N + beta];
-                            for ch in 0..3 {
-                                d.0[ch] += (k * f64::from(bj.0[ch])).as_vec3();
+                Decision::Accept => match &mut de.sh {
+                    Some(sh) if !direct_to_vector => {
+                        for (alpha, d) in sh.as_mut().iter_mut().enumerate() {
+                            for (beta, bj) in j.unshot.as_ref().iter().enumerate() {
+                                let k = &scratch.k_sh[alpha * R::N + beta];
+                                for ch in 0..3 {
+                                    let b = f64::from(bj.0[ch]);
+                                    for (d, k) in d.0[ch].iter_mut().zip(k) {
+                                        *d += (k * b) as f32;
+                                    }
+                                }
                             }
                         }
                     }
-                }
+                    _ => {
+                        for (alpha, d) in de.vector.as_mut().iter_mut().enumerate() {
+                            for (beta, bj) in j.unshot.as_ref().iter().enumerate() {
+                                let k = scratch.k[alpha * R::N + beta];
+                                for ch in 0..3 {
+                                    d.0[ch] += (k * f64::from(bj.0[ch])).as_vec3();
+                                }
+                            }
+                        }
+                    }
+                },
                 Decision::RefineReceiver => {
                     self.split(node, budget);
                     let kids = view.data.children(self.ctx);
@@ -341,7 +361,7 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
             }
         }
         if node.is_leaf() {
-            self.update_leaf(node, gi, &de, &mut tally);
+            self.update_leaf(node, gi, de, &mut tally);
             return tally;
         }
         let views = self.child_views(node, &view);
@@ -379,20 +399,21 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
             .collect()
     }
 
-    /// At a leaf: E += ΔE and ΔB′ = (1 − F_ii) ρ n·ΔE on the radiosity block, b_0 ≥ 0.
+    /// At a leaf: E += ΔE and ΔB′ = (1 − F_ii) ρ n·ΔE on the radiosity block, b_0 ≥ 0
+    /// (with harmonics, the update of [`Reflector`](super::reflector::Reflector)).
     fn update_leaf(
         &self,
         node: &mut ElementNode<R, E>,
         gi: &ElementGeometry,
-        de: &E::Array<RgbVector>,
+        mut de: Received<E>,
         tally: &mut Tally,
     ) {
         let b = self
             .linker
-            .reflector(gi, node.data().is_subface())
-            .reflect::<R, E>(de, tally);
+            .reflector(gi, node.data().is_subface(), node.data().moments())
+            .reflect::<R, E>(&mut de, tally);
         node.set_next_unshot(b);
-        node.add_irradiance(de);
+        node.add_irradiance(&de);
     }
 
     /// Computes the coupling of receiver `node` and shooter j into `scratch.k` and asks the

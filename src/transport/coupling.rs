@@ -10,9 +10,11 @@
 use super::cubature::{Node, RectangleRule, TriangleRule};
 use super::element::ElementShape;
 use super::kernel::{cluster_kernel, polygon_irradiance_vector};
+use crate::basis::harmonics::{SH_COUNT, sh9};
 use crate::basis::{Affine2, Basis, Domain, RectFrame, SubBasis, TriangleChild};
 use crate::visibility::{Exclusion, RayCounters, Visibility};
 use glam::DVec3;
+use std::f64::consts::PI;
 
 /// Receiver sub-cell levels for near pairs.
 pub const MAX_RECEIVER_SPLITS: u32 = 2;
@@ -408,15 +410,19 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
     /// radiosity basis function of the emitter (W/m² per unit coefficient). With a planar
     /// receiver normal `n_x`, only emitter points in front of x count.
     pub fn at(&self, x: DVec3, n_x: Option<DVec3>, counters: &mut RayCounters) -> R::Array<DVec3> {
-        self.at_observed(x, n_x, None, counters, &mut NoObserver)
+        self.at_observed(x, n_x, None, None, counters, &mut NoObserver)
     }
 
     /// [`InnerIntegral::at`], reporting every emitter node to `observer`.
+    /// With `sh`, also the harmonics of the incident radiance per β
+    /// (`docs/MATH.md` "Directional irradiance"): Σ_q s_q Y_lm(ω_q) Φ_jβ(y_q), s_q the node's
+    /// radiance weight τ Â_j(−ω) w / (π r²), whose ω-weighted sum is the vector.
     pub fn at_observed(
         &self,
         x: DVec3,
         n_x: Option<DVec3>,
         receiver_shell: Option<&Shell>,
+        mut sh: Option<&mut R::Array<[f64; SH_COUNT]>>,
         counters: &mut RayCounters,
         observer: &mut dyn PairObserver,
     ) -> R::Array<DVec3> {
@@ -451,6 +457,15 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
             for (acc, f) in inner.as_mut().iter_mut().zip(phi.as_ref()) {
                 *acc += k * *f;
             }
+            if let Some(sh) = sh.as_deref_mut() {
+                let s = w * p * vis / (PI * len * len);
+                let y = sh9(r / len);
+                for (acc, f) in sh.as_mut().iter_mut().zip(phi.as_ref()) {
+                    for (a, y) in acc.iter_mut().zip(y) {
+                        *a += s * y * *f;
+                    }
+                }
+            }
         }
         if let (true, Some(corners)) = (near, &self.polygon) {
             let poly = match n_x {
@@ -476,20 +491,28 @@ pub fn coupling<R: SubBasis<E>, E: Basis>(
     counters: &mut RayCounters,
     out: &mut [DVec3],
 ) {
-    coupling_observed::<R, E>(receiver, inner, order, counters, out, &mut NoObserver);
+    coupling_observed::<R, E>(receiver, inner, order, counters, out, None, &mut NoObserver);
 }
 
-/// [`coupling`], reporting every receiver node and every node pair to `observer`.
+/// [`coupling`], reporting every receiver node and every node pair to `observer`; with
+/// `out_sh` (E::N·R::N entries, row-major like `out`), also the harmonic coupling
+/// K^sh_{iα;jβ,lm}: the same integral of the radiance's Y_lm instead of its direction.
 pub fn coupling_observed<R: SubBasis<E>, E: Basis>(
     receiver: &Patch,
     inner: &InnerIntegral<'_, R>,
     order: usize,
     counters: &mut RayCounters,
     out: &mut [DVec3],
+    mut out_sh: Option<&mut [[f64; SH_COUNT]]>,
     observer: &mut dyn PairObserver,
 ) {
     debug_assert_eq!(out.len(), E::N * R::N);
     out.iter_mut().for_each(|k| *k = DVec3::ZERO);
+    if let Some(o) = out_sh.as_deref_mut() {
+        debug_assert_eq!(o.len(), E::N * R::N);
+        o.fill([0.0; SH_COUNT]);
+    }
+    let mut inner_sh = R::Array::<[f64; SH_COUNT]>::default();
     let domain = receiver.shape.domain();
     let base = rule(domain, order);
     let n_x = receiver.front;
@@ -501,10 +524,30 @@ pub fn coupling_observed<R: SubBasis<E>, E: Basis>(
             let x = receiver.shape.world(p);
             let phi = E::eval(domain, p);
             observer.receiver_node(x, phi.as_ref());
-            let v = inner.at_observed(x, n_x, receiver.shell.as_ref(), counters, observer);
+            let want_sh = out_sh.is_some();
+            if want_sh {
+                inner_sh = R::Array::<[f64; SH_COUNT]>::default();
+            }
+            let v = inner.at_observed(
+                x,
+                n_x,
+                receiver.shell.as_ref(),
+                want_sh.then_some(&mut inner_sh),
+                counters,
+                observer,
+            );
             for (a, fa) in phi.as_ref().iter().enumerate() {
                 for (b, vb) in v.as_ref().iter().enumerate() {
                     out[a * R::N + b] += *vb * (w * fa);
+                }
+            }
+            if let Some(o) = out_sh.as_deref_mut() {
+                for (a, fa) in phi.as_ref().iter().enumerate() {
+                    for (b, sb) in inner_sh.as_ref().iter().enumerate() {
+                        for (acc, s) in o[a * R::N + b].iter_mut().zip(sb) {
+                            *acc += s * (w * fa);
+                        }
+                    }
                 }
             }
         }

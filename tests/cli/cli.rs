@@ -459,7 +459,7 @@ fn info_describes_an_irrmap() {
     let hash =
         hofcr::solution::scene_geometry_hash(&hofcr::mesh::load_scene("builtin:plates").unwrap());
     for key in [
-        "format version: 2".to_string(),
+        "format version: 3".to_string(),
         "basis pair: constant/linear".to_string(),
         "scene: builtin:plates".to_string(),
         format!("geometry hash: {hash:016x}"),

@@ -3,7 +3,7 @@
 
 use crate::common;
 use glam::{DVec3, Vec3};
-use hofcr::basis::{BasisPair, RectFrame, RgbVector};
+use hofcr::basis::{BasisPair, RectFrame, RgbSh, RgbVector, SH_COUNT, harmonics};
 use hofcr::display::{render, write_image};
 use hofcr::mesh::{Rgb, Scene, load_scene};
 use hofcr::solution::{
@@ -41,7 +41,8 @@ impl Lcg {
 
 /// A map of `builtin:plates` built by hand, with both element shapes and a sub-face split:
 /// face 0 of the receiver is split into four leaves, the rest of the receiver and the
-/// emitter are one rectangle leaf each. Pair linear/quadratic (N_e = 6).
+/// emitter are one rectangle leaf each; the receiver's rectangle keeps harmonics too (as a
+/// curved leaf would). Pair linear/quadratic (N_e = 6).
 fn hand_map(scene: &Scene) -> IrradianceMap {
     let pair = BasisPair::LinearQuadratic;
     let n_e = pair.irradiance_count();
@@ -84,10 +85,16 @@ fn hand_map(scene: &Scene) -> IrradianceMap {
         [0.55, 0.52],
     )
     .unwrap();
+    let sh: Vec<RgbSh> = (0..n_e)
+        .map(|_| RgbSh(std::array::from_fn(|_| std::array::from_fn(|_| rng.next()))))
+        .collect();
+    let moments = harmonics::moments([DVec3::Z * 0.6, DVec3::new(0.6, 0.0, 0.8) * 0.4]);
     let receiver = map
-        .add_leaf(
+        .add_leaf_with_harmonics(
             leaf(ElementShape::Rectangle(frame), 1.0, DVec3::Z, 0),
             &rng.coeffs(n_e),
+            &sh,
+            moments,
         )
         .unwrap();
     let frame = RectFrame::new(DVec3::new(0.5, 0.5, 1.0), DVec3::Y, DVec3::X, [0.5, 0.5]).unwrap();
@@ -120,7 +127,7 @@ fn assert_round_trip(scene: &Scene, map: &IrradianceMap, path: &Path) {
     assert_eq!(&file.map, map, "the map read back differs");
     assert_eq!(file.scene_spec, "builtin:plates");
     assert_eq!(file.geometry_hash, scene_geometry_hash(scene));
-    assert_eq!(file.version, 2);
+    assert_eq!(file.version, 3);
     assert_eq!(file.bytes, std::fs::metadata(path).unwrap().len());
     file.check_scene(scene).unwrap();
     let cam = scene.camera.unwrap();
@@ -156,6 +163,13 @@ fn a_hand_built_map_round_trips() {
         ElementShape::Rectangle(_)
     ));
     assert!((m.leaf_area() - 2.0 - m.element(split).unwrap().area).abs() < 1e-12);
+    // The receiver keeps its harmonics, the others have none.
+    let receiver = m.face_element(0, 5).unwrap();
+    let (sh, moments) = m.harmonics(receiver).unwrap();
+    assert_eq!((sh.len(), moments.len()), (6, SH_COUNT));
+    assert!(m.element(receiver).unwrap().has_harmonics());
+    assert!(m.harmonics(0).is_none() && m.harmonics(split).is_none());
+    assert_eq!(m.elements().iter().filter(|e| e.has_harmonics()).count(), 1);
 }
 
 #[test]
@@ -239,17 +253,22 @@ fn corrupt_files_are_refused_naming_the_file() {
     assert!(refused(d, "text.irrmap", b"hello, world, this is not a map").contains("bad magic"));
 
     let mut b = bytes.clone();
-    b[8..12].copy_from_slice(&3u32.to_le_bytes());
+    b[8..12].copy_from_slice(&4u32.to_le_bytes());
     let e = refused(d, "version.irrmap", &b);
-    assert!(e.contains("unknown .irrmap version 3"), "{e}");
-    // A version-1 file (FNV-1a trailer) is refused as older, before its checksum is read.
-    let mut b = bytes.clone();
-    b[8..12].copy_from_slice(&1u32.to_le_bytes());
-    let e = refused(d, "version1.irrmap", &b);
-    assert!(
-        e.contains(".irrmap version 1 is older than this build's version 2"),
-        "{e}"
-    );
+    assert!(e.contains("unknown .irrmap version 4"), "{e}");
+    // Older files (version 1: FNV-1a trailer; version 2: no harmonics) are refused as older,
+    // before their checksum is read.
+    for old in [1u32, 2] {
+        let mut b = bytes.clone();
+        b[8..12].copy_from_slice(&old.to_le_bytes());
+        let e = refused(d, "old.irrmap", &b);
+        assert!(
+            e.contains(&format!(
+                ".irrmap version {old} is older than this build's version 3"
+            )),
+            "{e}"
+        );
+    }
 
     let n = bytes.len();
     for cut in [
@@ -304,8 +323,8 @@ fn corrupt_files_are_refused_naming_the_file() {
     assert!(refused(d, "face.irrmap", &b).contains("out of range"));
 
     let spec_len = "builtin:plates".len();
-    let elements_at = 44 + spec_len + 4 * 2;
-    let coeffs_at = elements_at + 148 * map.elements().len();
+    let elements_at = 48 + spec_len + 4 * 2;
+    let coeffs_at = elements_at + 152 * map.elements().len();
     let mut b = bytes.clone();
     b[coeffs_at..coeffs_at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
     reseal(&mut b);
@@ -318,10 +337,23 @@ fn corrupt_files_are_refused_naming_the_file() {
 
     // A split element (index 4) whose children would start after it.
     let mut b = bytes.clone();
-    let split_children = elements_at + 148 * 4 + 8;
+    let split_children = elements_at + 152 * 4 + 8;
     b[split_children..split_children + 4].copy_from_slice(&2u32.to_le_bytes());
     reseal(&mut b);
     assert!(refused(d, "children.irrmap", &b).contains("children"));
+
+    // The receiver (element 5) pointing at a second harmonics record that is not there; a
+    // non-finite harmonic coefficient (after the 6 leaves' 6 coefficient vectors).
+    let mut b = bytes.clone();
+    let harmonics_index = elements_at + 152 * 5 + 16;
+    b[harmonics_index..harmonics_index + 4].copy_from_slice(&1u32.to_le_bytes());
+    reseal(&mut b);
+    assert!(refused(d, "sh-index.irrmap", &b).contains("harmonics 1 out of range"));
+    let sh_at = coeffs_at + 36 * 6 * 6;
+    let mut b = bytes.clone();
+    b[sh_at + 40..sh_at + 44].copy_from_slice(&f32::INFINITY.to_le_bytes());
+    reseal(&mut b);
+    assert!(refused(d, "sh-nan.irrmap", &b).contains("harmonic coefficient 0 is not finite"));
 
     // The good file still reads.
     read_irrmap(&good).unwrap();

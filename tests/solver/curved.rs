@@ -11,7 +11,7 @@ use hofcr::mesh::{Material, Scene, load_scene};
 use hofcr::reference::{McOptions, MonteCarlo};
 use hofcr::rgb::Rgb;
 use hofcr::solution::VertexTable;
-use hofcr::solver::SolveOptions;
+use hofcr::solver::{Directional, SolveOptions};
 
 /// The output block of the sphere (floor, wall, sphere, light).
 const SPHERE_BLOCK: u32 = 2;
@@ -39,10 +39,10 @@ impl std::fmt::Display for Tilt {
     }
 }
 
-/// `scene` solved at the defaults (constant/linear) and measured against Monte Carlo.
-fn tilt(scene: &Scene, samples: u64) -> Tilt {
+/// `scene` solved with `options` (constant/linear) and measured against Monte Carlo.
+fn tilt_with(scene: &Scene, samples: u64, options: &SolveOptions) -> Tilt {
     let table = VertexTable::new(scene);
-    let solved = common::solve(scene, BasisPair::ConstantLinear, &SolveOptions::default());
+    let solved = common::solve(scene, BasisPair::ConstantLinear, options);
     let irr = solved.map.vertex_irradiance(&table);
     let mc = MonteCarlo::new(scene).unwrap();
     let opts = McOptions {
@@ -75,6 +75,11 @@ fn tilt(scene: &Scene, samples: u64) -> Tilt {
     }
 }
 
+/// [`tilt_with`] at the defaults.
+fn tilt(scene: &Scene, samples: u64) -> Tilt {
+    tilt_with(scene, samples, &SolveOptions::default())
+}
+
 /// The bumpy sphere with the room's floor and wall black and the sphere's reflectance
 /// `rho`: only the light, and the sphere's own bumps, light it.
 fn black_room(rho: f32) -> Scene {
@@ -99,23 +104,33 @@ fn black_room(rho: f32) -> Scene {
 /// the light were blocked by the neighbouring clusters' faces, and the sphere lost 13% of
 /// its light (mean ratio 0.872 here, 0.829 facing the light). The part of a segment inside
 /// the receiver's and the emitter's boxes is not tested now: measured mean ratio 0.999
-/// (bins 0.944 up, 1.026 tilted up).
+/// (bins 0.944 up, 1.026 tilted up). With the report's vector, so that only the direct light
+/// and the dropped self-transfer are in it.
 #[test]
 fn bumpy_sphere_keeps_its_direct_light() {
-    let t = tilt(&black_room(0.3), 64);
+    let options = SolveOptions {
+        directional: Directional::Vector,
+        ..SolveOptions::default()
+    };
+    let t = tilt_with(&black_room(0.3), 64, &options);
     println!("bumpy sphere, black room, ρ = 0.3: {t}");
     assert!((0.98..=1.02).contains(&t.mean), "{t}");
 }
 
-/// The same per tilt bin, and with the sphere's reflectance 0.7: what remains is the light
-/// a leaf sends back onto itself (its self-transfer F_ii ρ B is dropped, not received),
-/// which grows with ρ.
+/// The same per tilt bin, and with the sphere's reflectance 0.7. The vector drops a leaf's
+/// self-transfer F_ii ρ B; the directional modes keep it, with F_ii still the midpoint of
+/// its bounds (too much on convex leaves, too little in deep hollows).
 #[test]
-#[ignore = "measured ρ 0.3: up 0.944, tilted up 1.026; ρ 0.7: mean 0.896, up 0.851, tilted up 0.921; bound 0.95–1.05 per bin, 0.98–1.02 mean"]
+#[ignore = "measured (hybrid) ρ 0.3: tilted up 1.046, up 0.960, mean 1.018; ρ 0.7: tilted up 0.971, up 0.892, mean 0.944 (vector: ρ 0.7 mean 0.896, up 0.851); bound 0.95–1.05 per bin, 0.98–1.02 mean"]
 fn bumpy_sphere_black_room_per_tilt() {
-    for rho in [0.3, 0.7] {
-        let t = tilt(&black_room(rho), 128);
+    let measured: Vec<(f32, Tilt)> = [0.3, 0.7]
+        .into_iter()
+        .map(|rho| (rho, tilt(&black_room(rho), 128)))
+        .collect();
+    for (rho, t) in &measured {
         println!("bumpy sphere, black room, ρ = {rho}: {t}");
+    }
+    for (rho, t) in &measured {
         for (k, r) in t.bins.iter().enumerate().skip(3) {
             assert!((0.95..=1.05).contains(r), "ρ {rho} bin {k}: {t}");
         }
@@ -124,13 +139,19 @@ fn bumpy_sphere_black_room_per_tilt() {
 }
 
 /// The full rooms: the floor lights the spheres from below, the light from above; where both
-/// reach one leaf, its single irradiance vector cancels (the equator of the smooth sphere).
+/// reach one leaf, a single irradiance vector cancels (the equator of the smooth sphere:
+/// 0.260 with `vector`, 0.575 with `hybrid`); the tilted-down faces stay at a third.
 #[test]
-#[ignore = "measured bumpy 0.794 0.352 0.306 0.814 0.825 (mean 0.717), smooth 1.672 0.380 0.260 0.864 0.964 (mean 0.819) down to up; bound 0.95–1.05 per bin, 0.98–1.02 mean"]
+#[ignore = "measured (hybrid) bumpy 0.611 0.396 0.621 0.914 0.876 (mean 0.811), smooth 1.136 0.311 0.575 0.922 0.980 (mean 0.856) down to up; vector: bumpy 0.794 0.352 0.306 0.814 0.825 (0.717), smooth 1.672 0.380 0.260 0.864 0.964 (0.819); bound 0.95–1.05 per bin, 0.98–1.02 mean"]
 fn spheres_in_the_room_per_tilt() {
-    for name in ["builtin:bumpy-sphere", "builtin:smooth-sphere"] {
-        let t = tilt(&load_scene(name).unwrap(), 128);
+    let measured: Vec<(&str, Tilt)> = ["builtin:bumpy-sphere", "builtin:smooth-sphere"]
+        .into_iter()
+        .map(|name| (name, tilt(&load_scene(name).unwrap(), 128)))
+        .collect();
+    for (name, t) in &measured {
         println!("{name}: {t}");
+    }
+    for (name, t) in &measured {
         for (k, r) in t.bins.iter().enumerate() {
             assert!((0.95..=1.05).contains(r), "{name} bin {k}: {t}");
         }

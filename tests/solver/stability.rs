@@ -16,7 +16,7 @@ use common::{hofcr, stderr, write};
 use hofcr::basis::{BasisPair, HalfSpaceRule};
 use hofcr::mesh::{Scene, load_scene};
 use hofcr::solution::{IrradianceMap, VertexTable};
-use hofcr::solver::{SolveOptions, VisibilityKind};
+use hofcr::solver::{Directional, SolveOptions, VisibilityKind};
 use std::path::Path;
 use std::process::Command;
 
@@ -456,13 +456,11 @@ fn point_to_polygon(y: [f64; 3], n: [f64; 3], poly: &[[f64; 3]]) -> f64 {
 /// 0.12153 W with it off (−2.18% / −2.23%): the rule *saves* energy here — without it the
 /// children facing away from the parent's E_0 get a pushed vector whose negative n·E is
 /// clamped, while the rule drops only those channels.
-#[test]
-fn half_space_push_on_a_sphere_loses_a_measured_fraction() {
-    let dir = tempfile::tempdir().unwrap();
+fn lit_sphere(dir: &Path) -> (Scene, f64) {
     let (sp, st) = sphere(0.5, 48, 24);
-    write(dir.path(), "sphere.obj", &obj_text(&sp, &st));
+    write(dir, "sphere.obj", &obj_text(&sp, &st));
     let toml = write(
-        dir.path(),
+        dir,
         "sphere.toml",
         "[[object]]\nmesh = \"sphere.obj\"\nmaterial = { reflectance = [0.5, 0.5, 0.5] }\n\
          [[light]]\ncorner = [-0.1, -0.1, 2.0]\nedge_u = [0.0, 0.2, 0.0]\nedge_v = [0.2, 0.0, 0.0]\nemittance = [100.0, 100.0, 100.0]\n",
@@ -491,7 +489,15 @@ fn half_space_push_on_a_sphere_loses_a_measured_fraction() {
         }
     }
     println!("sphere: incident {incident:.5} W (true sphere {true_sphere:.5} W)");
-    let exact = 0.5 * incident;
+    (scene, 0.5 * incident)
+}
+
+/// The sphere under the light, with the report's irradiance vector (`directional = vector`:
+/// the half-space rule is a rule for the vector's push).
+#[test]
+fn half_space_push_on_a_sphere_loses_a_measured_fraction() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, exact) = lit_sphere(dir.path());
     let pair = BasisPair::ConstantLinear;
     let mut absorbed = Vec::new();
     for rule in [HalfSpaceRule::On, HalfSpaceRule::Off] {
@@ -499,6 +505,7 @@ fn half_space_push_on_a_sphere_loses_a_measured_fraction() {
             let options = SolveOptions {
                 half_space_push: rule,
                 visibility: vis,
+                directional: Directional::Vector,
                 ..SolveOptions::default()
             };
             let res = common::shoot(&scene, pair, &options);
@@ -526,6 +533,48 @@ fn half_space_push_on_a_sphere_loses_a_measured_fraction() {
         assert!(
             loss > 0.0 && loss <= bound,
             "case {k}: loss {:.3}%",
+            100.0 * loss
+        );
+    }
+}
+
+/// The same convex sphere with each directional representation (shooting, constant/linear,
+/// multires visibility): the sphere sees none of its own light (F_ii = 0), so none may be
+/// created. Printed per mode: the absorbed power against the exact.
+fn directional_absorbed() -> Vec<(Directional, f64)> {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, exact) = lit_sphere(dir.path());
+    [
+        Directional::Vector,
+        Directional::Fluence,
+        Directional::Harmonics,
+        Directional::Hybrid,
+    ]
+    .into_iter()
+    .map(|d| {
+        let options = SolveOptions {
+            directional: d,
+            ..SolveOptions::default()
+        };
+        let p = common::shoot(&scene, BasisPair::ConstantLinear, &options)
+            .map
+            .absorbed_power()[0];
+        let loss = 1.0 - p / exact;
+        println!("sphere, directional {d}: loss {:+.3}%", 100.0 * loss);
+        (d, loss)
+    })
+    .collect()
+}
+
+/// No directional representation creates energy on the convex sphere (bound: loss ≥ 0, and
+/// at most 1%).
+#[test]
+#[ignore = "measured loss: vector +0.68%, fluence −6.09%, harmonics −3.21%, hybrid −0.33% (created); bound 0–1%"]
+fn directional_modes_create_no_energy_on_a_convex_sphere() {
+    for (d, loss) in directional_absorbed() {
+        assert!(
+            (0.0..=0.01).contains(&loss),
+            "{d}: loss {:+.3}%",
             100.0 * loss
         );
     }

@@ -81,6 +81,8 @@ pub fn describe_irrmap(file: &hofcr::solution::IrrmapFile) -> String {
     s += &format!("elements: {}\n", map.elements().len());
     s += &format!("leaf elements: {}\n", map.leaf_count());
     s += &format!("max depth: {max_depth}\n");
+    let curved = map.elements().iter().filter(|e| e.has_harmonics()).count();
+    s += &format!("leaves with harmonics: {curved}\n");
     s += &format!("instances: {}\n", map.instance_count());
     s += &format!("faces per instance: {}\n", faces.join(", "));
     s += &format!("leaf area: {:.6} m2\n", map.leaf_area());

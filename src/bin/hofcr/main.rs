@@ -12,7 +12,8 @@ mod render_cmd;
 use clap::{Args, Parser, Subcommand};
 use hofcr::basis::{BasisKind, HalfSpaceRule};
 use hofcr::solver::{
-    ClusterNormal, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind,
+    VisibilityKind,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -132,7 +133,11 @@ pub struct BakeArgs {
     /// Half-space rule on push: on or off.
     #[arg(long, default_value_t = DEFAULTS.half_space_push, value_parser = parse_switch::<HalfSpaceRule>)]
     pub half_space_push: HalfSpaceRule,
-    /// Set the four switches above to the report's choices.
+    /// Directional irradiance of curved elements: vector (the report's), fluence,
+    /// harmonics or hybrid.
+    #[arg(long, default_value_t = DEFAULTS.directional, value_parser = parse_switch::<Directional>)]
+    pub directional: Directional,
+    /// Set the switches above to the report's choices.
     #[arg(long)]
     pub paper_literal: bool,
     /// Output files (by extension); repeatable.
@@ -167,6 +172,7 @@ impl BakeArgs {
             cluster_normal: self.cluster_normal,
             self_transfer: self.self_transfer,
             half_space_push: self.half_space_push,
+            directional: self.directional,
         };
         if self.paper_literal {
             o = o.paper_literal();

@@ -2,10 +2,13 @@
 //! [`TreeContext`] that makes it: domains, emittance coefficients, push matrices, children.
 
 use super::geometry::ElementGeometry;
+use crate::basis::harmonics::{SH_COUNT, moments};
 use crate::basis::{Basis, ChildMap, HalfSpaceRule, PushPull, RectFrame, SubBasis};
 use crate::cluster::{ClusterHierarchy, ClusterId, MaterialBounds};
 use crate::mesh::{Instance, Scene};
 use crate::rgb::Rgb;
+use crate::solver::Directional;
+use crate::solver::received::keeps_harmonics;
 use crate::transport::{ElementShape, TriangleRule, triangle_children};
 use glam::DVec3;
 use std::sync::{Arc, OnceLock};
@@ -42,6 +45,8 @@ pub struct TreeContext<'s, E: Basis> {
     /// The four fixed sub-face child matrices, in [`TriangleChild::ALL`] order.
     pub(crate) triangle_push: [PushPull<E>; 4],
     pub(crate) half_space: HalfSpaceRule,
+    /// How curved elements keep the direction of their light.
+    pub(crate) directional: Directional,
 }
 
 /// What an element is, fixed at creation (see the module docs).
@@ -55,6 +60,9 @@ pub struct ElementData<R: SubBasis<E>, E: Basis> {
     pub(crate) push: Option<PushPull<E>>,
     /// The emittance coefficients e_iα, None when the element emits nothing.
     pub(crate) emission: Option<R::Array<Rgb>>,
+    /// The harmonic moments M_lm = Σ_f A_f Y_lm(n_f) / A of a curved cluster element that
+    /// keeps harmonics (`docs/MATH.md` "Directional irradiance"); None otherwise.
+    pub(crate) moments: Option<Box<[f32; SH_COUNT]>>,
     pub(crate) children: OnceLock<DataChildren<R, E>>,
 }
 
@@ -89,6 +97,11 @@ impl<R: SubBasis<E>, E: Basis> ElementData<R, E> {
             Domain::SubFace(sf) => Some(u32::from(sf.depth)),
             Domain::Cluster(_) => None,
         }
+    }
+
+    /// The harmonic moments of a curved element that keeps harmonics.
+    pub fn moments(&self) -> Option<[f32; SH_COUNT]> {
+        self.moments.as_deref().copied()
     }
 
     /// The emittance coefficients (zero when the element emits nothing).
@@ -170,6 +183,10 @@ impl<R: SubBasis<E>, E: Basis> ElementData<R, E> {
         std::mem::size_of::<Self>()
             + 2 * std::mem::size_of::<usize>()
             + self
+                .moments
+                .as_ref()
+                .map_or(0, |_| std::mem::size_of::<[f32; SH_COUNT]>())
+            + self
                 .made_children()
                 .iter()
                 .map(|c| std::mem::size_of::<Arc<Self>>() + c.bytes_below())
@@ -223,12 +240,23 @@ impl<'s, E: Basis> TreeContext<'s, E> {
             PushPull::compute(&map)
         });
         let emission = self.emission::<R>(instance, &domain, &geometry);
+        let moments = match domain {
+            Domain::Cluster(cid) if keeps_harmonics(self.directional, geometry.planar) => {
+                let h = self.hierarchy(instance);
+                Some(Box::new(moments(h.face_range(cid).map(|pos| {
+                    let c = self.face_corners(instance, pos);
+                    0.5 * (c[1] - c[0]).cross(c[2] - c[0])
+                }))))
+            }
+            _ => None,
+        };
         ElementData {
             instance,
             domain,
             area: geometry.area,
             push,
             emission,
+            moments,
             children: OnceLock::new(),
         }
     }
@@ -268,6 +296,7 @@ impl<'s, E: Basis> TreeContext<'s, E> {
                         area: geometry.area,
                         push: None,
                         emission,
+                        moments: None,
                         children: OnceLock::new(),
                     })
                 })

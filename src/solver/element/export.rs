@@ -31,7 +31,15 @@ impl<R: SubBasis<E>, E: Basis> ElementTree<'_, R, E> {
 
     fn add_leaf(&self, map: &mut LeafTable, node: &ElementNode<R, E>, depth: u32) -> Result<u32> {
         let coeffs = node.irradiance().copied().unwrap_or_default();
-        map.add_leaf(self.leaf_data(node, depth), coeffs.as_ref())
+        match (node.harmonics(), node.data.moments()) {
+            (Some(sh), Some(moments)) => map.add_leaf_with_harmonics(
+                self.leaf_data(node, depth),
+                coeffs.as_ref(),
+                sh.as_ref(),
+                moments,
+            ),
+            _ => map.add_leaf(self.leaf_data(node, depth), coeffs.as_ref()),
+        }
     }
 
     /// Adds the four children of internal sub-face `node` (and their subtrees) as one

@@ -2,8 +2,9 @@
 //! leaf and the child nodes — owned by its parent, so each subtree is written by one task.
 
 use super::data::{ElementData, TreeContext};
-use crate::basis::{Basis, RgbVector, SubBasis};
+use crate::basis::{Basis, Coefficient, RgbSh, RgbVector, SubBasis};
 use crate::rgb::Rgb;
+use crate::solver::received::{Received, keeps_harmonics};
 use std::sync::Arc;
 
 /// One element's solution state (see the module docs).
@@ -15,6 +16,8 @@ pub struct ElementNode<R: SubBasis<E>, E: Basis> {
     pub(crate) next_unshot: R::Array<Rgb>,
     /// E, at leaves only.
     pub(crate) irradiance: Option<Box<E::Array<RgbVector>>>,
+    /// The harmonics of a curved leaf that keeps them.
+    pub(crate) sh: Option<Box<E::Array<RgbSh>>>,
     pub(crate) children: Box<[ElementNode<R, E>]>,
 }
 
@@ -25,6 +28,7 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
             unshot,
             next_unshot: R::Array::<Rgb>::default(),
             irradiance: Some(Box::default()),
+            sh: None,
             children: Box::new([]),
         }
     }
@@ -35,18 +39,16 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
     pub(crate) fn assembled(
         data: Arc<ElementData<R, E>>,
         radiosity: R::Array<Rgb>,
-        irradiance: Option<E::Array<RgbVector>>,
+        irradiance: Option<Received<E>>,
         children: Vec<ElementNode<R, E>>,
     ) -> Self {
+        let leaf = children.is_empty();
         ElementNode {
             data,
             unshot: radiosity,
             next_unshot: R::Array::<Rgb>::default(),
-            irradiance: if children.is_empty() {
-                Some(Box::new(irradiance.unwrap_or_default()))
-            } else {
-                None
-            },
+            irradiance: leaf.then(|| Box::new(irradiance.map(|e| e.vector).unwrap_or_default())),
+            sh: irradiance.and_then(|e| e.sh).filter(|_| leaf).map(Box::new),
             children: children.into_boxed_slice(),
         }
     }
@@ -76,14 +78,33 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
         self.irradiance.as_deref()
     }
 
-    /// Adds ΔE to a leaf's E.
-    pub fn add_irradiance(&mut self, de: &E::Array<RgbVector>) {
+    /// The harmonics of a curved leaf that keeps them (None otherwise).
+    pub fn harmonics(&self) -> Option<&E::Array<RgbSh>> {
+        self.sh.as_deref()
+    }
+
+    /// What a leaf has received so far (None for an internal element).
+    pub(crate) fn received(&self) -> Option<Received<E>> {
+        self.irradiance.as_deref().map(|v| Received {
+            vector: *v,
+            sh: self.sh.as_deref().copied(),
+        })
+    }
+
+    /// Adds ΔE to a leaf's E (and its harmonics).
+    pub(crate) fn add_irradiance(&mut self, de: &Received<E>) {
         let Some(e) = self.irradiance.as_deref_mut() else {
             return;
         };
-        for (e, d) in e.as_mut().iter_mut().zip(de.as_ref()) {
+        for (e, d) in e.as_mut().iter_mut().zip(de.vector.as_ref()) {
             for (ec, dc) in e.0.iter_mut().zip(&d.0) {
                 *ec += *dc;
+            }
+        }
+        if let Some(d) = &de.sh {
+            let s: &mut E::Array<RgbSh> = self.sh.get_or_insert_with(Box::default);
+            for (s, d) in s.as_mut().iter_mut().zip(d.as_ref()) {
+                s.add_scaled(1.0, d);
             }
         }
     }
@@ -111,22 +132,26 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
         if !self.children.is_empty() || self.data.children(ctx).is_empty() {
             return 0;
         }
-        let parent_e = self.irradiance.take();
+        let parent_e = self.received();
+        self.irradiance = None;
+        self.sh = None;
         let kids: Vec<ElementNode<R, E>> = self
             .data
             .children(ctx)
             .iter()
             .map(|child| {
                 let p = child.push_matrix(ctx);
-                let normal = child.geometry(ctx).frame_normal.as_vec3();
+                let g = child.geometry(ctx);
+                let normal = g.frame_normal.as_vec3();
                 let unshot = self
                     .data
                     .push_unshot(ctx, &self.unshot, emission_unshot, child);
                 let mut node = ElementNode::new(Arc::clone(child), unshot);
-                if let Some(pe) = parent_e.as_deref() {
-                    node.irradiance = Some(Box::new(
-                        p.push_irradiance(pe, normal, ctx.half_space).coeffs,
-                    ));
+                if let Some(pe) = &parent_e {
+                    let harmonics = keeps_harmonics(ctx.directional, g.planar);
+                    let pushed = pe.push(p, normal, ctx.half_space, harmonics);
+                    node.irradiance = Some(Box::new(pushed.vector));
+                    node.sh = pushed.sh.map(Box::new);
                 }
                 node.next_unshot = p.push_radiosity::<R, Rgb>(&self.next_unshot);
                 node
@@ -186,7 +211,11 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
                 + self
                     .irradiance
                     .as_ref()
-                    .map_or(0, |_| std::mem::size_of::<E::Array<RgbVector>>()),
+                    .map_or(0, |_| std::mem::size_of::<E::Array<RgbVector>>())
+                + self
+                    .sh
+                    .as_ref()
+                    .map_or(0, |_| std::mem::size_of::<E::Array<RgbSh>>()),
         );
         for c in self.children.iter() {
             let (n, l, p, b) = c.census();

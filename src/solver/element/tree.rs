@@ -7,6 +7,7 @@ use crate::basis::{Basis, HalfSpaceRule, PushPull, SubBasis, TriangleChild};
 use crate::cluster::ClusterHierarchy;
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
+use crate::solver::Directional;
 use std::sync::Arc;
 
 /// The element hierarchy of a solve, generic over the basis pair: one [`ElementNode`]
@@ -24,6 +25,7 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
         scene: &'s Scene,
         hierarchies: &'s [&'s ClusterHierarchy],
         half_space: HalfSpaceRule,
+        directional: Directional,
     ) -> Result<Self> {
         if hierarchies.len() != scene.models.len() {
             return Err(Error::Option(format!(
@@ -46,6 +48,7 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
             hierarchies,
             triangle_push: TriangleChild::ALL.map(PushPull::triangle_child),
             half_space,
+            directional,
         };
         let top = scene
             .instances
