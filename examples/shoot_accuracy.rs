@@ -4,7 +4,7 @@
 //! ```text
 //! cargo run --release --example shoot_accuracy -- SCENE PROBES.csv PAIR LINK_ERROR [exact|multires] [shoot|gather]
 //! cargo run --release --example shoot_accuracy -- builtin:cornell tests/data/cornell-probes.csv linear/quadratic 1e-4 exact
-//! cargo run --release --example shoot_accuracy -- scenes/venus-room.toml tests/data/venus-room-probes.csv constant/linear 1e-3 multires gather
+//! cargo run --release --example shoot_accuracy -- scenes/venus-room.toml target/hofcr-cache/venus-room-*-probes.csv constant/linear 1e-3 multires gather
 //! ```
 //!
 //! prints the relative surface error of the irradiance luminance at the probes, the leaves,

@@ -18,6 +18,15 @@ pub const CACHE_PROBES: usize = 2000;
 /// The seed that places them ([`surface_probes`]).
 pub const CACHE_PROBE_SEED: u64 = 1;
 
+/// Samples per probe of a cached reference: `hofcr chart`'s default, and what the tests use
+/// for the scenes whose reference is not committed (a scan without a stated licence, whose
+/// derived data stays out of the repository). The RMS standard error is about 0.3% of the
+/// mean luminance on the Venus room.
+pub const CACHE_SAMPLES: u64 = 32_768;
+
+/// The cache folder of `hofcr chart` and the tests, relative to the crate's root.
+pub const CACHE_DIR: &str = "target/hofcr-cache";
+
 /// A reference read from the cache, or computed and written there.
 #[derive(Clone, Debug)]
 pub struct CachedReference {

@@ -9,7 +9,8 @@ pub mod cache;
 pub mod form_factors;
 
 pub use cache::{
-    CACHE_PROBE_SEED, CACHE_PROBES, CachedReference, cached_reference, reference_key, short_name,
+    CACHE_DIR, CACHE_PROBE_SEED, CACHE_PROBES, CACHE_SAMPLES, CachedReference, cached_reference,
+    reference_key, short_name,
 };
 pub use form_factors::{
     disk_to_coaxial_disk, lambert_polygon, parallel_rectangles, perpendicular_rectangles,

@@ -9,8 +9,11 @@ pub mod meshes;
 
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
-use hofcr::mesh::Scene;
-use hofcr::reference::{read_reference_probes, relative_surface_error, surface_probes};
+use hofcr::mesh::{Scene, load_scene};
+use hofcr::reference::{
+    CACHE_DIR, CACHE_SAMPLES, ReferenceProbe, cached_reference, read_reference_probes,
+    relative_surface_error, surface_probes,
+};
 use hofcr::solution::{IrradianceMap, Probe, probe_irradiance};
 use hofcr::solver::{
     ElementMemory, FaceKeys, IterationReport, PreparedScene, SolveOptions, SolveStats, Solved,
@@ -47,6 +50,32 @@ pub fn shared_mesh(name: &str) -> Option<PathBuf> {
         );
         None
     }
+}
+
+/// `scenes/venus-room.toml` and its Monte Carlo reference, or `None` (with a printed reason)
+/// where `../shared/data/venus.ply` is absent. The reference is not committed (data derived
+/// from the Venus scan stays out of the repository): it is computed once, [`CACHE_SAMPLES`]
+/// samples at 2 000 probes (about a minute on 2 cores), and cached under `target/hofcr-cache`
+/// — the cache `hofcr chart` reads too.
+pub fn venus_room() -> Option<(Scene, Vec<ReferenceProbe>)> {
+    shared_mesh("venus.ply")?;
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let scene = load_scene(root.join("scenes/venus-room.toml").to_str()?).unwrap();
+    let cached = cached_reference(
+        &scene,
+        "venus-room",
+        CACHE_SAMPLES,
+        &root.join(CACHE_DIR),
+        &|_| {},
+    )
+    .unwrap();
+    if let Some(s) = cached.computed_seconds {
+        println!(
+            "the Venus room's reference: computed in {s:.0} s, cached as {}",
+            cached.path.display()
+        );
+    }
+    Some((scene, cached.probes))
 }
 
 /// The path of `name` in `tests/data`.
@@ -231,6 +260,11 @@ pub fn furnace_error(scene: &Scene, map: &IrradianceMap, b: f64) -> f64 {
 /// of `tests/data/<file>`.
 pub fn reference_error(scene: &Scene, map: &IrradianceMap, file: &str) -> f64 {
     let reference = read_reference_probes(&data(file)).unwrap();
+    probes_error(scene, map, &reference)
+}
+
+/// The relative surface error of `map` against `reference`.
+pub fn probes_error(scene: &Scene, map: &IrradianceMap, reference: &[ReferenceProbe]) -> f64 {
     let probes: Vec<Probe> = reference.iter().map(|p| p.probe).collect();
     let vis = ExactVisibility::build(scene, None).unwrap();
     let est = irradiance(map, &vis, &probes);

@@ -3,7 +3,7 @@
 //! current scene definition, bit for bit) and meet the precision the accuracy tests rely
 //! on (RMS luminance standard error ≤ 0.5% of the mean luminance).
 
-use hofcr::mesh::load_scene;
+use hofcr::mesh::{Scene, load_scene};
 use hofcr::reference::{ReferenceProbe, read_reference_probes, std_error_summary, surface_probes};
 use std::path::{Path, PathBuf};
 
@@ -22,26 +22,29 @@ fn manifest() -> PathBuf {
 fn check(scene_spec: &str, file: &Path) -> Vec<ReferenceProbe> {
     let scene = load_scene(scene_spec).unwrap();
     let data = read_reference_probes(file).unwrap();
-    assert_eq!(data.len(), PROBES, "{}", file.display());
-    let expected = surface_probes(&scene, PROBES, SEED);
+    check_probes(&scene, &file.display().to_string(), &data);
+    data
+}
+
+/// The checks of [`check`] on probes `data` of `scene` (named `what` in messages).
+fn check_probes(scene: &Scene, what: &str, data: &[ReferenceProbe]) {
+    assert_eq!(data.len(), PROBES, "{what}");
+    let expected = surface_probes(scene, PROBES, SEED);
     for (i, (d, p)) in data.iter().zip(&expected).enumerate() {
         assert_eq!(
-            d.probe,
-            *p,
-            "{}: probe {i} differs from surface_probes({scene_spec}, {PROBES}, {SEED}): \
+            d.probe, *p,
+            "{what}: probe {i} differs from surface_probes({}, {PROBES}, {SEED}): \
              the scene changed, regenerate the file (tests/data/README.md)",
-            file.display()
+            scene.name
         );
         assert!(
             d.irradiance.iter().chain(&d.std_error).all(|&v| v >= 0.0),
-            "{}: probe {i}: negative irradiance or standard error",
-            file.display()
+            "{what}: probe {i}: negative irradiance or standard error"
         );
     }
-    let s = std_error_summary(&data).unwrap();
+    let s = std_error_summary(data).unwrap();
     println!(
-        "{}: {} probes, mean luminance {:.6}, luminance SE / mean: RMS {:.4}%, max {:.4}%",
-        file.display(),
+        "{what}: {} probes, mean luminance {:.6}, luminance SE / mean: RMS {:.4}%, max {:.4}%",
         data.len(),
         s.mean_luminance,
         100.0 * s.rms_relative,
@@ -49,11 +52,9 @@ fn check(scene_spec: &str, file: &Path) -> Vec<ReferenceProbe> {
     );
     assert!(
         s.rms_relative <= MAX_RMS_RELATIVE_SE,
-        "{}: RMS relative standard error {} > {MAX_RMS_RELATIVE_SE}",
-        file.display(),
+        "{what}: RMS relative standard error {} > {MAX_RMS_RELATIVE_SE}",
         s.rms_relative
     );
-    data
 }
 
 #[test]
@@ -66,20 +67,11 @@ fn cornell_reference_probes_match_the_scene() {
 
 #[test]
 fn venus_room_reference_probes_match_the_scene() {
-    let root = manifest();
-    let venus = root.join("../shared/data/venus.ply");
-    if !venus.exists() {
-        println!(
-            "skipped: {} is absent (the Venus mesh is not part of the repository)",
-            venus.display()
-        );
+    // Not committed: built from ../shared and cached under target/ (tests/data/README.md).
+    let Some((scene, reference)) = crate::common::venus_room() else {
         return;
-    }
-    let scene = root.join("scenes/venus-room.toml");
-    check(
-        &scene.to_string_lossy(),
-        &root.join("tests/data/venus-room-probes.csv"),
-    );
+    };
+    check_probes(&scene, "the Venus room's cached reference", &reference);
 }
 
 #[test]

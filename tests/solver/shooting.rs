@@ -16,7 +16,6 @@ use hofcr::reference::{relative_surface_error, surface_probes};
 use hofcr::solution::{Probe, probe_irradiance};
 use hofcr::solver::{IterationReport, SolveOptions, VisibilityKind};
 use hofcr::visibility::ExactVisibility;
-use std::path::PathBuf;
 
 /// Furnace: b = e/(1 − ρ) = 2 everywhere, at the default settings, for all 15 pairs.
 /// Measured (surface RMS of b − 2 over 1 500 probes, release): constant/constant 5.02%,
@@ -345,14 +344,12 @@ fn cornell_error_falls_with_the_link_error() {
 #[test]
 #[ignore = "measured 18.5% (constant/constant), 16.8% (constant/linear) at the defaults; bound 8%"]
 fn venus_room_within_8_percent() {
-    if common::shared_mesh("venus.ply").is_none() {
+    let Some((scene, reference)) = common::venus_room() else {
         return;
-    }
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/venus-room.toml");
-    let scene = load_scene(path.to_str().unwrap()).unwrap();
+    };
     for pair in [BasisPair::ConstantConstant, BasisPair::ConstantLinear] {
         let r = shoot(&scene, pair, &SolveOptions::default());
-        let err = reference_error(&scene, &r.map, "venus-room-probes.csv");
+        let err = common::probes_error(&scene, &r.map, &reference);
         println!(
             "venus room {pair}: {:.2}%, {} leaves, {:.2} s",
             100.0 * err,

@@ -11,9 +11,9 @@
 //! ```
 //!
 //! Every chart is a PNG and an SVG with the CSV of its points beside them; tables are
-//! Markdown and CSV. The yardstick is the cached Monte Carlo probes of `tests/data/` for
-//! the two standard scenes, or a Monte Carlo run at `--reference-samples` cached under
-//! `--cache` for any other scene.
+//! Markdown and CSV. The yardstick is the committed Monte Carlo probes of `tests/data/` for
+//! Cornell and the sculpture, or a Monte Carlo run at `--reference-samples` cached under
+//! `--cache` for any other scene (the Venus room included).
 
 mod convergence;
 mod measure;
@@ -56,8 +56,9 @@ pub struct ChartArgs {
     /// Folder for the charts and tables.
     #[arg(long, default_value = "docs/charts")]
     pub out: PathBuf,
-    /// Folder for cached Monte Carlo references of scenes without one in tests/data.
-    #[arg(long, default_value = "target/hofcr-cache")]
+    /// Folder for cached Monte Carlo references of scenes without one in tests/data (the
+    /// tests share it).
+    #[arg(long, default_value = hofcr::reference::CACHE_DIR)]
     pub cache: PathBuf,
     /// Scenes to measure (repeatable; default: builtin:cornell and scenes/venus-room.toml,
     /// the latter skipped with a message where ../shared/data/venus.ply is absent).
@@ -67,7 +68,7 @@ pub struct ChartArgs {
     #[arg(long)]
     pub probes: Option<PathBuf>,
     /// Samples per probe of a reference computed here.
-    #[arg(long, default_value_t = 16384, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = hofcr::reference::CACHE_SAMPLES, value_parser = clap::value_parser!(u64).range(1..))]
     pub reference_samples: u64,
     /// Basis pairs of the sweeps, comma-separated radiosity/irradiance, or `all`.
     #[arg(

@@ -1,5 +1,7 @@
 //! The scenes the charts measure and their Monte Carlo yardsticks: the committed probes of
-//! `tests/data/` for the standard scenes, else a reference computed once and cached.
+//! `tests/data/` for the standard scenes made of our own geometry, else a reference computed
+//! once and cached (the Venus room's too: data derived from `venus.ply`, whose licence is
+//! unstated, is not committed).
 
 use super::{Bench, ChartArgs};
 use crate::load_scene_reporting;
@@ -10,30 +12,31 @@ use hofcr::reference::{
 };
 use std::path::{Path, PathBuf};
 
-/// A scene with committed reference probes (tests/data/README.md says how they were made).
+/// A standard scene of the charts (tests/data/README.md says how their probes were made).
 pub struct Standard {
     /// The SCENE spec.
     pub spec: &'static str,
-    /// The committed probes, relative to the repository root.
-    pub probes: &'static str,
+    /// The committed probes, relative to the repository root; None for a scene whose
+    /// reference is computed and cached (`--cache`).
+    pub probes: Option<&'static str>,
 }
 
 /// `builtin:cornell`.
 pub const CORNELL: Standard = Standard {
     spec: "builtin:cornell",
-    probes: "tests/data/cornell-probes.csv",
+    probes: Some("tests/data/cornell-probes.csv"),
 };
 
 /// The report's experiment: the Venus head in a room.
 pub const VENUS_ROOM: Standard = Standard {
     spec: "scenes/venus-room.toml",
-    probes: "tests/data/venus-room-probes.csv",
+    probes: None,
 };
 
 /// `builtin:sculpture` at its default size.
 pub const SCULPTURE: Standard = Standard {
     spec: "builtin:sculpture",
-    probes: "tests/data/sculpture-probes.csv",
+    probes: Some("tests/data/sculpture-probes.csv"),
 };
 
 const STANDARDS: [&Standard; 3] = [&CORNELL, &VENUS_ROOM, &SCULPTURE];
@@ -94,8 +97,12 @@ fn reference_for(
     if let Some(p) = &args.probes {
         return read_reference_probes(p);
     }
-    if let Some(s) = STANDARDS.iter().find(|s| s.spec == spec) {
-        let path = repository_path(s.probes);
+    if let Some(probes) = STANDARDS
+        .iter()
+        .find(|s| s.spec == spec)
+        .and_then(|s| s.probes)
+    {
+        let path = repository_path(probes);
         if path.exists() {
             return read_reference_probes(&path);
         }

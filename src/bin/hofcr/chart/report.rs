@@ -180,8 +180,8 @@ pub fn report(args: &ChartArgs, loaded: &[Bench]) -> hofcr::Result<()> {
          Four shooting iterations, link error × the emitter's power, multiresolution \
          visibility, the `docs/MATH.md` corrections on. Preprocessing (hierarchies and \
          visibility) {prepare_seconds:.2} s here against the report's 23 s; model {} against \
-         its 24 MB. Surface error: against the Monte Carlo probes of \
-         `tests/data/venus-room-probes.csv` (`docs/VALIDATION.md`). The report's 165 KB does not match \
+         its 24 MB. Surface error: against Monte Carlo at 2 000 probes (computed once and \
+         cached under `target/hofcr-cache`, `docs/VALIDATION.md`). The report's 165 KB does not match \
          its own formula (≈ 221 KB for 2 403 constant/constant leaves); \"formula\" is the \
          report's formula (§4) for our elements.\n\n{}",
         bench.spec,
