@@ -105,6 +105,28 @@ fn the_gpu_image_is_the_software_image() {
     }
 }
 
+/// A bumpy sphere's curved leaves keep harmonics (the default `hybrid`): the GPU draws
+/// them as the software renderer does.
+#[test]
+fn the_gpu_draws_the_harmonics_of_curved_leaves() {
+    let gpu = GpuRenderer::new().expect("an adapter: llvmpipe or lavapipe");
+    let scene = load_scene("builtin:bumpy-sphere:2000").unwrap();
+    let camera = scene.camera.unwrap_or_else(|| automatic_camera(&scene));
+    let map = solve(&scene, BasisPair::ConstantLinear);
+    assert!(map.elements().iter().any(|e| e.has_harmonics()));
+    let sw = render(&scene, &map, &camera, 200, 200).unwrap();
+    let (g, _) = gpu.render(&scene, &map, &camera, 200, 200).unwrap();
+    let (d, mismatch) = differences(&sw, &g);
+    let n = d.len();
+    let (median, p99) = (d[n / 2], d[n * 99 / 100]);
+    eprintln!(
+        "bumpy sphere: {n} pixels compared, median {median:.2e}, 99th percentile {p99:.2e}, coverage differs at {mismatch}"
+    );
+    assert!(n > 5_000, "only {n} pixels compared");
+    assert!(median < 2e-3, "median {median}");
+    assert!(p99 < 2e-2, "99th percentile {p99}");
+}
+
 #[test]
 fn a_map_of_another_scene_is_refused() {
     let gpu = GpuRenderer::new().expect("an adapter");

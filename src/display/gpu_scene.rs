@@ -12,7 +12,7 @@
 //! [`IrradianceMap::irradiance_vector`]); `display::gpu` (feature `gpu`) uploads it.
 
 use super::render::corner_normals;
-use crate::basis::{Basis, Cubic, Domain, MONOMIAL_EXPONENTS};
+use crate::basis::{Basis, Cubic, Domain, MONOMIAL_EXPONENTS, RgbSh};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
 use crate::solution::IrradianceMap;
@@ -26,10 +26,16 @@ pub const MONOMIALS: usize = 10;
 /// for the 16-byte stride of a WGSL `array<vec4<f32>>`).
 pub const LEAF_SLOTS: usize = 3 * MONOMIALS;
 
-/// A piece's leaf when no leaf covers the face (E = 0 there).
+/// A piece's leaf when no leaf covers the face (E = 0 there); also a piece's harmonics when
+/// its leaf keeps none.
 pub const NO_LEAF: u32 = u32::MAX;
 
-/// One corner of a piece, as the vertex shader reads it (60 bytes, no padding).
+/// `[f32; 4]` slots per leaf that keeps harmonics: three channels × ten monomials × the nine
+/// L_lm in three vec4 (the last three lanes unused): slot `(c * MONOMIALS + k) * 3 + j / 4`,
+/// lane `j % 4`, holds channel c's L_j coefficient of monomial k.
+pub const HARMONIC_SLOTS: usize = 3 * MONOMIALS * 3;
+
+/// One corner of a piece, as the vertex shader reads it (64 bytes, no padding).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuVertex {
@@ -37,6 +43,8 @@ pub struct GpuVertex {
     pub position: [f32; 3],
     /// The leaf covering the piece ([`NO_LEAF`] for none).
     pub leaf: u32,
+    /// The leaf's harmonics block in [`GpuScene::leaf_harmonics`] ([`NO_LEAF`] for none).
+    pub harmonics: u32,
     /// Shading normal: the face's crease-split vertex normals interpolated at this corner
     /// (unnormalised; normalised per fragment).
     pub normal: [f32; 3],
@@ -56,6 +64,9 @@ pub struct GpuScene {
     /// [`LEAF_SLOTS`] per leaf, in the order of the pieces' `leaf` indices: slot
     /// `c * MONOMIALS + k` holds channel c's vector coefficient of monomial k.
     pub leaf_polynomials: Vec<[f32; 4]>,
+    /// [`HARMONIC_SLOTS`] per leaf that keeps harmonics, in the order of the pieces'
+    /// `harmonics` indices: the harmonics' L_lm(p) as monomials, like the vector's.
+    pub leaf_harmonics: Vec<[f32; 4]>,
 }
 
 /// The matrix M of a domain with Φ_α(p) = Σ_k M[α][k] m_k(p) for the ten cubic basis
@@ -105,26 +116,19 @@ pub fn gpu_scene(scene: &Scene, map: &IrradianceMap) -> Result<GpuScene> {
             scene.name
         )));
     }
-    if map.elements().iter().any(|e| e.has_harmonics()) {
-        return Err(Error::Option(
-            "the GPU renderer draws vector irradiance only, and this map keeps harmonics on its \
-             curved leaves (--directional other than vector): use --renderer software"
-                .into(),
-        ));
-    }
     let matrices = [
         monomial_matrix(Domain::Rectangle)?,
         monomial_matrix(Domain::Triangle)?,
     ];
     let normals = corner_normals(scene);
     let mut out = GpuScene::default();
-    let mut leaf_index = std::collections::HashMap::<u32, u32>::new();
+    let mut leaf_index = std::collections::HashMap::<u32, (u32, u32)>::new();
     for (ii, inst) in scene.instances.iter().enumerate() {
         let mesh = &scene.model_of(inst).mesh;
         for (t, &cn) in normals[ii].iter().enumerate() {
             let face = mesh.corners(t).map(|p| inst.transform.point(p).as_dvec3());
             let emittance = scene.material(inst, t).emittance.0;
-            let corner = |x: DVec3, leaf: u32, local: [f64; 2]| {
+            let corner = |x: DVec3, (leaf, harmonics): (u32, u32), local: [f64; 2]| {
                 let [u, v] = barycentric(&face, x);
                 let w = [1.0 - u - v, u, v];
                 // Not normalised: the shader normalises the interpolated normal, so a
@@ -133,6 +137,7 @@ pub fn gpu_scene(scene: &Scene, map: &IrradianceMap) -> Result<GpuScene> {
                 GpuVertex {
                     position: x.as_vec3().to_array(),
                     leaf,
+                    harmonics,
                     normal: n.to_array(),
                     local: local.map(|c| c as f32),
                     reflectance: scene.reflectance_at(inst, t, [u, v]).0,
@@ -141,7 +146,7 @@ pub fn gpu_scene(scene: &Scene, map: &IrradianceMap) -> Result<GpuScene> {
             };
             let Some(top) = map.face_element(ii as u32, t as u32) else {
                 out.vertices
-                    .extend(face.map(|x| corner(x, NO_LEAF, [0.0, 0.0])));
+                    .extend(face.map(|x| corner(x, (NO_LEAF, NO_LEAF), [0.0, 0.0])));
                 continue;
             };
             let mut stack = vec![top];
@@ -164,7 +169,15 @@ pub fn gpu_scene(scene: &Scene, map: &IrradianceMap) -> Result<GpuScene> {
                             out.leaf_polynomials.push([sum.x, sum.y, sum.z, 0.0]);
                         }
                     }
-                    next
+                    let harmonics = match map.harmonics(e) {
+                        Some((sh, _)) => {
+                            let block = (out.leaf_harmonics.len() / HARMONIC_SLOTS) as u32;
+                            push_harmonics(&mut out.leaf_harmonics, sh, m);
+                            block
+                        }
+                        None => NO_LEAF,
+                    };
+                    (next, harmonics)
                 });
                 match &el.shape {
                     // A sub-face leaf: its own triangle, domain corners (0,0), (1,0), (0,1).
@@ -187,6 +200,39 @@ pub fn gpu_scene(scene: &Scene, map: &IrradianceMap) -> Result<GpuScene> {
     Ok(out)
 }
 
+/// Appends one leaf's harmonic coefficients (`sh`, one per irradiance basis function) as
+/// monomials through the basis-to-monomial matrix `m`, in [`HARMONIC_SLOTS`] layout.
+fn push_harmonics(out: &mut Vec<[f32; 4]>, sh: &[RgbSh], m: &nalgebra::SMatrix<f64, 10, 10>) {
+    for c in 0..3 {
+        for k in 0..MONOMIALS {
+            let mut sum = [0.0f32; 12];
+            for (a, coeff) in sh.iter().enumerate() {
+                for (s, x) in sum.iter_mut().zip(&coeff.0[c]) {
+                    *s += x * m[(a, k)] as f32;
+                }
+            }
+            for q in 0..3 {
+                out.push([sum[4 * q], sum[4 * q + 1], sum[4 * q + 2], sum[4 * q + 3]]);
+            }
+        }
+    }
+}
+
+/// The harmonics' L_lm at a piece's interpolated domain coordinates, as the shader computes
+/// them (f32) from one leaf's [`HARMONIC_SLOTS`]: the CPU mirror of the shader.
+pub fn evaluate_harmonics_polynomial(slots: &[[f32; 4]], local: [f32; 2]) -> RgbSh {
+    let mut out = RgbSh::default();
+    for (c, ch) in out.0.iter_mut().enumerate() {
+        for (k, &(a, b)) in MONOMIAL_EXPONENTS.iter().enumerate() {
+            let m = local[0].powi(a as i32) * local[1].powi(b as i32);
+            for (j, x) in ch.iter_mut().enumerate() {
+                *x += slots[(c * MONOMIALS + k) * 3 + j / 4][j % 4] * m;
+            }
+        }
+    }
+    out
+}
+
 /// E at a piece's interpolated domain coordinates, as the shader computes it (f32): the CPU
 /// mirror that the tests hold against [`IrradianceMap::irradiance_vector`].
 pub fn evaluate_polynomial(slots: &[[f32; 4]], local: [f32; 2]) -> [Vec3; 3] {
@@ -207,16 +253,23 @@ mod tests {
     use crate::basis::BasisPair;
     use crate::solver::{PreparedScene, SolveOptions};
 
-    /// Every piece's polynomial, evaluated at points inside it, gives the map's E there.
-    /// Returns the points checked and the pieces smaller than their face (sub-face leaves).
-    fn check_pieces(scene: &Scene, map: &IrradianceMap) -> (usize, usize) {
+    /// Every piece's polynomial, evaluated at points inside it, gives the map's E there, and
+    /// its harmonics' polynomial the map's harmonics. Returns the points checked, the pieces
+    /// smaller than their face (sub-face leaves) and the points checked with harmonics.
+    fn check_pieces(scene: &Scene, map: &IrradianceMap) -> (usize, usize, usize) {
         let g = gpu_scene(scene, map).unwrap();
         assert_eq!(g.vertices.len() % 3, 0);
-        let mut checked = 0;
+        assert_eq!(g.leaf_harmonics.len() % HARMONIC_SLOTS, 0);
+        let (mut checked, mut with_harmonics) = (0, 0);
         let mut scale = 0.0f32;
         for v in g.leaf_polynomials.iter() {
             scale = scale.max(v[0].abs().max(v[1].abs()).max(v[2].abs()));
         }
+        let sh_scale = g
+            .leaf_harmonics
+            .iter()
+            .flatten()
+            .fold(0.0f32, |m, x| m.max(x.abs()));
         let sub_face = g.vertices.len() / 3 - scene.triangle_count();
         // Every third piece: the brute-force nearest face below is quadratic.
         for piece in g.vertices.chunks(3).step_by(3) {
@@ -232,7 +285,21 @@ mod tests {
                 let gpu = evaluate_polynomial(slots, local);
                 // The same point through the map: find its face by the piece's instance and
                 // face, i.e. the nearest face — here by brute force over the scene.
-                let cpu = nearest_map_vector(scene, map, pos.as_dvec3());
+                let (instance, face) = nearest_face(scene, pos.as_dvec3());
+                let cpu = map.irradiance_vector(instance, face, pos.as_dvec3()).0;
+                if piece[0].harmonics != NO_LEAF {
+                    let block = piece[0].harmonics as usize * HARMONIC_SLOTS;
+                    let gpu = evaluate_harmonics_polynomial(
+                        &g.leaf_harmonics[block..block + HARMONIC_SLOTS],
+                        local,
+                    );
+                    let (leaf, p) = map.leaf_at(instance, face, pos.as_dvec3()).unwrap();
+                    let cpu = map.evaluate_harmonics(leaf, p).unwrap();
+                    for (a, b) in gpu.0.iter().flatten().zip(cpu.0.iter().flatten()) {
+                        assert!((a - b).abs() <= 1e-3 * sh_scale, "leaf {leaf}: {a} vs {b}");
+                    }
+                    with_harmonics += 1;
+                }
                 for c in 0..3 {
                     let d = (gpu[c] - cpu[c]).length();
                     assert!(
@@ -245,10 +312,11 @@ mod tests {
                 checked += 1;
             }
         }
-        (checked, sub_face)
+        (checked, sub_face, with_harmonics)
     }
 
-    fn nearest_map_vector(scene: &Scene, map: &IrradianceMap, x: DVec3) -> [Vec3; 3] {
+    /// The (instance, face) whose plane is nearest `x` among the faces holding it.
+    fn nearest_face(scene: &Scene, x: DVec3) -> (u32, u32) {
         let mut best = (f64::INFINITY, 0u32, 0u32);
         for (ii, inst) in scene.instances.iter().enumerate() {
             let mesh = &scene.model_of(inst).mesh;
@@ -263,7 +331,7 @@ mod tests {
                 }
             }
         }
-        map.irradiance_vector(best.1, best.2, x).0
+        (best.1, best.2)
     }
 
     #[test]
@@ -289,12 +357,35 @@ mod tests {
             )
             .unwrap();
             let r = prepared.run(pair, &options, None, &mut |_| {}).unwrap();
-            let (checked, sub_face) = check_pieces(&scene, &IrradianceMap::from(r.leaves));
+            let (checked, sub_face, _) = check_pieces(&scene, &IrradianceMap::from(r.leaves));
             assert!(checked > 1000, "{pair}: {checked} points");
             sub_faces += sub_face;
         }
         // Both kinds of leaf were exercised: cluster leaves and sub-face pieces.
         assert!(sub_faces > 100, "{sub_faces} sub-face pieces");
+    }
+
+    /// The curved leaves of a small bumpy sphere keep harmonics (the default `hybrid`), and
+    /// their pieces carry them.
+    #[test]
+    fn pieces_carry_the_harmonics_of_curved_leaves() {
+        let scene = crate::mesh::load_scene("builtin:bumpy-sphere:2000").unwrap();
+        for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
+            let options = SolveOptions::default();
+            let prepared = PreparedScene::new(
+                &scene,
+                &options,
+                &crate::cluster::ClusterWeights::default(),
+                &mut |_, _| {},
+            )
+            .unwrap();
+            let r = prepared.run(pair, &options, None, &mut |_| {}).unwrap();
+            let (_, _, with_harmonics) = check_pieces(&scene, &IrradianceMap::from(r.leaves));
+            assert!(
+                with_harmonics > 20,
+                "{pair}: {with_harmonics} points with harmonics"
+            );
+        }
     }
 
     #[test]

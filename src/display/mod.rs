@@ -14,6 +14,7 @@ pub mod table;
 
 pub use export::{vertex_exposure, write_glb, write_radiosity_ply};
 pub use gpu_scene::{
-    GpuScene, GpuVertex, LEAF_SLOTS, MONOMIALS, NO_LEAF, evaluate_polynomial, gpu_scene,
+    GpuScene, GpuVertex, HARMONIC_SLOTS, LEAF_SLOTS, MONOMIALS, NO_LEAF,
+    evaluate_harmonics_polynomial, evaluate_polynomial, gpu_scene,
 };
 pub use render::{CREASE_COS, Image, automatic_camera, automatic_exposure, render, write_image};

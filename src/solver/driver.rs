@@ -56,6 +56,8 @@ pub(crate) struct SolveArgs<'a> {
     pub(crate) options: &'a SolveOptions,
     pub(crate) visibility: &'a dyn Visibility,
     pub(crate) totals: &'a SceneTotals,
+    /// Per model, F_CC per cluster id by rays (empty where not estimated).
+    pub(crate) self_transfer: &'a [Vec<f32>],
 }
 
 /// What one sweep did, for the driver's report and convergence test.
@@ -122,6 +124,7 @@ pub(crate) fn solve<R: SubBasis<E>, E: Basis>(
         options,
         visibility,
         totals,
+        self_transfer,
     } = args;
     options.validate()?;
     let start = Instant::now();
@@ -130,6 +133,7 @@ pub(crate) fn solve<R: SubBasis<E>, E: Basis>(
         hierarchies,
         options.half_space_push,
         options.directional,
+        self_transfer,
     )?;
     let run = {
         let (ctx, top) = tree.parts_mut();

@@ -248,9 +248,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
     /// Appends an element with radiosity `b` and returns its id.
     fn push_node(&mut self, data: Arc<ElementData<R, E>>, b: R::Array<Rgb>) -> u32 {
         let geo = data.geometry(self.linker.ctx);
-        let reflector = self
-            .linker
-            .reflector(&geo, data.is_subface(), data.moments());
+        let reflector = self.linker.reflector(&geo, &data);
         self.nodes.push(Node {
             harmonics: self.linker.keeps_harmonics(&geo),
             data,

@@ -209,14 +209,19 @@ impl<E: Basis> Linker<'_, '_, E> {
         verdict
     }
 
-    /// The leaf update of element `gi` (a sub-face element when `subface`; `moments` when it
-    /// keeps harmonics).
-    pub(crate) fn reflector(
+    /// The leaf update of element `data` with geometry `gi`.
+    pub(crate) fn reflector<R: SubBasis<E>>(
         &self,
         gi: &ElementGeometry,
-        subface: bool,
-        moments: Option<[f32; SH_COUNT]>,
+        data: &ElementData<R, E>,
     ) -> Reflector {
-        Reflector::new(gi, subface, self.options, moments)
+        let estimate = self.ctx.self_transfer_estimate(data.instance, &data.domain);
+        Reflector::new(
+            gi,
+            data.is_subface(),
+            self.options,
+            data.moments(),
+            estimate,
+        )
     }
 }

@@ -116,6 +116,10 @@ switch_enum! {
         Midpoint = "midpoint",
         /// The upper bound ⌈F_ii⌉ = 1 − A_n/A_i, the report's only usable bound.
         Upper = "upper",
+        /// Estimated by rays between the cluster's own faces, once per model
+        /// ([`crate::visibility::cluster_self_transfer`]), within the corrected bounds: 0
+        /// for a convex cluster.
+        Rays = "rays",
     }
 }
 
@@ -175,7 +179,7 @@ impl SolveOptions {
         kappa: 1.0,
         emitter_estimate: EmitterEstimate::Energy,
         cluster_normal: ClusterNormal::Sum,
-        self_transfer: SelfTransfer::Midpoint,
+        self_transfer: SelfTransfer::Rays,
         half_space_push: HalfSpaceRule::On,
         directional: Directional::Hybrid,
     };

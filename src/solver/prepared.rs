@@ -33,7 +33,8 @@ use crate::cluster::{
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
 use crate::oracle::{BfaOracle, Oracle};
-use crate::visibility::{ExactVisibility, MultiresVisibility, Visibility};
+use crate::visibility::{ExactVisibility, MultiresVisibility, Visibility, cluster_self_transfer};
+use std::sync::OnceLock;
 use std::time::Instant;
 
 /// What a solve returns: the solved leaves (make an
@@ -92,7 +93,12 @@ pub struct PreparedScene<'s> {
     cluster_stats: ClusterStats,
     totals: SceneTotals,
     seconds: f64,
+    /// Per model, F_CC per cluster by rays: made by the first solve that asks for it.
+    self_transfer: OnceLock<Vec<Vec<f32>>>,
 }
+
+/// Rays per face of the self-transfer estimate ([`cluster_self_transfer`]).
+pub const SELF_TRANSFER_RAYS: u32 = 4;
 
 impl<'s> PreparedScene<'s> {
     /// Builds the hierarchies (reporting `cluster_progress(done, total)` in triangles) and
@@ -151,6 +157,7 @@ impl<'s> PreparedScene<'s> {
             cluster_stats,
             totals: SceneTotals::of(scene),
             seconds: start.elapsed().as_secs_f64(),
+            self_transfer: OnceLock::new(),
         })
     }
 
@@ -202,6 +209,7 @@ impl<'s> PreparedScene<'s> {
             cluster_stats,
             totals: SceneTotals::of(scene),
             seconds: 0.0,
+            self_transfer: OnceLock::new(),
         })
     }
 
@@ -247,6 +255,10 @@ impl<'s> PreparedScene<'s> {
             }
         }
         let hierarchies = self.hierarchies();
+        let (self_transfer, self_transfer_seconds) = match options.self_transfer {
+            SelfTransfer::Rays => self.self_transfer_tables()?,
+            _ => (&[][..], 0.0),
+        };
         let mut solved = pair.dispatch(Visit {
             args: SolveArgs {
                 scene: self.scene,
@@ -255,13 +267,31 @@ impl<'s> PreparedScene<'s> {
                 options,
                 visibility: self.visibility(),
                 totals: &self.totals,
+                self_transfer,
             },
             oracle: oracle.unwrap_or(&report),
             on_iteration,
         })?;
-        solved.stats.preprocess_seconds += self.seconds;
+        solved.stats.preprocess_seconds += self.seconds + self_transfer_seconds;
         solved.stats.model_bytes += self.visibility_bytes as u64;
         Ok(solved)
+    }
+
+    /// The per-model F_CC tables by rays, made on the first call (with the seconds that
+    /// took; 0 afterwards).
+    fn self_transfer_tables(&self) -> Result<(&[Vec<f32>], f64)> {
+        if let Some(t) = self.self_transfer.get() {
+            return Ok((t, 0.0));
+        }
+        let start = Instant::now();
+        let tables = self
+            .hierarchies
+            .iter()
+            .map(|h| cluster_self_transfer(h, SELF_TRANSFER_RAYS))
+            .collect::<Result<Vec<_>>>()?;
+        let seconds = start.elapsed().as_secs_f64();
+        let t = self.self_transfer.get_or_init(|| tables);
+        Ok((t, seconds))
     }
 
     /// The dense solver, on a visibility structure keyed by mesh face: the prepared one

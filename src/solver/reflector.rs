@@ -38,12 +38,13 @@ pub(crate) struct Reflector {
 
 impl Reflector {
     /// The update of element `gi` under `options` (`moments` for a curved leaf that keeps
-    /// harmonics).
+    /// harmonics; `estimate`, F_ii by rays, used with `self_transfer = rays`).
     pub(crate) fn new(
         gi: &ElementGeometry,
         subface: bool,
         options: &SolveOptions,
         moments: Option<[f32; SH_COUNT]>,
+        estimate: Option<f64>,
     ) -> Self {
         let n = gi.cluster_normal(options.cluster_normal).as_vec3();
         let (lo, hi) = if subface {
@@ -54,6 +55,8 @@ impl Reflector {
         let f = match options.self_transfer {
             SelfTransfer::Midpoint => 0.5 * (lo + hi),
             SelfTransfer::Upper => hi,
+            // Within the bounds (they hold for the exact F_ii; the estimate is noisy).
+            SelfTransfer::Rays => estimate.map_or(0.5 * (lo + hi), |f| f.clamp(lo, hi)),
         };
         Reflector {
             normal: n,

@@ -410,7 +410,7 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
     ) {
         let b = self
             .linker
-            .reflector(gi, node.data().is_subface(), node.data().moments())
+            .reflector(gi, node.data())
             .reflect::<R, E>(&mut de, tally);
         node.set_next_unshot(b);
         node.add_irradiance(&de);

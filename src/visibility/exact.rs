@@ -245,9 +245,48 @@ impl ExactVisibility {
                 meta.push([i as u32, f as u32, key]);
             }
         }
-        let guard = scene_guard(scene);
+        Ok(Self::assemble(
+            corners,
+            meta,
+            instance_base,
+            scene_guard(scene),
+        ))
+    }
+
+    /// Exact visibility over loose triangles (model space, say): triangle i is face i of
+    /// instance 0 with key i, the guard 10⁻⁷ of their bounding box's diagonal.
+    ///
+    /// Errors: more than 2³² − 2 triangles.
+    pub fn from_triangles(triangles: &[[Vec3; 3]]) -> Result<ExactVisibility> {
+        if triangles.len() >= u32::MAX as usize {
+            return Err(Error::Option(format!(
+                "{} triangles: exact visibility holds at most 2^32 - 2",
+                triangles.len()
+            )));
+        }
+        let (lo, hi) = triangles.iter().flatten().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let diag = (hi - lo).length();
+        let guard = if diag.is_finite() {
+            SCENE_GUARD * diag
+        } else {
+            0.0
+        };
+        let meta = (0..triangles.len() as u32).map(|i| [0, i, i]).collect();
+        Ok(Self::assemble(triangles.to_vec(), meta, vec![0], guard))
+    }
+
+    /// The structure over placed `corners` with their (instance, face, key) `meta`.
+    fn assemble(
+        corners: Vec<[Vec3; 3]>,
+        meta: Vec<[u32; 3]>,
+        instance_base: Vec<u32>,
+        guard: f32,
+    ) -> ExactVisibility {
         if corners.is_empty() {
-            return Ok(ExactVisibility {
+            return ExactVisibility {
                 nodes: Vec::new(),
                 wide: Vec::new(),
                 tris: Vec::new(),
@@ -256,7 +295,7 @@ impl ExactVisibility {
                 slot_of: Vec::new(),
                 guard,
                 depth: 0,
-            });
+            };
         }
         let prims: Vec<PrimRef> = corners
             .iter()
@@ -280,7 +319,7 @@ impl ExactVisibility {
         let meta = order.iter().map(|&g| meta[g as usize]).collect();
         let depth = tree_depth(&nodes);
         let wide = wide::collapse(&nodes);
-        Ok(ExactVisibility {
+        ExactVisibility {
             nodes,
             wide,
             tris,
@@ -289,7 +328,7 @@ impl ExactVisibility {
             slot_of,
             guard,
             depth,
-        })
+        }
     }
 
     /// Number of triangles.

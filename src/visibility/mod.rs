@@ -21,6 +21,7 @@ mod counters;
 mod exact;
 mod exclusion;
 mod multires;
+mod self_transfer;
 mod wide;
 
 pub use counters::RayCounters;
@@ -30,6 +31,7 @@ pub use exact::{
 };
 pub use exclusion::{Exclusion, ExclusionItem};
 pub use multires::{DEFAULT_RELATIVE_SPACING, MultiresVisibility, NodeSpacing};
+pub use self_transfer::cluster_self_transfer;
 
 use glam::Vec3;
 

@@ -538,40 +538,50 @@ fn half_space_push_on_a_sphere_loses_a_measured_fraction() {
     }
 }
 
-/// The same convex sphere with each directional representation (shooting, constant/linear,
-/// multires visibility): the sphere sees none of its own light (F_ii = 0), so none may be
-/// created. Printed per mode: the absorbed power against the exact.
-fn directional_absorbed() -> Vec<(Directional, f64)> {
+/// The same convex sphere with directional representations `modes` (shooting,
+/// constant/linear, multires visibility, the defaults otherwise): the sphere sees none of its
+/// own light (F_ii = 0; by rays the estimate is 0), so none may be created. Printed per mode:
+/// the loss against the exact absorbed power.
+fn directional_losses(modes: &[Directional]) -> Vec<(Directional, f64)> {
     let dir = tempfile::tempdir().unwrap();
     let (scene, exact) = lit_sphere(dir.path());
-    [
-        Directional::Vector,
-        Directional::Fluence,
-        Directional::Harmonics,
-        Directional::Hybrid,
-    ]
-    .into_iter()
-    .map(|d| {
-        let options = SolveOptions {
-            directional: d,
-            ..SolveOptions::default()
-        };
-        let p = common::shoot(&scene, BasisPair::ConstantLinear, &options)
-            .map
-            .absorbed_power()[0];
-        let loss = 1.0 - p / exact;
-        println!("sphere, directional {d}: loss {:+.3}%", 100.0 * loss);
-        (d, loss)
-    })
-    .collect()
+    modes
+        .iter()
+        .map(|&d| {
+            let options = SolveOptions {
+                directional: d,
+                ..SolveOptions::default()
+            };
+            let p = common::shoot(&scene, BasisPair::ConstantLinear, &options)
+                .map
+                .absorbed_power()[0];
+            let loss = 1.0 - p / exact;
+            println!("sphere, directional {d}: loss {:+.3}%", 100.0 * loss);
+            (d, loss)
+        })
+        .collect()
 }
 
-/// No directional representation creates energy on the convex sphere (bound: loss ≥ 0, and
-/// at most 1%).
+/// The report's vector and the default hybrid create no energy on the convex sphere (bound:
+/// loss in 0–1%). Measured +0.68% and +0.52% with F_ii by rays; with the midpoint of the
+/// bounds, hybrid created 0.33% (F_ii B kept on a cluster whose true F_ii is 0).
 #[test]
-#[ignore = "measured loss: vector +0.68%, fluence −6.09%, harmonics −3.21%, hybrid −0.33% (created); bound 0–1%"]
-fn directional_modes_create_no_energy_on_a_convex_sphere() {
-    for (d, loss) in directional_absorbed() {
+fn vector_and_hybrid_create_no_energy_on_a_convex_sphere() {
+    for (d, loss) in directional_losses(&[Directional::Vector, Directional::Hybrid]) {
+        assert!(
+            (0.0..=0.01).contains(&loss),
+            "{d}: loss {:+.3}%",
+            100.0 * loss
+        );
+    }
+}
+
+/// All the light in harmonics rings: order 2 gives 6–9% of a point light's peak on the faces
+/// that cannot see it, and the clamp at 0 keeps it.
+#[test]
+#[ignore = "measured loss: fluence −5.24%, harmonics −2.34% (created); bound 0–1%"]
+fn harmonics_and_fluence_create_no_energy_on_a_convex_sphere() {
+    for (d, loss) in directional_losses(&[Directional::Fluence, Directional::Harmonics]) {
         assert!(
             (0.0..=0.01).contains(&loss),
             "{d}: loss {:+.3}%",

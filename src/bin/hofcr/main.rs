@@ -127,7 +127,8 @@ pub struct BakeArgs {
     /// Cluster normal: sum (Σ A n) or unit (the report's).
     #[arg(long, default_value_t = DEFAULTS.cluster_normal, value_parser = parse_switch::<ClusterNormal>)]
     pub cluster_normal: ClusterNormal,
-    /// Self-transfer factor: midpoint or upper (the report's).
+    /// Self-transfer factor: rays (estimated between the cluster's own faces), midpoint (of
+    /// the bounds) or upper (the report's).
     #[arg(long, default_value_t = DEFAULTS.self_transfer, value_parser = parse_switch::<SelfTransfer>)]
     pub self_transfer: SelfTransfer,
     /// Half-space rule on push: on or off.

@@ -7,7 +7,7 @@
 //!
 //! No GPU is needed: wgpu runs on Mesa's lavapipe (Vulkan) or llvmpipe (GL through EGL).
 
-use super::{Image, LEAF_SLOTS, gpu_scene};
+use super::{HARMONIC_SLOTS, Image, LEAF_SLOTS, gpu_scene};
 use crate::error::{Error, Result};
 use crate::mesh::{Camera, Rgb, Scene};
 use crate::solution::IrradianceMap;
@@ -116,6 +116,16 @@ impl GpuRenderer {
                     },
                     count: None,
                 },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -124,7 +134,7 @@ impl GpuRenderer {
             ..Default::default()
         });
         let attributes = wgpu::vertex_attr_array![
-            0 => Float32x3, 1 => Uint32, 2 => Float32x3, 3 => Float32x2, 4 => Float32x3, 5 => Float32x3
+            0 => Float32x3, 1 => Uint32, 6 => Uint32, 2 => Float32x3, 3 => Float32x2, 4 => Float32x3, 5 => Float32x3
         ];
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("hofcr"),
@@ -225,6 +235,15 @@ impl GpuRenderer {
             contents: bytemuck::cast_slice(&polys),
             usage: wgpu::BufferUsages::STORAGE,
         });
+        let mut sh = upload.leaf_harmonics.clone();
+        if sh.is_empty() {
+            sh = vec![[0.0; 4]; HARMONIC_SLOTS];
+        }
+        let harmonics = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("harmonics"),
+            contents: bytemuck::cast_slice(&sh),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("camera"),
             contents: bytemuck::cast_slice(&view_proj.to_cols_array()),
@@ -241,6 +260,10 @@ impl GpuRenderer {
                 wgpu::BindGroupEntry {
                     binding: 1,
                     resource: leaves.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: harmonics.as_entire_binding(),
                 },
             ],
         });

@@ -47,6 +47,8 @@ pub struct TreeContext<'s, E: Basis> {
     pub(crate) half_space: HalfSpaceRule,
     /// How curved elements keep the direction of their light.
     pub(crate) directional: Directional,
+    /// Per model, F_CC per cluster id estimated by rays (empty where not estimated).
+    pub(crate) self_transfer: &'s [Vec<f32>],
 }
 
 /// What an element is, fixed at creation (see the module docs).
@@ -208,6 +210,17 @@ impl<'s, E: Basis> TreeContext<'s, E> {
 
     pub(crate) fn hierarchy(&self, instance: u32) -> &'s ClusterHierarchy {
         self.hierarchies[self.instance(instance).model as usize]
+    }
+
+    /// F_CC of a cluster element estimated by rays, where the solve estimated it.
+    pub(crate) fn self_transfer_estimate(&self, instance: u32, domain: &Domain) -> Option<f64> {
+        let Domain::Cluster(id) = domain else {
+            return None;
+        };
+        let table = self
+            .self_transfer
+            .get(self.instance(instance).model as usize)?;
+        table.get(id.0 as usize).map(|&f| f64::from(f))
     }
 
     /// The data of cluster `id` of `instance` (a sub-face element when the cluster is one

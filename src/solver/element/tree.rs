@@ -26,6 +26,7 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
         hierarchies: &'s [&'s ClusterHierarchy],
         half_space: HalfSpaceRule,
         directional: Directional,
+        self_transfer: &'s [Vec<f32>],
     ) -> Result<Self> {
         if hierarchies.len() != scene.models.len() {
             return Err(Error::Option(format!(
@@ -49,6 +50,7 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
             triangle_push: TriangleChild::ALL.map(PushPull::triangle_child),
             half_space,
             directional,
+            self_transfer,
         };
         let top = scene
             .instances
