@@ -30,4 +30,4 @@ pub use probe_data::{
 };
 pub mod yardstick;
 
-pub use yardstick::{InstanceError, MapError, Yardstick};
+pub use yardstick::{GroupError, InstanceError, MapError, TILT_BINS, Yardstick};

@@ -33,6 +33,32 @@ pub struct InstanceError {
     pub mean_ratio: f64,
 }
 
+/// The bins of a probe normal's z (up = +z) that [`Yardstick::error_by_tilt`] splits by:
+/// down, tilted down, sideways, tilted up, up, as half-open ranges [lo, hi).
+pub const TILT_BINS: [(&str, f32, f32); 5] = [
+    ("down", -1.01, -0.75),
+    ("tilted down", -0.75, -0.25),
+    ("sideways", -0.25, 0.25),
+    ("tilted up", 0.25, 0.75),
+    ("up", 0.75, 1.01),
+];
+
+/// One group's part of a map's error (by normal tilt: the group is the index into
+/// [`TILT_BINS`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroupError {
+    /// The group.
+    pub group: u32,
+    /// Probes in it.
+    pub probes: usize,
+    /// Its share of Σ (Y_est − Y_ref)² over all probes.
+    pub squared_share: f64,
+    /// √(mean over its probes of (Y_est − Y_ref)²) / its mean reference luminance.
+    pub relative: f64,
+    /// Σ Y_est / Σ Y_ref over its probes.
+    pub mean_ratio: f64,
+}
+
 /// How far a map is from the reference.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MapError {
@@ -78,7 +104,8 @@ impl Yardstick {
         &self.truth
     }
 
-    /// The irradiance `map` gives at each probe (max(0, n_probe · E), `docs/CLI.md` `--probes`).
+    /// The irradiance `map` gives at each probe ([`IrradianceMap::irradiance`] about the
+    /// probe's normal, `docs/CLI.md` `--probes`).
     pub fn estimate(&self, map: &IrradianceMap) -> Vec<[f64; 3]> {
         probe_irradiance(map, &self.nearest, &self.probes)
             .into_iter()
@@ -94,6 +121,37 @@ impl Yardstick {
     /// The error of an estimate split by the instance each probe lies on, in instance order
     /// (instances without probes left out).
     pub fn error_by_instance(&self, estimate: &[[f64; 3]]) -> Result<Vec<InstanceError>> {
+        Ok(self
+            .error_by(estimate, |k| self.instances[k])?
+            .into_iter()
+            .map(|g| InstanceError {
+                instance: g.group,
+                probes: g.probes,
+                squared_share: g.squared_share,
+                relative: g.relative,
+                mean_ratio: g.mean_ratio,
+            })
+            .collect())
+    }
+
+    /// The error of an estimate split by the tilt of each probe's normal ([`TILT_BINS`]; bins
+    /// without probes left out): where a directional representation gains or loses.
+    pub fn error_by_tilt(&self, estimate: &[[f64; 3]]) -> Result<Vec<GroupError>> {
+        self.error_by(estimate, |k| {
+            let z = self.probes[k].normal.z;
+            TILT_BINS
+                .iter()
+                .position(|&(_, lo, hi)| z >= lo && z < hi)
+                .map(|b| b as u32)
+        })
+    }
+
+    /// The error split by `group(probe index)` (None: in the total only), in group order.
+    fn error_by(
+        &self,
+        estimate: &[[f64; 3]],
+        group: impl Fn(usize) -> Option<u32>,
+    ) -> Result<Vec<GroupError>> {
         if estimate.len() != self.truth.len() {
             return Err(Error::Option(format!(
                 "surface error: {} reference values against {} estimates",
@@ -101,21 +159,21 @@ impl Yardstick {
                 estimate.len()
             )));
         }
-        // Per instance: probes, Σ squared difference, Σ Y_ref, Σ Y_est.
+        // Per group: probes, Σ squared difference, Σ Y_ref, Σ Y_est.
         let mut sums: std::collections::BTreeMap<u32, (usize, f64, f64, f64)> = Default::default();
         let mut total = 0.0;
-        for ((t, e), i) in self.truth.iter().zip(estimate).zip(&self.instances) {
+        for (k, (t, e)) in self.truth.iter().zip(estimate).enumerate() {
             let (yr, ye) = (luminance(t), luminance(e));
             total += (ye - yr).powi(2);
-            if let Some(i) = i {
-                let s = sums.entry(*i).or_default();
+            if let Some(g) = group(k) {
+                let s = sums.entry(g).or_default();
                 *s = (s.0 + 1, s.1 + (ye - yr).powi(2), s.2 + yr, s.3 + ye);
             }
         }
         Ok(sums
             .into_iter()
-            .map(|(instance, (n, sq, yr, ye))| InstanceError {
-                instance,
+            .map(|(group, (n, sq, yr, ye))| GroupError {
+                group,
                 probes: n,
                 squared_share: if total > 0.0 { sq / total } else { 0.0 },
                 relative: (sq / n as f64).sqrt() / (yr / n as f64),
@@ -176,5 +234,12 @@ mod tests {
         let wrong = parts.iter().find(|p| p.instance == first).unwrap();
         assert!((wrong.squared_share - 1.0).abs() < 1e-12);
         assert!((wrong.relative - 0.5).abs() < 1e-12 && (wrong.mean_ratio - 1.5).abs() < 1e-12);
+        // The plates face up and down: the tilt split has those two bins, the same parts.
+        let tilts = y.error_by_tilt(&estimate).unwrap();
+        assert_eq!(tilts.len(), 2);
+        assert_eq!(tilts.iter().map(|p| p.probes).sum::<usize>(), 200);
+        let share: f64 = tilts.iter().map(|p| p.squared_share).sum();
+        assert!((share - 1.0).abs() < 1e-12, "{share}");
+        assert!(tilts.iter().all(|g| g.group == 0 || g.group == 4));
     }
 }

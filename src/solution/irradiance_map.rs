@@ -217,8 +217,9 @@ impl IrradianceMap {
     }
 }
 
-/// The irradiance max(0, n_probe · E) at each probe (`docs/CLI.md` `--probes`): E at the nearest
-/// surface point (ties: the lowest instance and triangle), with the probe's own normal.
+/// The irradiance at each probe (`docs/CLI.md` `--probes`): [`IrradianceMap::irradiance`] at
+/// the nearest surface point (ties: the lowest instance and triangle) about the probe's own
+/// normal.
 /// `nearest` is any exact visibility structure of the map's scene.
 pub fn probe_irradiance(
     map: &IrradianceMap,

@@ -10,6 +10,7 @@
 use super::cubature::{Node, RectangleRule, TriangleRule};
 use super::element::ElementShape;
 use super::kernel::{cluster_kernel, polygon_irradiance_vector};
+use super::polygon_harmonics::polygon_harmonics;
 use crate::basis::harmonics::{SH_COUNT, sh9};
 use crate::basis::{Affine2, Basis, Domain, RectFrame, SubBasis, TriangleChild};
 use crate::visibility::{Exclusion, RayCounters, Visibility};
@@ -413,6 +414,27 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
         self.at_observed(x, n_x, None, None, counters, &mut NoObserver)
     }
 
+    /// The point of the emitter's domain where the ray from `x` along the irradiance vector
+    /// `e` of its (clipped) outline `poly` meets its plane (the domain point nearest x when
+    /// the ray runs along the plane).
+    fn mean_source_point(&self, x: DVec3, e: DVec3, poly: &[DVec3]) -> DVec3 {
+        let n = poly
+            .iter()
+            .zip(poly.iter().cycle().skip(1))
+            .fold(DVec3::ZERO, |s, (a, b)| s + a.cross(*b));
+        let (d, h) = (
+            e.normalize_or_zero(),
+            poly.first().map_or(0.0, |p| (*p - x).dot(n)),
+        );
+        let along = d.dot(n);
+        let hit = if along.abs() > 1e-12 * n.length() {
+            x + d * (h / along)
+        } else {
+            x
+        };
+        self.emitter.shape.closest_point(hit)
+    }
+
     /// [`InnerIntegral::at`], reporting every emitter node to `observer`.
     /// With `sh`, also the harmonics of the incident radiance per β
     /// (`docs/MATH.md` "Directional irradiance"): Σ_q s_q Y_lm(ω_q) Φ_jβ(y_q), s_q the node's
@@ -434,6 +456,8 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
         let split_nodes = near && (R::N > 1 || self.polygon.is_none());
         let nodes = if split_nodes { &self.near } else { &self.far };
         let (mut vis_sum, mut w_sum) = (0.0f64, 0.0f64);
+        // Σ_q w_q Â_q τ_q / r_q²: the solid angle the nodes say the emitter fills.
+        let mut solid_angle = 0.0f64;
         let xf = x.as_vec3();
         for EmitterNode { w, y, phi } in &nodes.nodes {
             let r = *y - x;
@@ -454,6 +478,7 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
                 continue;
             }
             let k = cluster_kernel(x, *y, w * p) * vis;
+            solid_angle += w * p * vis / (len * len);
             for (acc, f) in inner.as_mut().iter_mut().zip(phi.as_ref()) {
                 *acc += k * *f;
             }
@@ -467,14 +492,57 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
                 }
             }
         }
+        // The harmonics add every node's weight without the cancellation of the vector's
+        // directions: a near receiver's few close nodes can claim more solid angle than the
+        // emitter's bounding ball subtends. Scaled down to that bound (the direction
+        // distribution kept).
+        {
+            let (c, radius) = self.ball;
+            let d = (x - c).length();
+            let bound = if d > radius {
+                2.0 * PI * (1.0 - (1.0 - (radius / d).powi(2)).max(0.0).sqrt())
+            } else {
+                4.0 * PI
+            };
+            if solid_angle > bound {
+                let scale = bound / solid_angle;
+                if let Some(sh) = sh.as_deref_mut() {
+                    for b in sh.as_mut() {
+                        b.iter_mut().for_each(|v| *v *= scale);
+                    }
+                }
+                for v in inner.as_mut() {
+                    *v *= scale;
+                }
+            }
+        }
         if let (true, Some(corners)) = (near, &self.polygon) {
             let poly = match n_x {
                 Some(n) => clip_to_front(corners, x, n),
                 None => corners.clone(),
             };
             let vis_mean = if w_sum > 0.0 { vis_sum / w_sum } else { 0.0 };
-            // Φ_0 = 1: the constant term is the exact polygon integral.
-            inner.as_mut()[0] = polygon_irradiance_vector(x, &poly) * vis_mean;
+            // Φ_0 = 1: the constant term is the exact polygon integral — and so are its
+            // harmonics (a few nodes of a large polygon just under x would weigh a 1/r² they
+            // do not stand for).
+            let exact = polygon_irradiance_vector(x, &poly);
+            inner.as_mut()[0] = exact * vis_mean;
+            if let Some(sh) = sh {
+                let l = polygon_harmonics(x, &poly).map(|v| v * vis_mean);
+                // The higher radiosity functions at the point the light's mean direction
+                // comes from (one point: exact for the constant, first order for the rest),
+                // not at nodes whose 1/r² the near receiver would magnify.
+                let phi = R::eval(
+                    self.emitter.shape.domain(),
+                    self.emitter
+                        .shape
+                        .local(self.mean_source_point(x, exact, &poly)),
+                );
+                for (b, f) in sh.as_mut().iter_mut().zip(phi.as_ref()).skip(1) {
+                    *b = l.map(|v| v * f);
+                }
+                sh.as_mut()[0] = l;
+            }
         }
         inner
     }

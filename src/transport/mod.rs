@@ -6,6 +6,7 @@ mod coupling;
 mod cubature;
 mod element;
 mod kernel;
+mod polygon_harmonics;
 
 pub use coupling::{
     EMITTER_NEAR_SPLITS, InnerIntegral, MAX_RECEIVER_SPLITS, NEAR_FACTOR, NearField, NoObserver,
@@ -14,3 +15,4 @@ pub use coupling::{
 pub use cubature::{MAX_ORDER, Node, RectangleRule, TriangleRule};
 pub use element::{ElementShape, barycentric, triangle_children};
 pub use kernel::{cluster_kernel, polygon_irradiance_vector, transport_vector};
+pub use polygon_harmonics::polygon_harmonics;

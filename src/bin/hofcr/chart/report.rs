@@ -8,8 +8,10 @@ use crate::progress::{progress, say};
 use hofcr::basis::{BasisPair, HalfSpaceRule};
 use hofcr::display::table::{Table, write_text};
 use hofcr::display::{automatic_camera, automatic_exposure, render, write_image};
+use hofcr::reference::TILT_BINS;
 use hofcr::solver::{
-    ClusterNormal, EmitterEstimate, PreparedScene, SelfTransfer, SolveOptions, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, PreparedScene, SelfTransfer, SolveOptions,
+    VisibilityKind,
 };
 use std::time::Instant;
 
@@ -199,7 +201,7 @@ struct Config {
     apply: fn(SolveOptions) -> SolveOptions,
 }
 
-const CONFIGS: [Config; 7] = [
+const CONFIGS: [Config; 11] = [
     Config {
         name: "hofcr defaults",
         apply: |o| o,
@@ -226,6 +228,34 @@ const CONFIGS: [Config; 7] = [
         },
     },
     Config {
+        name: "--self-transfer midpoint",
+        apply: |o| SolveOptions {
+            self_transfer: SelfTransfer::Midpoint,
+            ..o
+        },
+    },
+    Config {
+        name: "--directional vector",
+        apply: |o| SolveOptions {
+            directional: Directional::Vector,
+            ..o
+        },
+    },
+    Config {
+        name: "--directional fluence",
+        apply: |o| SolveOptions {
+            directional: Directional::Fluence,
+            ..o
+        },
+    },
+    Config {
+        name: "--directional harmonics",
+        apply: |o| SolveOptions {
+            directional: Directional::Harmonics,
+            ..o
+        },
+    },
+    Config {
         name: "--half-space-push off",
         apply: |o| SolveOptions {
             half_space_push: HalfSpaceRule::Off,
@@ -244,6 +274,9 @@ const CONFIGS: [Config; 7] = [
         apply: SolveOptions::paper_literal,
     },
 ];
+
+/// The configurations whose error is also split by normal tilt.
+const TILT_CONFIGS: [&str; 3] = ["hofcr defaults", "--directional vector", "--paper-literal"];
 
 /// The pairs of the decomposition: the default and a higher-order one.
 const DECOMPOSITION_PAIRS: [BasisPair; 2] = [BasisPair::ConstantLinear, BasisPair::LinearQuadratic];
@@ -270,6 +303,16 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
         "solve_seconds",
         "leaves",
         "iterations",
+    ]);
+    let mut by_tilt = Table::new(&[
+        "scene",
+        "pair",
+        "configuration",
+        "normal tilt",
+        "probes",
+        "share of the squared error",
+        "its own relative error",
+        "mean ratio",
     ]);
     let mut by_object = Table::new(&[
         "scene",
@@ -318,6 +361,21 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
                         ]);
                     }
                 }
+                if TILT_CONFIGS.contains(&c.name) {
+                    let estimate = bench.yardstick.estimate(&map);
+                    for part in bench.yardstick.error_by_tilt(&estimate)? {
+                        by_tilt.push(vec![
+                            bench.name.clone(),
+                            pair.to_string(),
+                            format!("`{}`", c.name),
+                            TILT_BINS[part.group as usize].0.to_string(),
+                            part.probes.to_string(),
+                            format!("{:.1}%", 100.0 * part.squared_share),
+                            format!("{:.1}%", 100.0 * part.relative),
+                            format!("{:.3}", part.mean_ratio),
+                        ]);
+                    }
+                }
                 bar.inc(1);
                 let base = baseline.get_or_insert_with(|| run.clone());
                 table.push(vec![
@@ -349,17 +407,23 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
     csv.write_csv(&stem)?;
     let text = format!(
         "# Error decomposition (`docs/VALIDATION.md`)\n\n\
-         Each of the report's approximations switched on alone over hofcr's defaults \
-         (link error 1e-3, shooting), then `--paper-literal` (the emitter estimate, the \
-         cluster normal and the self-transfer bound all the report's; the half-space push \
-         rule is on in both). \"change\" is the surface error minus the defaults'; \"time \
-         ratio\" the solve time over the defaults'.\n\n{}\n\
+         Each of the report's approximations (and each alternative of hofcr's own \
+         switches) alone over hofcr's defaults (link error 1e-3, shooting, `--directional \
+         hybrid`, `--self-transfer rays`), then `--paper-literal` (the emitter estimate, \
+         the cluster normal, the self-transfer bound and the irradiance vector all the \
+         report's; the half-space push rule is on in both). \"change\" is the surface error \
+         minus the defaults'; \"time ratio\" the solve time over the defaults'.\n\n{}\n\
          ## Where the error is, at the defaults\n\n\
          The surface error's squared differences summed per object (the probes are uniform \
          by area, so an object's probe count is its share of the area), and each object's \
-         own relative error (against its own mean luminance).\n\n{}",
+         own relative error (against its own mean luminance).\n\n{}\n\
+         ## By the tilt of the surface normal\n\n\
+         The same split by the probe normal's z (down < −0.75 ≤ tilted down < −0.25 ≤ \
+         sideways < 0.25 ≤ tilted up < 0.75 ≤ up), for the defaults, the report's vector \
+         and `--paper-literal`: where the directional representation gains.\n\n{}",
         table.markdown(),
-        by_object.markdown()
+        by_object.markdown(),
+        by_tilt.markdown()
     );
     write_text(&stem.with_extension("md"), &text)?;
     println!("{text}");
