@@ -185,7 +185,8 @@ pub fn report(args: &ChartArgs, loaded: &[Bench]) -> hofcr::Result<()> {
          its 24 MB. Surface error: against Monte Carlo at 2 000 probes (computed once and \
          cached under `target/hofcr-cache`, `docs/VALIDATION.md`). The report's 165 KB does not match \
          its own formula (≈ 221 KB for 2 403 constant/constant leaves); \"formula\" is the \
-         report's formula (§4) for our elements.\n\n{}",
+         report's formula (§4) for our elements. The images are written beside this file; they are \
+         not committed (the Venus scan has no stated licence).\n\n{}",
         bench.spec,
         bytes(model_bytes as u64),
         table.markdown()
