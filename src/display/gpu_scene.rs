@@ -334,6 +334,15 @@ mod tests {
         (best.1, best.2)
     }
 
+    /// `scene` solved by shooting at the defaults (link error 1e-3).
+    fn solve(scene: &Scene, pair: BasisPair) -> IrradianceMap {
+        let options = SolveOptions::default();
+        let weights = crate::cluster::ClusterWeights::default();
+        let prepared = PreparedScene::new(scene, &options, &weights, &mut |_, _| {}).unwrap();
+        let r = prepared.run(pair, &options, None, &mut |_| {}).unwrap();
+        IrradianceMap::from(r.leaves)
+    }
+
     #[test]
     fn pieces_reproduce_the_map_for_every_irradiance_basis() {
         let scene = crate::mesh::load_scene("builtin:cornell").unwrap();
@@ -345,19 +354,7 @@ mod tests {
             BasisPair::LinearQuadratic,
             BasisPair::CubicCubic,
         ] {
-            let options = SolveOptions {
-                link_error: 1e-3,
-                ..SolveOptions::default()
-            };
-            let prepared = PreparedScene::new(
-                &scene,
-                &options,
-                &crate::cluster::ClusterWeights::default(),
-                &mut |_, _| {},
-            )
-            .unwrap();
-            let r = prepared.run(pair, &options, None, &mut |_| {}).unwrap();
-            let (checked, sub_face, _) = check_pieces(&scene, &IrradianceMap::from(r.leaves));
+            let (checked, sub_face, _) = check_pieces(&scene, &solve(&scene, pair));
             assert!(checked > 1000, "{pair}: {checked} points");
             sub_faces += sub_face;
         }
@@ -371,16 +368,7 @@ mod tests {
     fn pieces_carry_the_harmonics_of_curved_leaves() {
         let scene = crate::mesh::load_scene("builtin:bumpy-sphere:2000").unwrap();
         for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
-            let options = SolveOptions::default();
-            let prepared = PreparedScene::new(
-                &scene,
-                &options,
-                &crate::cluster::ClusterWeights::default(),
-                &mut |_, _| {},
-            )
-            .unwrap();
-            let r = prepared.run(pair, &options, None, &mut |_| {}).unwrap();
-            let (_, _, with_harmonics) = check_pieces(&scene, &IrradianceMap::from(r.leaves));
+            let (_, _, with_harmonics) = check_pieces(&scene, &solve(&scene, pair));
             assert!(
                 with_harmonics > 20,
                 "{pair}: {with_harmonics} points with harmonics"
