@@ -492,10 +492,10 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
                 }
             }
         }
-        // The harmonics add every node's weight without the cancellation of the vector's
-        // directions: a near receiver's few close nodes can claim more solid angle than the
-        // emitter's bounding ball subtends. Scaled down to that bound (the direction
-        // distribution kept).
+        // A near receiver's few close nodes can claim more solid angle than the emitter's
+        // bounding ball subtends (`docs/MATH.md` "The solid-angle bound"): the vector's and
+        // the harmonics' inner integral are scaled down to that bound (the distribution of
+        // directions kept).
         {
             let (c, radius) = self.ball;
             let d = (x - c).length();
