@@ -31,14 +31,20 @@ pub const COSINE_LOBE: [f64; SH_COUNT] = [
 /// Y_00 = 1 / (2√π).
 pub const Y00: f64 = 0.282_094_791_773_878_1;
 
+/// c₁ = √(3/4π): Y_1m(ω) = c₁ ω_m.
+pub const C1: f64 = 0.488_602_511_902_919_9;
+
+/// c₂ = √(15/4π): Y_2,−2 = c₂ xy, Y_2,−1 = c₂ yz, Y_21 = c₂ xz, Y_22 = (c₂/2)(x² − y²).
+pub const C2: f64 = 1.092_548_430_592_079_2;
+
+/// c₀ = √(5/16π): Y_20 = c₀ (3z² − 1).
+pub const C20: f64 = 0.315_391_565_252_520_05;
+
 /// The real spherical harmonics Y_lm(ω) of the unit direction ω for l ≤ 2, in the order
 /// (0,0), (1,−1), (1,0), (1,1), (2,−2), (2,−1), (2,0), (2,1), (2,2): Y_1,−1 = c₁ y,
 /// Y_10 = c₁ z, Y_11 = c₁ x (c₁ = √(3/4π)), Y_2,−2 = c₂ xy, Y_2,−1 = c₂ yz,
 /// Y_20 = c₀ (3z² − 1), Y_21 = c₂ xz, Y_22 = (c₂/2)(x² − y²).
 pub fn sh9(w: DVec3) -> [f64; SH_COUNT] {
-    const C1: f64 = 0.488_602_511_902_919_9;
-    const C2: f64 = 1.092_548_430_592_079_2;
-    const C20: f64 = 0.315_391_565_252_520_05;
     let (x, y, z) = (w.x, w.y, w.z);
     [
         Y00,

@@ -9,7 +9,7 @@
 
 use super::cubature::{Node, RectangleRule, TriangleRule};
 use super::element::ElementShape;
-use super::kernel::{cluster_kernel, polygon_irradiance_vector};
+use super::kernel::{cluster_kernel, newell_normal, polygon_irradiance_vector};
 use super::polygon_harmonics::polygon_harmonics;
 use crate::basis::harmonics::{SH_COUNT, sh9};
 use crate::basis::{Affine2, Basis, Domain, RectFrame, SubBasis, TriangleChild};
@@ -418,10 +418,7 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
     /// `e` of its (clipped) outline `poly` meets its plane (the domain point nearest x when
     /// the ray runs along the plane).
     fn mean_source_point(&self, x: DVec3, e: DVec3, poly: &[DVec3]) -> DVec3 {
-        let n = poly
-            .iter()
-            .zip(poly.iter().cycle().skip(1))
-            .fold(DVec3::ZERO, |s, (a, b)| s + a.cross(*b));
+        let n = newell_normal(poly);
         let (d, h) = (
             e.normalize_or_zero(),
             poly.first().map_or(0.0, |p| (*p - x).dot(n)),

@@ -32,6 +32,15 @@ pub fn cluster_kernel(x: DVec3, y: DVec3, projected_area: f64) -> DVec3 {
     r * (projected_area / (PI * r2 * r2.sqrt()))
 }
 
+/// Newell's normal of a polygon: Σ p_i × p_{i+1}, twice its area along the normal its
+/// counter-clockwise winding faces (robust for any planar polygon).
+pub(crate) fn newell_normal(polygon: &[DVec3]) -> DVec3 {
+    polygon
+        .iter()
+        .zip(polygon.iter().cycle().skip(1))
+        .fold(DVec3::ZERO, |s, (a, b)| s + a.cross(*b))
+}
+
 /// The irradiance vector at `x` due to a planar polygon of unit radiosity emitting from its
 /// front (the side its counter-clockwise winding faces), by Lambert's formula in vector form:
 /// E(x) = (1/2π) Σ_i γ_i (R_i × R_{i+1}) / |R_i × R_{i+1}| with R_i = p_i − x and γ_i the
@@ -43,12 +52,7 @@ pub fn polygon_irradiance_vector(x: DVec3, polygon: &[DVec3]) -> DVec3 {
     if n < 3 {
         return DVec3::ZERO;
     }
-    // Newell's normal: robust for any planar polygon.
-    let mut normal = DVec3::ZERO;
-    for i in 0..n {
-        normal += polygon[i].cross(polygon[(i + 1) % n]);
-    }
-    let height = (polygon[0] - x).dot(normal);
+    let height = (polygon[0] - x).dot(newell_normal(polygon));
     // x must be in front: the front normal points towards x, so (p − x)·n < 0.
     if height.is_nan() || height >= 0.0 {
         return DVec3::ZERO;

@@ -2,15 +2,10 @@
 //! point, for receivers too near the polygon for its cubature nodes (`docs/MATH.md`
 //! "Directional irradiance").
 
-use crate::basis::harmonics::SH_COUNT;
+use super::kernel::newell_normal;
+use crate::basis::harmonics::{C1, C2, C20, SH_COUNT, Y00};
 use glam::{DMat3, DVec3};
 use std::f64::consts::PI;
-
-/// c₁ = √(3/4π): Y_1m(ω) = c₁ ω_m.
-const C1: f64 = 0.488_602_511_902_919_9;
-/// The l = 2 constants of `basis::harmonics::sh9`.
-const C2: f64 = 1.092_548_430_592_079_2;
-const C20: f64 = 0.315_391_565_252_520_05;
 
 /// (1/π) ∫ Y_lm(ω) dω over the directions from `x` to the planar `polygon` (corners
 /// counter-clockwise seen from its emitting front, convex): the harmonic coefficients L_lm at
@@ -26,11 +21,7 @@ pub fn polygon_harmonics(x: DVec3, polygon: &[DVec3]) -> [f64; SH_COUNT] {
     if n < 3 {
         return out;
     }
-    let mut normal = DVec3::ZERO;
-    for i in 0..n {
-        normal += polygon[i].cross(polygon[(i + 1) % n]);
-    }
-    let height = (polygon[0] - x).dot(normal);
+    let height = (polygon[0] - x).dot(newell_normal(polygon));
     if height.is_nan() || height >= 0.0 {
         return out;
     }
@@ -60,7 +51,7 @@ pub fn polygon_harmonics(x: DVec3, polygon: &[DVec3]) -> [f64; SH_COUNT] {
         t -= sym;
     }
     let t = t * (1.0 / 3.0);
-    out[0] = 0.282_094_791_773_878_1 * omega;
+    out[0] = Y00 * omega;
     out[1] = C1 * first.y;
     out[2] = C1 * first.z;
     out[3] = C1 * first.x;
@@ -84,7 +75,7 @@ fn signed_solid_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::basis::harmonics::{Y00, sh9};
+    use crate::basis::harmonics::sh9;
     use crate::transport::polygon_irradiance_vector;
 
     /// A large square just above which the point sits sees almost a hemisphere of uniform
