@@ -190,6 +190,26 @@ struct Adj {
     shared: f64,
 }
 
+/// The resolution of the merge keys: costs are rounded down to a multiple of 2⁻¹⁰ (the
+/// level spacing is ln 2 ≈ 0.69). Costs equal in exact arithmetic (the merges of a regular
+/// grid) differ in their last bits by the rounding of the input positions, and a mesh scaled
+/// by 1 000 is rounded differently: unrounded, that noise chose among equal merges, and the
+/// Cornell box scaled by 1 000 got another hierarchy and a radiosity 15% away. Rounded, they
+/// tie and are taken in slot order.
+const COST_QUANTUM: f64 = 1.0 / 1024.0;
+
+/// A merge cost as a heap key: rounded down to [`COST_QUANTUM`] (monotone, so a lower bound
+/// of the cost stays a lower bound of its key).
+fn cost_key(cost: f64) -> f32 {
+    ((cost / COST_QUANTUM).floor() * COST_QUANTUM) as f32
+}
+
+/// A proximity cost (dimensionless, ≥ 0) as a heap key: its f32 mantissa truncated to 10
+/// bits, for the reason of [`COST_QUANTUM`] (relative, as these costs span many decades).
+fn proximity_key(cost: f64) -> f32 {
+    f32::from_bits((cost as f32).to_bits() & !((1u32 << 13) - 1))
+}
+
 /// How many neighbours in Morton order each disconnected piece is linked to for the
 /// proximity phase (the graph is connected already with 1; more gives better choices).
 const PROXIMITY_WINDOW: usize = 3;
@@ -229,7 +249,7 @@ impl Contraction<'_> {
         let (qa, qb) = (&self.quadric[a as usize], &self.quadric[b as usize]);
         let m = qa.merge(qb, shared);
         let t = m.terms(qa.compactness(), qb.compactness());
-        (self.weights.combine(&t) + (m.area / self.total_area).ln()) as f32
+        cost_key(self.weights.combine(&t) + (m.area / self.total_area).ln())
     }
 
     /// A lower bound of [`Contraction::cost`] without the eigen-solve: the shape and balance
@@ -250,7 +270,7 @@ impl Contraction<'_> {
         let g1 = ClusterQuadric::compactness_of(pa, aa);
         let g2 = ClusterQuadric::compactness_of(pb, ab);
         let shape = ClusterQuadric::shape_term(g, g1, g2);
-        (self.weights.shape * shape + (area / self.total_area).ln()) as f32
+        cost_key(self.weights.shape * shape + (area / self.total_area).ln())
     }
 
     /// Replaces the lower bound of edge (a, b) by its exact cost, in both lists.
@@ -284,7 +304,7 @@ impl Contraction<'_> {
         let [lb, hb] = self.bounds[b as usize];
         let gap = (la - hb).max(lb - ha).max(Vec3::ZERO).as_dvec3();
         let dc = ((la + ha) - (lb + hb)).as_dvec3() * 0.5;
-        ((gap.length_squared() + 0.01 * dc.length_squared()) / self.diag2) as f32
+        proximity_key((gap.length_squared() + 0.01 * dc.length_squared()) / self.diag2)
     }
 
     /// The cheapest edge of slot `a`, ties by neighbour slot.
@@ -504,11 +524,12 @@ pub fn contract(
     let diag2 = f64::from(bounds.diagonal()).powi(2).max(f64::MIN_POSITIVE);
     // Slots in Morton order of the face centroids: a cluster's neighbours then sit near
     // it in memory, and the contraction, bound by the latency of reading neighbours'
-    // quadrics and adjacency lists, runs several times faster on large meshes.
-    let ext = bounds
-        .extent()
-        .max(Vec3::splat(f32::MIN_POSITIVE))
-        .as_dvec3();
+    // quadrics and adjacency lists, runs several times faster on large meshes. Slots break
+    // ties between equal keys, so the centroids are measured in a cube of the largest
+    // extent: per-axis extents put the rounding noise of a nearly flat wall's thickness
+    // into the code, and a scaled copy of the wall got another slot order.
+    let ext =
+        DVec3::splat(f64::from(bounds.extent().max_element()).max(f64::from(f32::MIN_POSITIVE)));
     let lo = bounds.min.as_dvec3();
     let mut order: Vec<(u64, u32)> = (0..n)
         .into_par_iter()

@@ -140,8 +140,10 @@ impl BfaOracle {
         let w = link.direction;
         let spread_i = link.receiver.bounds.relative_spread(w);
         let spread_j = link.emitter.bounds.relative_spread(-w);
+        // Equal spreads (two planar elements) refine the larger element; areas equal to
+        // rounding (a regular grid) refine the receiver, whatever the rounding says.
         let prefer_emitter = if (spread_j - spread_i).abs() <= 1e-9 * spread_i.max(spread_j) {
-            link.emitter.area > link.receiver.area
+            link.emitter.area > link.receiver.area * (1.0 + 1e-6)
         } else {
             spread_j > spread_i
         };

@@ -264,8 +264,8 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
     }
 
     /// Splits element `id` if it is a leaf; its children's B is the push of its B (the
-    /// reflected part) plus their own emittance.
-    fn split(&mut self, id: u32) {
+    /// reflected part) plus their own emittance. Records `id` in `split` when it splits.
+    fn split(&mut self, id: u32, split: &mut Vec<u32>) {
         let ctx = self.linker.ctx;
         let node = &self.nodes[id as usize];
         if node.children > 0 {
@@ -276,6 +276,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         if kids.is_empty() {
             return;
         }
+        split.push(id);
         let parent_b = self.b[id as usize];
         let first = self.nodes.len() as u32;
         for c in kids {
@@ -287,11 +288,12 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         node.children = kids.len() as u8;
     }
 
-    /// The arena id of the element `path` below `base`, splitting on the way.
-    fn resolve(&mut self, base: u32, path: &[u8]) -> u32 {
+    /// The arena id of the element `path` below `base`, splitting on the way (the elements
+    /// split are recorded in `split`).
+    fn resolve(&mut self, base: u32, path: &[u8], split: &mut Vec<u32>) -> u32 {
         let mut id = base;
         for &k in path {
-            self.split(id);
+            self.split(id, split);
             let node = &self.nodes[id as usize];
             if u32::from(k) >= u32::from(node.children) {
                 // Only element data that can split is ever refined; stop at the element
@@ -357,7 +359,8 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
     /// One sweep's refinement (see the module docs); true when a link or element changed.
     fn refine(&mut self, first: bool, refinable: bool, tally: &mut Tally) -> bool {
         let mut work = Vec::new();
-        let mut rechecked = Vec::new();
+        // Per work item, the stored link it re-checks (its refinement replaces it).
+        let mut replaces: Vec<Option<(u32, u32)>> = Vec::new();
         if first {
             let top = self.nodes.len() as u32;
             let geos: Vec<ElementGeometry> = (0..top).map(|i| self.side(i).geo).collect();
@@ -365,6 +368,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                 for b in 0..top {
                     if a != b && mutually_facing(&geos[b as usize], &geos[a as usize]) {
                         work.push(Work::Link(a, b));
+                        replaces.push(None);
                     }
                 }
             }
@@ -373,6 +377,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             let node = &self.nodes[id as usize];
             if refinable && !node.self_refined && !node.data.is_subface() {
                 work.push(Work::SelfLink(id));
+                replaces.push(None);
             }
             if !refinable {
                 continue;
@@ -386,27 +391,54 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                     .recheck(b0, node.reflectance_max, f64::from(gap))
                 {
                     work.push(Work::Link(id, j));
-                    rechecked.push((id, j));
+                    replaces.push(Some((id, j)));
                 }
             }
         }
         let results: Vec<Refined> = work.par_iter().map(|w| self.run(w, refinable)).collect();
-        let mut changed = !rechecked.is_empty();
+        // Applied in work order; an item whose new elements would pass `--max-elements` is
+        // undone (the link it re-checked stays as it was), so the budget holds exactly.
+        let max_elements = self.linker.options.max_elements.unwrap_or(u64::MAX);
+        let mut changed = false;
+        let mut rechecked = Vec::new();
         let mut added = Vec::new();
-        for r in results {
+        for (r, replaced) in results.into_iter().zip(replaces) {
             tally.add(&r.tally);
+            let (len, mut split, mut marked) = (self.nodes.len(), Vec::new(), Vec::new());
+            let mut links = Vec::with_capacity(r.links.len());
+            let self_refined = !r.self_refined.is_empty();
             for (base, path) in r.self_refined {
-                let id = self.resolve(base, &path);
-                self.split(id);
-                self.nodes[id as usize].self_refined = true;
-                changed = true;
+                let id = self.resolve(base, &path, &mut split);
+                self.split(id, &mut split);
+                if !self.nodes[id as usize].self_refined {
+                    self.nodes[id as usize].self_refined = true;
+                    marked.push(id);
+                }
             }
             for l in r.links {
-                let i = self.resolve(l.receiver.0, &l.receiver.1);
-                let j = self.resolve(l.emitter.0, &l.emitter.1);
-                added.push((i, j, l.gap, l.k, l.k_sh));
-                changed = true;
+                let i = self.resolve(l.receiver.0, &l.receiver.1, &mut split);
+                let j = self.resolve(l.emitter.0, &l.emitter.1, &mut split);
+                links.push((i, j, l.gap, l.k, l.k_sh));
             }
+            if self.nodes.len() as u64 > max_elements {
+                for id in split {
+                    let node = &mut self.nodes[id as usize];
+                    node.children = 0;
+                    node.first_child = NONE;
+                }
+                for id in marked {
+                    if (id as usize) < len {
+                        self.nodes[id as usize].self_refined = false;
+                    }
+                }
+                self.nodes.truncate(len);
+                self.b.truncate(len);
+                tally.budget_reached = true;
+                continue;
+            }
+            changed |= replaced.is_some() || self_refined || !links.is_empty();
+            rechecked.extend(replaced);
+            added.extend(links);
         }
         if changed {
             self.rebuild_links(rechecked, added);

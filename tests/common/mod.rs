@@ -9,7 +9,7 @@ pub mod meshes;
 
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
-use hofcr::mesh::{Scene, load_scene};
+use hofcr::mesh::{Mesh, MeshParts, Scene, Similarity, load_scene};
 use hofcr::reference::{
     CACHE_DIR, CACHE_SAMPLES, ReferenceProbe, cached_reference, read_reference_probes,
     relative_surface_error, surface_probes,
@@ -114,6 +114,29 @@ impl From<Solved> for Solution {
             iterations: s.iterations,
         }
     }
+}
+
+/// `scene` with every model's vertex positions (and every instance's translation)
+/// multiplied by `s`: the same scene at another size, rounded anew.
+pub fn scaled_positions(scene: &Scene, s: f32) -> Scene {
+    let mut out = scene.clone();
+    for m in &mut out.models {
+        let mesh = &m.mesh;
+        let parts = MeshParts {
+            name: mesh.name().to_string(),
+            positions: mesh.positions().iter().map(|p| *p * s).collect(),
+            triangles: mesh.triangles().to_vec(),
+            triangle_materials: mesh.triangle_materials().to_vec(),
+            materials: mesh.materials().to_vec(),
+            vertex_reflectance: mesh.vertex_reflectance().map(<[_]>::to_vec),
+        };
+        m.mesh = std::sync::Arc::new(Mesh::new(&m.source, parts).unwrap());
+    }
+    for i in &mut out.instances {
+        let t = i.transform;
+        i.transform = Similarity::new(t.rotation(), t.scale(), t.translation() * s).unwrap();
+    }
+    out
 }
 
 /// A solve by `options.solver` (prepared with the default cluster weights, the report's

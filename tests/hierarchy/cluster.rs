@@ -188,6 +188,29 @@ fn scale_by_powers_of_two_is_bitwise_the_same() {
     }
 }
 
+/// Scales that are not powers of two round the positions differently; equal merge costs
+/// (the regular grids of the Cornell box) must still tie, so the merge tree is the same
+/// (issue 20 item 7: before the keys were quantised, six of the box's eight models scaled by
+/// 1 000 got another tree). Quantised keys make a flip unlikely, not impossible: a cost
+/// within rounding of a quantum's edge still lands on either side (the 1 600-triangle
+/// `torus(40, 20, 0.1)` scaled by 1 000 still gets another tree).
+#[test]
+fn scale_by_1e_3_1e3_and_1e4_gives_the_same_merge_tree() {
+    let cornell = hofcr::mesh::load_scene("builtin:cornell").unwrap();
+    let meshes: Vec<Mesh> = cornell.models.iter().map(|m| (*m.mesh).clone()).collect();
+    let tree = |m: &Mesh| {
+        ClusterHierarchy::merge_tree(m, &ClusterWeights::default(), &mut |_, _| {}, false)
+            .unwrap()
+            .0
+    };
+    for m in &meshes {
+        let base = tree(m);
+        for s in [1e-3f32, 1e3, 1e4] {
+            assert_eq!(tree(&scaled(m, s)), base, "{} at scale {s}", m.name());
+        }
+    }
+}
+
 #[test]
 fn deterministic_across_runs_and_thread_counts() {
     let m = torus(50, 20, 0.1);

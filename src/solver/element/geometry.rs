@@ -96,8 +96,10 @@ impl ElementGeometry {
     /// The coupling's view of the element: its domain and its projected area, the
     /// energy-preserving estimate for clusters (or the report's mean of the bounds).
     pub fn patch<'a>(&self, estimate: &'a (dyn Fn(DVec3) -> f64 + Sync)) -> Patch<'a> {
+        // A cluster has a shell (planar clusters have planar bounds too, but not a sub-face's
+        // patch).
         match self.bounds {
-            AreaBounds::Planar { normal, .. } => Patch {
+            AreaBounds::Planar { normal, .. } if self.shell.is_none() => Patch {
                 shape: self.shape,
                 area: self.area,
                 projection: Projection::Planar { normal },
@@ -111,7 +113,7 @@ impl ElementGeometry {
             // irradiance).
             // A planar cluster that fills its rectangle is a planar patch: the near field
             // then gets Lambert's exact polygon integral (the rectangle is its outline).
-            AreaBounds::Cluster(_) if self.planar && self.fills_rectangle() => Patch {
+            _ if self.planar && self.fills_rectangle() => Patch {
                 shape: self.shape,
                 area: self.area,
                 projection: Projection::Planar {
@@ -120,7 +122,7 @@ impl ElementGeometry {
                 front: Some(self.frame_normal),
                 shell: None,
             },
-            AreaBounds::Cluster(_) => Patch {
+            _ => Patch {
                 shape: self.shape,
                 area: self.area,
                 projection: Projection::Cluster(estimate),
@@ -192,7 +194,17 @@ impl<E: Basis> TreeContext<'_, E> {
             shape: ElementShape::Rectangle(frame),
             area,
             area_normal: projected.area_normal,
-            bounds: AreaBounds::Cluster(projected),
+            // A planar cluster's bounds are A max(0, n·ω) exactly; from the f32 samples their
+            // spread is rounding noise (10⁻⁷ to 10⁻⁵ towards grazing directions), which chose
+            // the side the oracle refines and made a scaled scene solve differently.
+            bounds: if planar {
+                AreaBounds::Planar {
+                    area,
+                    normal: projected.area_normal.normalize_or_zero(),
+                }
+            } else {
+                AreaBounds::Cluster(projected)
+            },
             frame_normal: frame.normal(),
             centre: frame.center(),
             corners: obb.corners().map(Vec3::as_dvec3),
