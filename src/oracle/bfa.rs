@@ -12,7 +12,10 @@
 //! traced pair of x saw (the nodes alone miss the 1/r² peak at a contact edge). The value
 //! the element basis represents is FA′(x) = (A_i n_i) · Σ_α K_{iα;j0} Φ_α(x); the gap
 //! ΔFA = max_p max(|FA′ − ⌈FA⌉|, |FA′ − ⌊FA⌋|) is turned into watts by
-//! δ_ij = max_c B_j0,c ⌈ρ_i,c⌉ ΔFA.
+//! δ_ij = max_c B_j0,c ⌈ρ_i,c⌉ ΔFA. With [`BfaOracle::emitter_variation`] the error adds
+//! δ_var = max_c S_j,c ⌈ρ_i,c⌉ max_p ⌈FA(x_p)⌉, S_j half the range of B_0 over the emitter's
+//! leaves ([`Link::emitter_radiosity_spread`]), and an emitter larger than its receiver is
+//! refined when δ_var alone passes the threshold.
 //!
 //! **Self-transfer.** ⌈F_ii⌉ = 1 − A_n/A and ⌊F_ii⌋ = max(0, 1 − S_box/A);
 //! δ_ii = B_i0 ⌈ρ_i⌉ (⌈F_ii⌉ − ⌊F_ii⌋) A for a leaf, and the whole δ_ii = B_i0 ⌈ρ_i⌉ ⌈F_ii⌉ A
@@ -25,7 +28,7 @@
 #[cfg(doc)]
 use super::LinkSamples;
 use super::samples::EmitterSample;
-use super::{Decision, Link, Oracle, SelfLink, Verdict};
+use super::{Decision, Link, Oracle, Recheck, SelfLink, Verdict};
 use crate::rgb::Rgb;
 use glam::DVec3;
 use std::f64::consts::PI;
@@ -108,10 +111,12 @@ fn control_bounds(link: &Link<'_>, x: DVec3, samples: &[EmitterSample]) -> (f64,
 
 /// ΔFA = max_p max(|FA′(x_p) − ⌈FA(x_p)⌉|, |FA′(x_p) − ⌊FA(x_p)⌋|) over the link's
 /// control points, FA′(x) = (A_i n_i) · Σ_α K_{iα;j0} Φ_α(x).
-fn transfer_gap(link: &Link<'_>) -> f64 {
+fn transfer_gap(link: &Link<'_>) -> (f64, f64) {
     let mut gap = 0.0f64;
+    let mut fa_max = 0.0f64;
     for (node, samples) in link.samples.receivers() {
         let (upper, lower) = control_bounds(link, node.x, samples);
+        fa_max = fa_max.max(upper);
         let mut e = DVec3::ZERO;
         for (alpha, phi) in node.phi[..node.count].iter().enumerate() {
             if let Some(v) = link.coupling.get(alpha * link.radiosity_count) {
@@ -121,7 +126,7 @@ fn transfer_gap(link: &Link<'_>) -> f64 {
         let fa = link.receiver_area_normal.dot(e);
         gap = gap.max((fa - upper).abs()).max((fa - lower).abs());
     }
-    gap
+    (gap, fa_max)
 }
 
 /// The report's rule with the corrections of `docs/MATH.md` "Oracle" (see the module
@@ -132,6 +137,8 @@ pub struct BfaOracle {
     pub threshold: f64,
     /// Use the report's lower self-transfer bound 1 − ΣD/A instead of max(0, 1 − S_box/A).
     pub report_self_bound: bool,
+    /// Add the emitter's radiosity variation to the error (see the module documentation).
+    pub emitter_variation: bool,
 }
 
 impl BfaOracle {
@@ -170,8 +177,15 @@ impl BfaOracle {
 
 impl Oracle for BfaOracle {
     fn link(&self, link: &Link<'_>) -> Verdict {
-        let gap = transfer_gap(link);
-        let error = link_error(link.emitter_radiosity, link.receiver_reflectance_max, gap);
+        let (gap, reach) = transfer_gap(link);
+        let reach = if self.emitter_variation { reach } else { 0.0 };
+        let variation = link_error(
+            link.emitter_radiosity_spread,
+            link.receiver_reflectance_max,
+            reach,
+        );
+        let error =
+            link_error(link.emitter_radiosity, link.receiver_reflectance_max, gap) + variation;
         // A NaN error (it cannot arise from finite input) is accepted, never refined forever.
         if error.is_nan() || error <= self.threshold {
             return Verdict {
@@ -179,19 +193,37 @@ impl Oracle for BfaOracle {
                 error,
                 at_floor: false,
                 gap,
+                reach,
             };
         }
-        let (decision, at_floor) = self.choose(link);
+        // An emitter larger than its receiver whose mean alone is too wrong is refined; a
+        // smaller one is not (a large receiver then under-resolves the small emitter's near
+        // field: measured, the furnace lost 2.3% of its energy).
+        let (decision, at_floor) = if variation > self.threshold
+            && link.emitter.refinable
+            && link.emitter.area > link.receiver.area
+        {
+            (Decision::RefineEmitter, false)
+        } else {
+            self.choose(link)
+        };
         Verdict {
             decision,
             error,
             at_floor,
             gap,
+            reach,
         }
     }
 
-    fn recheck(&self, emitter_radiosity: Rgb, receiver_reflectance_max: Rgb, gap: f64) -> bool {
-        link_error(emitter_radiosity, receiver_reflectance_max, gap) > self.threshold
+    fn recheck(&self, r: &Recheck) -> bool {
+        link_error(r.emitter_radiosity, r.receiver_reflectance_max, r.gap)
+            + link_error(
+                r.emitter_radiosity_spread,
+                r.receiver_reflectance_max,
+                r.reach,
+            )
+            > self.threshold
     }
 
     fn self_link(&self, s: &SelfLink) -> Verdict {
@@ -217,6 +249,7 @@ impl Oracle for BfaOracle {
             error,
             at_floor: refine && !s.refinable,
             gap: 0.0,
+            reach: 0.0,
         }
     }
 }
@@ -266,6 +299,7 @@ mod tests {
             radiosity_count: 1,
             receiver_area_normal: DVec3::Z,
             emitter_radiosity: Rgb([1.0; 3]),
+            emitter_radiosity_spread: Rgb([0.0; 3]),
             receiver_reflectance_max: Rgb([0.5; 3]),
         }
     }
@@ -286,8 +320,40 @@ mod tests {
         let corner = (1.0 / 1.5f64.sqrt()).powi(2) / (PI * 1.5);
         assert!((lower - corner).abs() < 1e-12, "{lower}");
         // FA' between the bounds gives a gap below the spread.
-        let gap = transfer_gap(&l);
+        let (gap, reach) = transfer_gap(&l);
         assert!((gap - (0.2 - corner).max(1.0 / PI - 0.2)).abs() < 1e-12);
+        // The reach is the largest upper bound over the control points.
+        assert!((reach - upper).abs() < 1e-12);
+    }
+
+    /// A link whose coupling matches its bounds (gap 0) is accepted by the report's rule; an
+    /// emitter (four times the receiver's area) whose leaves spread by ±1 W/m² refines the
+    /// emitter instead (the receiver when the emitter is at a floor or no larger than it).
+    #[test]
+    fn the_emitter_variation_refines_the_emitter() {
+        let mut samples = LinkSamples::default();
+        samples.receiver_node(DVec3::ZERO, &[1.0]);
+        samples.emitter_node(DVec3::new(0.0, 0.0, 1.0), 1.0, true);
+        let k = [DVec3::new(0.0, 0.0, 4.0 / PI)];
+        let mut l = link(&samples, &k, 4.0);
+        l.emitter_radiosity_spread = Rgb([1.0; 3]);
+        let (report, bounded) = [false, true]
+            .map(|emitter_variation| BfaOracle {
+                threshold: 1e-3,
+                report_self_bound: false,
+                emitter_variation,
+            })
+            .into();
+        let v = report.link(&l);
+        assert_eq!((v.decision, v.reach), (Decision::Accept, 0.0));
+        let v = bounded.link(&l);
+        assert_eq!(v.decision, Decision::RefineEmitter);
+        assert!((v.error - 2.0 / PI).abs() < 1e-9, "{}", v.error);
+        l.emitter.refinable = false;
+        assert_eq!(bounded.link(&l).decision, Decision::RefineReceiver);
+        l.emitter.refinable = true;
+        l.emitter.area = l.receiver.area;
+        assert_eq!(bounded.link(&l).decision, Decision::RefineReceiver);
     }
 
     #[test]
@@ -295,6 +361,7 @@ mod tests {
         let o = BfaOracle {
             threshold: 1e-3,
             report_self_bound: false,
+            emitter_variation: true,
         };
         let mut samples = LinkSamples::default();
         samples.receiver_node(DVec3::ZERO, &[1.0]);

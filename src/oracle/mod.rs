@@ -13,10 +13,10 @@
 //! struct AcceptAll;
 //! impl Oracle for AcceptAll {
 //!     fn link(&self, _: &Link<'_>) -> Verdict {
-//!         Verdict { decision: Decision::Accept, error: 0.0, at_floor: false, gap: 0.0 }
+//!         Verdict { decision: Decision::Accept, error: 0.0, at_floor: false, gap: 0.0, reach: 0.0 }
 //!     }
 //!     fn self_link(&self, _: &SelfLink) -> Verdict {
-//!         Verdict { decision: Decision::Accept, error: 0.0, at_floor: false, gap: 0.0 }
+//!         Verdict { decision: Decision::Accept, error: 0.0, at_floor: false, gap: 0.0, reach: 0.0 }
 //!     }
 //! }
 //! ```
@@ -58,6 +58,25 @@ pub struct Verdict {
     /// error is max_c B_j0,c ⌈ρ_i,c⌉ × this. The gathering solver keeps it with an
     /// accepted link and asks [`Oracle::recheck`] with it when B changes; 0 never rechecks.
     pub gap: f64,
+    /// The link's largest ⌈FA⌉ (m²), by which the spread of the emitter's radiosity turns
+    /// into an error; kept and re-checked like `gap` (0: the rule does not use it).
+    pub reach: f64,
+}
+
+/// What a re-check of a stored link reads ([`Oracle::recheck`]): the emitter's radiosity
+/// now and what the verdict that accepted the link returned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Recheck {
+    /// B_j0 now.
+    pub emitter_radiosity: Rgb,
+    /// Half the range of B_j0 over the emitter's leaves now.
+    pub emitter_radiosity_spread: Rgb,
+    /// ⌈ρ_i⌉ per channel.
+    pub receiver_reflectance_max: Rgb,
+    /// [`Verdict::gap`].
+    pub gap: f64,
+    /// [`Verdict::reach`].
+    pub reach: f64,
 }
 
 /// One side of a link as the decision sees it.
@@ -91,6 +110,8 @@ pub struct Link<'a> {
     pub receiver_area_normal: DVec3,
     /// B_j0, the emitter's (unshot) constant radiosity coefficient.
     pub emitter_radiosity: Rgb,
+    /// Half the range of B_j0 over the emitter's leaves.
+    pub emitter_radiosity_spread: Rgb,
     /// ⌈ρ_i⌉ per channel.
     pub receiver_reflectance_max: Rgb,
 }
@@ -123,11 +144,10 @@ pub trait Oracle: Sync {
     /// Decides whether an element's self-transfer needs its children's links
     /// ([`Decision::RefineReceiver`]) or is accepted.
     fn self_link(&self, element: &SelfLink) -> Verdict;
-    /// Whether a link accepted with [`Verdict::gap`] = `gap` must be decided again now that
-    /// its emitter's radiosity is `emitter_radiosity` (the gathering solver's sweeps). The
-    /// default never asks again.
-    fn recheck(&self, emitter_radiosity: Rgb, receiver_reflectance_max: Rgb, gap: f64) -> bool {
-        let _ = (emitter_radiosity, receiver_reflectance_max, gap);
+    /// Whether an accepted link must be decided again now that its emitter's radiosity has
+    /// changed (the gathering solver's sweeps). The default never asks again.
+    fn recheck(&self, link: &Recheck) -> bool {
+        let _ = link;
         false
     }
 }

@@ -14,7 +14,7 @@
 //! `docs/MATH.md` "Gathering".
 
 use super::driver::{Held, Sweep, SweepEnd};
-use super::element::{ElementData, ElementGeometry, ElementNode, NONE};
+use super::element::{ElementData, ElementGeometry, ElementNode, NONE, leaf_spreads};
 use super::linker::{Linker, Scratch, mutually_facing};
 use super::options::Directional;
 use super::received::Received;
@@ -23,16 +23,17 @@ use super::tally::Tally;
 use crate::basis::harmonics::SH_COUNT;
 use crate::basis::{Basis, RgbSh, RgbVector, SubBasis, pull};
 use crate::error::Result;
-use crate::oracle::Decision;
+use crate::oracle::{Decision, Recheck};
 use crate::rgb::Rgb;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::sync::Arc;
 
 /// Bytes one stored link takes for N_b radiosity and N_e irradiance coefficients:
-/// 4 (emitter id) + 4 (ΔFA) + 12 N_e N_b (the coupling's f32 3-vectors).
+/// 4 (emitter id) + 4 (ΔFA) + 4 (the reach max ⌈FA⌉) + 12 N_e N_b (the coupling's f32
+/// 3-vectors).
 pub fn stored_link_bytes(radiosity_count: usize, irradiance_count: usize) -> usize {
-    8 + 12 * radiosity_count * irradiance_count
+    12 + 12 * radiosity_count * irradiance_count
 }
 
 /// Recursion levels of one refinement that still split their children into tasks.
@@ -49,6 +50,8 @@ struct Links {
     emitters: Vec<u32>,
     /// ΔFA per link (0 for a link accepted at a floor: never re-checked).
     gaps: Vec<f32>,
+    /// The verdict's reach (max ⌈FA⌉) per link, for the emitter-variation re-check.
+    reaches: Vec<f32>,
     /// K_{iα;jβ}, N_e N_b vectors per link (row-major α·N_b + β).
     k: Vec<Vec3>,
     /// Per element, the index of its first harmonic block (a receiver that keeps harmonics
@@ -88,6 +91,7 @@ impl Links {
             + self.start.capacity() * size_of::<u32>()
             + self.emitters.capacity() * size_of::<u32>()
             + self.gaps.capacity() * size_of::<f32>()
+            + self.reaches.capacity() * size_of::<f32>()
             + self.k.capacity() * size_of::<Vec3>()
             + self.sh_start.capacity() * size_of::<u32>()
             + self.k_sh.capacity() * size_of::<[f32; SH_COUNT]>()
@@ -132,6 +136,8 @@ struct Side<'a, R: SubBasis<E>, E: Basis> {
     data: &'a Arc<ElementData<R, E>>,
     geo: ElementGeometry,
     b: R::Array<Rgb>,
+    /// Half the range of B_0 over its leaves (0 off the arena).
+    spread: Rgb,
 }
 
 /// A link the refinement accepted, to be stored.
@@ -139,8 +145,19 @@ struct NewLink {
     receiver: (u32, Vec<u8>),
     emitter: (u32, Vec<u8>),
     gap: f32,
+    reach: f32,
     k: Vec<Vec3>,
     /// The harmonic coupling, for a receiver that keeps harmonics.
+    k_sh: Option<Vec<[f32; SH_COUNT]>>,
+}
+
+/// A new link between arena elements, ready to store.
+struct Resolved {
+    receiver: u32,
+    emitter: u32,
+    gap: f32,
+    reach: f32,
+    k: Vec<Vec3>,
     k_sh: Option<Vec<[f32; SH_COUNT]>>,
 }
 
@@ -168,6 +185,8 @@ pub(crate) struct Gathering<'l, 'a, 's, R: SubBasis<E>, E: Basis> {
     /// B per element.
     b: Vec<R::Array<Rgb>>,
     links: Links,
+    /// Per element, half the range of B_0 over its leaves, as the sweep's refinement began.
+    spread: Vec<Rgb>,
     /// E per element after the last sweep's gather and push.
     irradiance: Vec<Received<E>>,
     /// The number of top-level elements (arena ids 0..top).
@@ -182,6 +201,7 @@ impl<'l, 'a, 's, R: SubBasis<E>, E: Basis> Gathering<'l, 'a, 's, R, E> {
             nodes: Vec::new(),
             b: Vec::new(),
             links: Links::default(),
+            spread: Vec::new(),
             irradiance: Vec::new(),
             top: top.len(),
         };
@@ -315,6 +335,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             data,
             geo: data.geometry(self.linker.ctx),
             b: self.b[id as usize],
+            spread: self.spread[id as usize],
         }
     }
 
@@ -338,6 +359,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                         data: c,
                         geo: c.geometry(ctx),
                         b: self.b[id as usize],
+                        spread: self.spread[id as usize],
                     }
                 }
                 None => {
@@ -350,6 +372,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                         data: c,
                         geo: c.geometry(ctx),
                         b: side.data.push_unshot(ctx, &side.b, true, c),
+                        spread: Rgb([0.0; 3]),
                     }
                 }
             })
@@ -358,6 +381,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
 
     /// One sweep's refinement (see the module docs); true when a link or element changed.
     fn refine(&mut self, first: bool, refinable: bool, tally: &mut Tally) -> bool {
+        self.spread = self.leaf_spreads();
         let mut work = Vec::new();
         // Per work item, the stored link it re-checks (its refinement replaces it).
         let mut replaces: Vec<Option<(u32, u32)>> = Vec::new();
@@ -383,13 +407,14 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                 continue;
             }
             for l in self.links.of(id as usize) {
-                let (j, gap) = (self.links.emitters[l], self.links.gaps[l]);
-                let b0 = self.b[j as usize].as_ref()[0];
-                if self
-                    .linker
-                    .oracle
-                    .recheck(b0, node.reflectance_max, f64::from(gap))
-                {
+                let j = self.links.emitters[l];
+                if self.linker.oracle.recheck(&Recheck {
+                    emitter_radiosity: self.b[j as usize].as_ref()[0],
+                    emitter_radiosity_spread: self.spread[j as usize],
+                    receiver_reflectance_max: node.reflectance_max,
+                    gap: f64::from(self.links.gaps[l]),
+                    reach: f64::from(self.links.reaches[l]),
+                }) {
                     work.push(Work::Link(id, j));
                     replaces.push(Some((id, j)));
                 }
@@ -418,7 +443,14 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             for l in r.links {
                 let i = self.resolve(l.receiver.0, &l.receiver.1, &mut split);
                 let j = self.resolve(l.emitter.0, &l.emitter.1, &mut split);
-                links.push((i, j, l.gap, l.k, l.k_sh));
+                links.push(Resolved {
+                    receiver: i,
+                    emitter: j,
+                    gap: l.gap,
+                    reach: l.reach,
+                    k: l.k,
+                    k_sh: l.k_sh,
+                });
             }
             if self.nodes.len() as u64 > max_elements {
                 for id in split {
@@ -449,21 +481,17 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
     /// The stored links less the re-checked ones (`removed`, pairs (receiver, emitter):
     /// their refinement replaces them), plus `added`: per element its old links in order,
     /// then its new ones in the order made.
-    #[allow(clippy::type_complexity)]
-    fn rebuild_links(
-        &mut self,
-        mut removed: Vec<(u32, u32)>,
-        mut added: Vec<(u32, u32, f32, Vec<Vec3>, Option<Vec<[f32; SH_COUNT]>>)>,
-    ) {
+    fn rebuild_links(&mut self, mut removed: Vec<(u32, u32)>, mut added: Vec<Resolved>) {
         let block = E::N * R::N;
         removed.sort_unstable();
-        added.sort_by_key(|a| a.0);
+        added.sort_by_key(|a| a.receiver);
         let total = self.links.len().saturating_sub(removed.len()) + added.len();
         let old = std::mem::take(&mut self.links);
         let mut new = Links {
             start: Vec::with_capacity(self.nodes.len() + 1),
             emitters: Vec::with_capacity(total),
             gaps: Vec::with_capacity(total),
+            reaches: Vec::with_capacity(total),
             k: Vec::with_capacity(total * block),
             sh_start: Vec::with_capacity(self.nodes.len() + 1),
             k_sh: Vec::new(),
@@ -478,25 +506,40 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                 if removed.binary_search(&(id, j)).is_err() {
                     new.emitters.push(j);
                     new.gaps.push(old.gaps[l]);
+                    new.reaches.push(old.reaches[l]);
                     new.k.extend_from_slice(&old.k[l * block..(l + 1) * block]);
                     if harmonics && let Some(sh) = old.sh_of(id as usize, l, block) {
                         new.k_sh.extend_from_slice(sh);
                     }
                 }
             }
-            while let Some((_, j, gap, k, k_sh)) = next_added.next_if(|a| a.0 == id) {
-                new.emitters.push(j);
-                new.gaps.push(gap);
-                new.k.extend_from_slice(&k);
+            while let Some(a) = next_added.next_if(|a| a.receiver == id) {
+                new.emitters.push(a.emitter);
+                new.gaps.push(a.gap);
+                new.reaches.push(a.reach);
+                new.k.extend_from_slice(&a.k);
                 if harmonics {
                     new.k_sh
-                        .extend_from_slice(&k_sh.unwrap_or_else(|| vec![[0.0; SH_COUNT]; block]));
+                        .extend_from_slice(&a.k_sh.unwrap_or_else(|| vec![[0.0; SH_COUNT]; block]));
                 }
             }
         }
         new.start.push(new.emitters.len() as u32);
         new.sh_start.push(new.k_sh.len() as u32);
         self.links = new;
+    }
+
+    /// Per arena element, half the range of B_0 over its leaves (children follow their
+    /// parents in the arena).
+    fn leaf_spreads(&self) -> Vec<Rgb> {
+        leaf_spreads(
+            self.nodes.len(),
+            |id| {
+                let ids = self.nodes[id].child_ids();
+                ids.start as usize..ids.end as usize
+            },
+            |id| self.b[id].as_ref()[0],
+        )
     }
 
     /// Runs one work item.
@@ -574,6 +617,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             &r.geo,
             &s.geo,
             s.b.as_ref()[0],
+            s.spread,
             rr,
             er,
             scratch,
@@ -583,10 +627,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             Decision::Accept => {
                 // Rounded down, so that a re-check with the same B never exceeds the
                 // oracle's own δ (a link accepted at a floor is never re-checked).
-                let gap = if verdict.at_floor {
-                    0.0
-                } else {
-                    let exact = verdict.gap;
+                let round_down = |exact: f64| {
                     let g = exact as f32;
                     if f64::from(g) > exact {
                         g.next_down()
@@ -594,10 +635,16 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                         g
                     }
                 };
+                let (gap, reach) = if verdict.at_floor {
+                    (0.0, 0.0)
+                } else {
+                    (round_down(verdict.gap), round_down(verdict.reach))
+                };
                 out.links.push(NewLink {
                     receiver: (r.base, r.path.clone()),
                     emitter: (s.base, s.path.clone()),
                     gap,
+                    reach,
                     k: scratch.k.iter().map(|v| v.as_vec3()).collect(),
                     k_sh: self
                         .linker

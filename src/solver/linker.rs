@@ -151,6 +151,7 @@ impl<E: Basis> Linker<'_, '_, E> {
         gi: &ElementGeometry,
         gj: &ElementGeometry,
         emitter_radiosity: Rgb,
+        emitter_radiosity_spread: Rgb,
         receiver_refinable: bool,
         emitter_refinable: bool,
         scratch: &Scratch,
@@ -174,6 +175,7 @@ impl<E: Basis> Linker<'_, '_, E> {
             radiosity_count: R::N,
             receiver_area_normal: self.area_normal(gi),
             emitter_radiosity,
+            emitter_radiosity_spread,
             receiver_reflectance_max: gi.reflectance_max,
         });
         if verdict.at_floor {

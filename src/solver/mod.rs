@@ -36,8 +36,8 @@ pub use gather::stored_link_bytes;
 pub use leaf_table::{LeafData, LeafTable, MapElement};
 pub use linker::{MIN_LINK_ORDER, SHOOTING_NEAR_FIELD};
 pub use options::{
-    ClusterNormal, Directional, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind,
-    VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, SelfTransfer, SolveOptions,
+    SolverKind, VisibilityKind,
 };
 pub use prepared::{FaceKeys, PreparedScene, Solved, face_keys};
 pub use stats::SolveStats;

@@ -123,6 +123,19 @@ switch_enum! {
     }
 }
 
+switch_enum! {
+    /// Whether the oracle bounds what an emitter's mean radiosity hides (`docs/MATH.md`
+    /// "Oracle"): the spread of B_j0 over the emitter's leaves times the link's largest
+    /// ⌈FA⌉.
+    EmitterVariation {
+        /// Bounded: the error of a link adds S_j ⌈ρ_i⌉ max ⌈FA⌉, and the emitter is refined
+        /// when that term alone passes the threshold.
+        On = "on",
+        /// The report's rule: only the form-factor gap (B_j0 ⌈ρ_i⌉ ΔFA).
+        Off = "off",
+    }
+}
+
 /// Everything a solve takes besides the scene and the basis pair (`docs/CLI.md` defaults).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolveOptions {
@@ -156,6 +169,8 @@ pub struct SolveOptions {
     pub half_space_push: HalfSpaceRule,
     /// The directional irradiance of curved elements.
     pub directional: Directional,
+    /// Whether the oracle bounds the emitter's radiosity variation.
+    pub emitter_variation: EmitterVariation,
 }
 
 impl Default for SolveOptions {
@@ -182,17 +197,20 @@ impl SolveOptions {
         self_transfer: SelfTransfer::Rays,
         half_space_push: HalfSpaceRule::On,
         directional: Directional::Hybrid,
+        emitter_variation: EmitterVariation::On,
     };
 
     /// Sets the error-decomposition switches to the report's literal choices
     /// (`--paper-literal`): the mean emitter estimate, the unit cluster normal, the upper
-    /// self-transfer bound, the half-space push and the vector irradiance.
+    /// self-transfer bound, the half-space push, the vector irradiance and the oracle
+    /// without the emitter's radiosity variation.
     pub fn paper_literal(mut self) -> Self {
         self.emitter_estimate = EmitterEstimate::Mean;
         self.cluster_normal = ClusterNormal::Unit;
         self.self_transfer = SelfTransfer::Upper;
         self.half_space_push = HalfSpaceRule::On;
         self.directional = Directional::Vector;
+        self.emitter_variation = EmitterVariation::Off;
         self
     }
 

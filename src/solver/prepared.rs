@@ -22,7 +22,7 @@ use super::dense::solve_dense;
 use super::driver::{IterationReport, SolveArgs, solve};
 use super::element::ElementMemory;
 use super::leaf_table::LeafTable;
-use super::options::{SelfTransfer, SolveOptions, SolverKind, VisibilityKind};
+use super::options::{EmitterVariation, SelfTransfer, SolveOptions, SolverKind, VisibilityKind};
 use super::stats::SolveStats;
 use super::totals::SceneTotals;
 use crate::basis::{Basis, BasisPair, PairVisitor, SubBasis};
@@ -242,6 +242,7 @@ impl<'s> PreparedScene<'s> {
         let report = BfaOracle {
             threshold: options.link_error * self.totals.largest_object_power,
             report_self_bound: options.self_transfer == SelfTransfer::Upper,
+            emitter_variation: options.emitter_variation == EmitterVariation::On,
         };
         struct Visit<'a, 'b> {
             args: SolveArgs<'a>,

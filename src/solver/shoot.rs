@@ -103,6 +103,8 @@ struct Emitter<'a, R: SubBasis<E>, E: Basis> {
     snap: u32,
     /// Its geometry, computed once per list entry.
     geo: ElementGeometry,
+    /// Half the range of its leaves' ΔB_0 (0 below the snapshot's leaves).
+    spread: Rgb,
 }
 
 impl<R: SubBasis<E>, E: Basis> Clone for Emitter<'_, R, E> {
@@ -112,6 +114,7 @@ impl<R: SubBasis<E>, E: Basis> Clone for Emitter<'_, R, E> {
             unshot: self.unshot,
             snap: self.snap,
             geo: self.geo.clone(),
+            spread: self.spread,
         }
     }
 }
@@ -124,6 +127,7 @@ impl<'a, R: SubBasis<E>, E: Basis> Emitter<'a, R, E> {
             unshot: e.unshot,
             snap: id,
             geo: e.data.geometry(ctx),
+            spread: e.spread,
         }
     }
 
@@ -258,6 +262,7 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
                 unshot: j.data.push_unshot(self.ctx, &j.unshot, self.first, c),
                 snap: NONE,
                 geo: c.geometry(self.ctx),
+                spread: Rgb([0.0; 3]),
             })
             .collect()
     }
@@ -390,11 +395,19 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
             .iter()
             .zip(node.children())
             .enumerate()
-            .map(|(k, (data, child))| Emitter {
-                data,
-                unshot: *child.unshot_radiosity(),
-                snap: view.child_snap(self.snapshot, k),
-                geo: data.geometry(self.ctx),
+            .map(|(k, (data, child))| {
+                let snap = view.child_snap(self.snapshot, k);
+                Emitter {
+                    data,
+                    unshot: *child.unshot_radiosity(),
+                    snap,
+                    geo: data.geometry(self.ctx),
+                    spread: if snap == NONE {
+                        Rgb([0.0; 3])
+                    } else {
+                        self.snapshot.entry(snap).spread
+                    },
+                }
             })
             .collect()
     }
@@ -435,6 +448,7 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
                 gi,
                 &j.geo,
                 j.unshot.as_ref()[0],
+                j.spread,
                 receiver_refinable,
                 emitter_refinable,
                 scratch,

@@ -23,6 +23,7 @@ impl Oracle for AcceptAll {
             error: 0.0,
             at_floor: false,
             gap: 0.0,
+            reach: 0.0,
         }
     }
     fn self_link(&self, _: &SelfLink) -> Verdict {
@@ -31,6 +32,7 @@ impl Oracle for AcceptAll {
             error: 0.0,
             at_floor: false,
             gap: 0.0,
+            reach: 0.0,
         }
     }
 }

@@ -1398,14 +1398,14 @@ fn walls_obj(walls: &[([f64; 3], [f64; 3], [f64; 3])], n: usize) -> String {
 /// The two rooms of `thin_wall_leak_exact_and_multires` as ONE mesh (so the multires
 /// visibility's clusters mix the 1 mm wall with the floors and ceilings around it), lit by
 /// a 0.4 m ceiling light (10 W/m²) in the lit room. Measured (constant/linear, lit room
-/// mean vertex irradiance 0.461 W/m² shooting, 0.459 gathering): **shooting leaks** — the
-/// dark room's mean is 2.53e-3 W/m² (0.55% of the lit room's), its largest 5.63e-3
-/// (1.2%) — with exact and multiresolution visibility alike, so the leak is not
-/// visibility but face clusters straddling the 1 mm wall, whose reflected light a cluster
-/// emitter sends to both sides; gathering (another hierarchy) leaks exactly 0. At link
-/// error 1e-4 (checked by hand, not here: slower) shooting's leak falls tenfold, to a
-/// mean 2.4e-4 W/m² (0.05%), max 5.3e-4: it goes as the link error goes to 0. Not fixed:
-/// bounded at 1.5 × measured.
+/// mean vertex irradiance 0.447 W/m² shooting, 0.436 gathering): **shooting leaks** — the
+/// dark room's mean is 8.3e-4 W/m² (0.19% of the lit room's), its largest 2.0e-3 (0.45%) —
+/// with exact and multiresolution visibility alike, so the leak is not visibility but face
+/// clusters straddling the 1 mm wall, whose reflected light a cluster emitter sends to both
+/// sides; gathering (another hierarchy) leaks exactly 0. Before the oracle bounded the
+/// emitter's radiosity variation (issue 20) shooting leaked 0.55% / 1.2%: an emitter
+/// straddling the wall has leaves lit and dark, so its spread now refines it where it is
+/// large against its receiver. Not fixed: bounded at 1.5 × measured.
 #[test]
 fn thin_wall_leak_in_one_mesh() {
     let dir = tempfile::tempdir().unwrap();
@@ -1448,7 +1448,7 @@ fn thin_wall_leak_in_one_mesh() {
             );
             assert!(lit_mean > 0.3, "{vis} {solver}");
             let (mean_bound, max_bound) = if solver == "shoot" {
-                (8.2e-3, 1.83e-2)
+                (2.8e-3, 6.8e-3)
             } else {
                 (1e-6, 1e-6)
             };

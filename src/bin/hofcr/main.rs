@@ -12,8 +12,8 @@ mod render_cmd;
 use clap::{Args, Parser, Subcommand};
 use hofcr::basis::{BasisKind, HalfSpaceRule};
 use hofcr::solver::{
-    ClusterNormal, Directional, EmitterEstimate, SelfTransfer, SolveOptions, SolverKind,
-    VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, SelfTransfer, SolveOptions,
+    SolverKind, VisibilityKind,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -138,6 +138,10 @@ pub struct BakeArgs {
     /// harmonics or hybrid.
     #[arg(long, default_value_t = DEFAULTS.directional, value_parser = parse_switch::<Directional>)]
     pub directional: Directional,
+    /// Whether the oracle bounds the radiosity an emitter's mean hides: on or off (the
+    /// report's).
+    #[arg(long, default_value_t = DEFAULTS.emitter_variation, value_parser = parse_switch::<EmitterVariation>)]
+    pub emitter_variation: EmitterVariation,
     /// Set the switches above to the report's choices.
     #[arg(long)]
     pub paper_literal: bool,
@@ -174,6 +178,7 @@ impl BakeArgs {
             self_transfer: self.self_transfer,
             half_space_push: self.half_space_push,
             directional: self.directional,
+            emitter_variation: self.emitter_variation,
         };
         if self.paper_literal {
             o = o.paper_literal();

@@ -17,6 +17,7 @@ mod geometry;
 mod memory;
 mod node;
 mod snapshot;
+mod spread;
 mod tree;
 
 pub use data::{ElementData, TreeContext};
@@ -28,4 +29,5 @@ pub use tree::ElementTree;
 
 pub(crate) use node::swap_unshot;
 pub(crate) use snapshot::NONE;
+pub(crate) use spread::leaf_spreads;
 pub(crate) use tree::census;

@@ -4,6 +4,7 @@
 
 use super::data::ElementData;
 use super::node::ElementNode;
+use super::spread::leaf_spreads;
 use crate::basis::{Basis, SubBasis};
 use crate::error::{Error, Result};
 use crate::rgb::Rgb;
@@ -22,6 +23,8 @@ pub struct SnapshotEntry<R: SubBasis<E>, E: Basis> {
     pub first_child: u32,
     /// Its number of children (0 for a leaf).
     pub children: u8,
+    /// Half the range of its leaves' constant ΔB coefficient, per channel.
+    pub spread: Rgb,
 }
 
 /// The tree as it stood when an iteration began: what every shooter reads (`docs/MATH.md`
@@ -75,8 +78,24 @@ impl<R: SubBasis<E>, E: Basis> Snapshot<R, E> {
                     first as u32
                 },
                 children: node.children.len() as u8,
+                spread: Rgb([0.0; 3]),
             });
             next += 1;
+        }
+        let spreads = leaf_spreads(
+            entries.len(),
+            |id| {
+                let e = &entries[id];
+                if e.children == 0 {
+                    0..0
+                } else {
+                    e.first_child as usize..e.first_child as usize + e.children as usize
+                }
+            },
+            |id| entries[id].unshot.as_ref()[0],
+        );
+        for (e, s) in entries.iter_mut().zip(spreads) {
+            e.spread = s;
         }
         Ok(Snapshot {
             entries,
