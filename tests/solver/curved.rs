@@ -120,7 +120,7 @@ fn bumpy_sphere_keeps_its_direct_light() {
 /// The same per tilt bin, and with the sphere's reflectance 0.7. The vector drops a leaf's
 /// self-transfer F_ii ρ B; the directional modes keep it, with F_ii by rays.
 #[test]
-#[ignore = "measured (hybrid, F_ii by rays) ρ 0.3: tilted up 1.057, up 0.969, mean 1.028; ρ 0.7: tilted up 0.977, up 0.898, mean 0.951 (vector: ρ 0.7 mean 0.896, up 0.851); bound 0.95–1.05 per bin, 0.98–1.02 mean"]
+#[ignore = "measured (hybrid, F_ii by rays, emitter variation) ρ 0.3: tilted up 1.058, up 0.970, mean 1.029; ρ 0.7: tilted up 0.983, up 0.903, mean 0.956 (vector: ρ 0.7 mean 0.896, up 0.851); bound 0.95–1.05 per bin, 0.98–1.02 mean"]
 fn bumpy_sphere_black_room_per_tilt() {
     let measured: Vec<(f32, Tilt)> = [0.3, 0.7]
         .into_iter()
@@ -139,10 +139,13 @@ fn bumpy_sphere_black_room_per_tilt() {
 
 /// The full rooms: the floor lights the spheres from below, the light from above; where both
 /// reach one leaf, a single irradiance vector cancels (the equator of the smooth sphere:
-/// 0.260 with `vector`, 0.488 with `hybrid`); the tilted-down faces get half their light, the
-/// smooth sphere's bottom 1.8 times its own (the floor's shadow averaged into a coarse emitter).
+/// 0.260 with `vector`, 0.488 with `hybrid` before the emitter variation, 0.760 with it).
+/// Before the oracle bounded the emitter's radiosity variation the tilted-down faces got half
+/// their light and the smooth sphere's bottom 1.8 times its own (the floor's shadow averaged
+/// into a coarse emitter: bumpy 0.888 0.507 0.560 0.914 0.885, smooth 1.778 0.508 0.488 0.913
+/// 0.978, down to up).
 #[test]
-#[ignore = "measured (hybrid, F_ii by rays, exact near-field harmonics) bumpy 0.888 0.507 0.560 0.914 0.885 (mean 0.825), smooth 1.778 0.508 0.488 0.913 0.978 (mean 0.879) down to up; vector: bumpy 0.794 0.352 0.306 0.814 0.825 (0.717), smooth 1.672 0.380 0.260 0.864 0.964 (0.819); bound 0.95–1.05 per bin, 0.98–1.02 mean"]
+#[ignore = "measured (hybrid, F_ii by rays, emitter variation) bumpy 1.245 0.987 0.939 0.979 0.909 (mean 0.957), smooth 1.156 0.921 0.760 0.962 0.995 (mean 0.958) down to up; bound 0.95–1.05 per bin, 0.98–1.02 mean"]
 fn spheres_in_the_room_per_tilt() {
     let measured: Vec<(&str, Tilt)> = ["builtin:bumpy-sphere", "builtin:smooth-sphere"]
         .into_iter()

@@ -24,7 +24,7 @@ use hofcr::visibility::ExactVisibility;
 /// strips along the box's edges, where the power-based oracle accepts many small links
 /// whose pushed averages (of grazing emitters) pile up on the same small leaves.
 #[test]
-#[ignore = "measured 5.02% (constant/constant) to 0.68% (cubic/cubic); bound 1%"]
+#[ignore = "measured 6.66% (constant/constant), 2.15% (constant/linear) to 0.33% (bilinear/cubic); bound 1%"]
 fn furnace_is_two_for_every_pair() {
     let scene = load_scene("builtin:furnace").unwrap();
     let mut worst = Vec::new();
@@ -46,7 +46,7 @@ fn furnace_is_two_for_every_pair() {
 /// The furnace at link error 1e-4 (where the energy balance holds): the 1% bound of the
 /// issue for the default pair and linear/quadratic.
 #[test]
-#[ignore = "measured 2.12% (constant/linear) at link error 1e-4; bound 1%"]
+#[ignore = "measured 1.51% (constant/linear) at link error 1e-4; bound 1%"]
 fn furnace_is_two_at_a_fine_link_error() {
     let scene = load_scene("builtin:furnace").unwrap();
     for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
@@ -129,7 +129,7 @@ fn uneven_sphere(dir: &std::path::Path) -> (Scene, Vec<f32>) {
 /// The closed sphere with uneven emission, every pair within 2%, and the error falling with
 /// the irradiance order (constant → linear → quadratic → cubic, constant radiosity).
 #[test]
-#[ignore = "measured 11.5% (linear/linear) to 19.7% (constant/cubic), not falling with the order; bound 2%"]
+#[ignore = "measured 8.76% (linear/linear) to 11.83% (constant/cubic), not falling with the order; bound 2%"]
 fn closed_sphere_with_uneven_emission() {
     let dir = tempfile::tempdir().unwrap();
     let (scene, _) = uneven_sphere(dir.path());
@@ -204,7 +204,7 @@ fn closed_box_absorbs_what_it_emits() {
 
 /// The same with a constant irradiance basis, which creates energy there.
 #[test]
-#[ignore = "measured: constant/constant absorbs 6.117 W of 6 W (+1.9%); bound 1%"]
+#[ignore = "measured: constant/constant absorbs 6.082 W of 6 W (+1.4%); bound 1%"]
 fn closed_box_absorbs_what_it_emits_constant_irradiance() {
     closed_box_balance(&[BasisPair::ConstantConstant]);
 }
@@ -287,7 +287,7 @@ fn no_emitter_gives_zero() {
 /// The Cornell box against the cached Monte Carlo probes, linear/quadratic at link error
 /// 1e-4: bound 5%.
 #[test]
-#[ignore = "measured 11.4% (linear/quadratic, 1e-4); 6.1% at 1e-5; bound 5%"]
+#[ignore = "measured 5.83% (linear/quadratic, 1e-4); bound 5%"]
 fn cornell_linear_quadratic_within_5_percent() {
     let scene = load_scene("builtin:cornell").unwrap();
     let options = SolveOptions {
@@ -302,7 +302,7 @@ fn cornell_linear_quadratic_within_5_percent() {
 
 /// The Cornell box against the cached Monte Carlo probes, constant/linear at 1e-4: 5%.
 #[test]
-#[ignore = "measured 17.9% (constant/linear, 1e-4); 11.4% at 1e-5; bound 5%"]
+#[ignore = "measured 10.49% (constant/linear, 1e-4); bound 5%"]
 fn cornell_constant_linear_within_5_percent() {
     let scene = load_scene("builtin:cornell").unwrap();
     let options = SolveOptions {
@@ -342,7 +342,7 @@ fn cornell_error_falls_with_the_link_error() {
 
 /// The Venus room (the report's Fig. 4.1) at the default settings: bound 8%.
 #[test]
-#[ignore = "measured 18.5% (constant/constant), 16.8% (constant/linear) at the defaults; bound 8%"]
+#[ignore = "measured 17.88% (constant/constant), 9.36% (constant/linear) at the defaults; bound 8%"]
 fn venus_room_within_8_percent() {
     let Some((scene, reference)) = common::venus_room() else {
         return;
