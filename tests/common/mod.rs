@@ -116,21 +116,25 @@ impl From<Solved> for Solution {
     }
 }
 
+/// `m` with its vertex positions multiplied by `s` (rounded anew).
+pub fn scaled_mesh(m: &Mesh, s: f32) -> Mesh {
+    let parts = MeshParts {
+        name: m.name().into(),
+        positions: m.positions().iter().map(|p| *p * s).collect(),
+        triangles: m.triangles().to_vec(),
+        triangle_materials: m.triangle_materials().to_vec(),
+        materials: m.materials().to_vec(),
+        vertex_reflectance: m.vertex_reflectance().map(<[_]>::to_vec),
+    };
+    Mesh::new(&hofcr::error::Source("scaled".into()), parts).expect("a scaled valid mesh is valid")
+}
+
 /// `scene` with every model's vertex positions (and every instance's translation)
 /// multiplied by `s`: the same scene at another size, rounded anew.
 pub fn scaled_positions(scene: &Scene, s: f32) -> Scene {
     let mut out = scene.clone();
     for m in &mut out.models {
-        let mesh = &m.mesh;
-        let parts = MeshParts {
-            name: mesh.name().to_string(),
-            positions: mesh.positions().iter().map(|p| *p * s).collect(),
-            triangles: mesh.triangles().to_vec(),
-            triangle_materials: mesh.triangle_materials().to_vec(),
-            materials: mesh.materials().to_vec(),
-            vertex_reflectance: mesh.vertex_reflectance().map(<[_]>::to_vec),
-        };
-        m.mesh = std::sync::Arc::new(Mesh::new(&m.source, parts).unwrap());
+        m.mesh = std::sync::Arc::new(scaled_mesh(&m.mesh, s));
     }
     for i in &mut out.instances {
         let t = i.transform;

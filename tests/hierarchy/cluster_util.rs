@@ -6,8 +6,7 @@
 pub use crate::common::meshes::{Rng, grid, mesh, sphere, torus};
 pub use crate::common::shared_mesh;
 use glam::Vec3;
-use hofcr::error::Source;
-use hofcr::mesh::{Mesh, MeshParts, Rgb};
+use hofcr::mesh::Mesh;
 
 /// A torus of about `n` triangles (bumpy, closed).
 pub fn torus_of(n: usize) -> Mesh {
@@ -29,18 +28,8 @@ pub fn soup(n: usize, seed: u64) -> Mesh {
     mesh("soup", p, t)
 }
 
-/// A copy of `m` with every position multiplied by `s`.
-pub fn scaled(m: &Mesh, s: f32) -> Mesh {
-    let parts = MeshParts {
-        name: m.name().into(),
-        positions: m.positions().iter().map(|p| *p * s).collect(),
-        triangles: m.triangles().to_vec(),
-        triangle_materials: m.triangle_materials().to_vec(),
-        materials: m.materials().to_vec(),
-        vertex_reflectance: m.vertex_reflectance().map(<[Rgb]>::to_vec),
-    };
-    Mesh::new(&Source("scaled".into()), parts).expect("a scaled valid mesh is valid")
-}
+/// `m` with its positions multiplied by `s` (the shared helper).
+pub use crate::common::scaled_mesh as scaled;
 
 /// Reads a shared scan with the project's PLY reader.
 pub fn read_scan(path: &std::path::Path) -> Mesh {
