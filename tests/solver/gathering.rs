@@ -81,27 +81,24 @@ fn gathering_residual_falls_every_sweep() {
 /// The furnace (b = e/(1 − ρ) = 2 everywhere) and the energy balance of the closed box
 /// (absorbed = emitted) at the default settings, held to the shooting tests' bounds
 /// (`shooting::furnace_is_two_for_every_pair`, `shooting::closed_box_absorbs_what_it_emits`): the pairs
-/// that meet them. Measured (test profile): surface error of b 0.84% (constant/cubic),
-/// 0.49% (linear/cubic), 0.48% (bilinear/cubic), 0.46% (quadratic/cubic, cubic/cubic);
-/// absorbed − emitted +0.85%, +0.15%, +0.19%, −0.04%, −0.04%. One of them runs here (the
-/// others, which meet the bounds too, with the ignored test below: a cubic solve is slow).
+/// that meet them. Measured (test profile): surface error of b 0.28% (constant/cubic),
+/// 0.27% (linear/, bilinear/, quadratic/ and cubic/cubic), 0.65–0.70% (the four */quadratic pairs);
+/// absorbed − emitted −0.09% to +0.06%. Two of them run here (the others, which meet the
+/// bounds too, with the ignored test below: a cubic solve is slow).
 #[test]
 fn furnace_and_energy_balance_within_1_percent() {
-    furnace_and_balance(&[BasisPair::QuadraticCubic]);
+    furnace_and_balance(&[BasisPair::QuadraticCubic, BasisPair::LinearQuadratic]);
 }
 
-/// The same for the other pairs: constant/cubic, linear/cubic, bilinear/cubic and cubic/cubic
-/// meet the
-/// bounds (figures above); the other ten miss the furnace bound (constant/constant,
-/// constant/linear and linear/linear the balance bound too). Measured (test profile), surface error
-/// of b and absorbed − emitted: constant/constant 7.52%, +3.00%; constant/linear 3.66%,
-/// +1.41%; constant/bilinear 3.15%, +0.52%; constant/quadratic 1.16%, +0.09%; linear/linear
-/// 3.67%, +1.04%; linear/bilinear 3.20%, +0.42%; linear/quadratic 1.06%, −0.06%;
-/// bilinear/bilinear 3.20%, +0.44%; bilinear/quadratic 1.06%, −0.06%; quadratic/quadratic
-/// 1.08%, −0.30%. (Shooting at the same settings: 5.02% for constant/constant, 0.68–0.74%
-/// for */cubic.)
+/// The same for the other pairs: the cubic and quadratic ones meet the bounds (figures
+/// above); constant/constant, constant/linear, constant/bilinear, linear/linear,
+/// linear/bilinear and bilinear/bilinear miss the furnace bound. Measured (test profile),
+/// surface error of b and absorbed − emitted: constant/constant 6.92%, +1.22%;
+/// constant/linear 1.96%, −0.12%; constant/bilinear 1.90%, +0.15%; linear/linear 2.06%,
+/// −0.03%; linear/bilinear 1.98%, +0.20%; bilinear/bilinear 1.99%, +0.21% (before issue 20's
+/// second stop: 7.52%, +3.00% for constant/constant and +1.41% for constant/linear).
 #[test]
-#[ignore = "measured furnace 7.52% (constant/constant) to 1.06% (linear/quadratic), balance up to +3.00% (constant/constant); bound 1%"]
+#[ignore = "measured furnace 6.92% (constant/constant), 1.90–2.06% (constant/linear, */bilinear, linear/linear), balance up to +1.22% (constant/constant); bound 1%"]
 fn furnace_and_energy_balance_within_1_percent_for_the_other_pairs() {
     furnace_and_balance(&[
         BasisPair::ConstantCubic,
@@ -114,7 +111,6 @@ fn furnace_and_energy_balance_within_1_percent_for_the_other_pairs() {
         BasisPair::ConstantQuadratic,
         BasisPair::LinearLinear,
         BasisPair::LinearBilinear,
-        BasisPair::LinearQuadratic,
         BasisPair::BilinearBilinear,
         BasisPair::BilinearQuadratic,
         BasisPair::QuadraticQuadratic,
