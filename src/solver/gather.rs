@@ -381,7 +381,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
 
     /// One sweep's refinement (see the module docs); true when a link or element changed.
     fn refine(&mut self, first: bool, refinable: bool, tally: &mut Tally) -> bool {
-        self.spread = self.leaf_spreads();
+        self.spread = self.arena_spreads();
         let mut work = Vec::new();
         // Per work item, the stored link it re-checks (its refinement replaces it).
         let mut replaces: Vec<Option<(u32, u32)>> = Vec::new();
@@ -531,7 +531,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
 
     /// Per arena element, half the range of B_0 over its leaves (children follow their
     /// parents in the arena).
-    fn leaf_spreads(&self) -> Vec<Rgb> {
+    fn arena_spreads(&self) -> Vec<Rgb> {
         leaf_spreads(
             self.nodes.len(),
             |id| {

@@ -601,7 +601,12 @@ fn vector_and_hybrid_create_no_energy_on_a_convex_sphere() {
 #[test]
 #[ignore = "measured loss vector +1.96%, hybrid +1.79%; bound 0–1%"]
 fn vector_and_hybrid_lose_at_most_1_percent_on_a_convex_sphere() {
-    for (d, loss) in directional_losses(&[Directional::Vector, Directional::Hybrid]) {
+    assert_losses_within_1_percent(&[Directional::Vector, Directional::Hybrid]);
+}
+
+/// Every mode of `modes` loses 0–1% on the convex sphere ([`directional_losses`]).
+fn assert_losses_within_1_percent(modes: &[Directional]) {
+    for (d, loss) in directional_losses(modes) {
         assert!(
             (0.0..=0.01).contains(&loss),
             "{d}: loss {:+.3}%",
@@ -615,13 +620,7 @@ fn vector_and_hybrid_lose_at_most_1_percent_on_a_convex_sphere() {
 #[test]
 #[ignore = "measured loss: fluence −7.96%, harmonics −3.00% (created); bound 0–1%"]
 fn harmonics_and_fluence_create_no_energy_on_a_convex_sphere() {
-    for (d, loss) in directional_losses(&[Directional::Fluence, Directional::Harmonics]) {
-        assert!(
-            (0.0..=0.01).contains(&loss),
-            "{d}: loss {:+.3}%",
-            100.0 * loss
-        );
-    }
+    assert_losses_within_1_percent(&[Directional::Fluence, Directional::Harmonics]);
 }
 
 // ---------------------------------------------------------------------------------------

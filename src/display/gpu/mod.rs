@@ -208,25 +208,8 @@ impl GpuRenderer {
             contents: bytemuck::cast_slice(&upload.vertices),
             usage: wgpu::BufferUsages::VERTEX,
         });
-        // A binding may not be empty: one zero leaf when the map has none.
-        let mut polys = upload.leaf_polynomials.clone();
-        if polys.is_empty() {
-            polys = vec![[0.0; 4]; LEAF_SLOTS];
-        }
-        let leaves = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("leaves"),
-            contents: bytemuck::cast_slice(&polys),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let mut sh = upload.leaf_harmonics.clone();
-        if sh.is_empty() {
-            sh = vec![[0.0; 4]; HARMONIC_SLOTS];
-        }
-        let harmonics = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("harmonics"),
-            contents: bytemuck::cast_slice(&sh),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+        let leaves = storage_buffer(device, "leaves", &upload.leaf_polynomials, LEAF_SLOTS);
+        let harmonics = storage_buffer(device, "harmonics", &upload.leaf_harmonics, HARMONIC_SLOTS);
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("camera"),
             contents: bytemuck::cast_slice(&view_proj.to_cols_array()),
@@ -435,6 +418,23 @@ fn view_projection(scene: &Scene, camera: &Camera, width: u32, height: u32) -> R
 }
 
 /// A read-only storage buffer the fragment shader reads at `binding`.
+/// A storage buffer holding `data`, or one zero block of `slots` vec4s when it is empty (a
+/// binding may not be empty).
+fn storage_buffer(
+    device: &wgpu::Device,
+    label: &str,
+    data: &[[f32; 4]],
+    slots: usize,
+) -> wgpu::Buffer {
+    let zero = vec![[0.0f32; 4]; if data.is_empty() { slots } else { 0 }];
+    let contents = if data.is_empty() { &zero[..] } else { data };
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::cast_slice(contents),
+        usage: wgpu::BufferUsages::STORAGE,
+    })
+}
+
 fn fragment_storage(binding: u32) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
