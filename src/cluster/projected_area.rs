@@ -114,4 +114,22 @@ impl ProjectedArea {
         let lo = self.lower(w);
         lo + self.blend() * (self.upper(w) - lo)
     }
+
+    /// The estimate of what leaves the cluster, Â_ext(ω) = ⌊A⌋ + c_ext (⌈A⌉ − ⌊A⌋) with
+    /// c_ext = max(0, A (1 − F_ii) − A_n) / (ΣD − A_n): ∫_{S²} Â_ext dω = π A (1 − F_ii), the
+    /// light of a uniform emission that does not land on the cluster itself (`self_transfer`
+    /// = F_ii ≤ 1 − A_n/A). A concave spherical cap (F_ii = 1 − A_n/A) gets ⌊A⌋: the disc
+    /// over its rim, exact; a convex cluster (F_ii = 0) gets [`ProjectedArea::estimate`].
+    pub fn external_estimate(&self, w: DVec3, self_transfer: f64) -> f64 {
+        let an = self.normal_area();
+        let num = self.area * (1.0 - self_transfer) - an;
+        let den = self.sample_sum() - an;
+        let c = if num > 0.0 && den > 0.0 {
+            (num / den).min(1.0)
+        } else {
+            0.0
+        };
+        let lo = self.lower(w);
+        lo + c * (self.upper(w) - lo)
+    }
 }

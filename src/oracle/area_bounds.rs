@@ -43,6 +43,15 @@ impl AreaBounds {
         }
     }
 
+    /// The estimate of what leaves the element with self-transfer F_ii
+    /// ([`ProjectedArea::external_estimate`]; a planar element's exact projection).
+    pub fn external_estimate(&self, w: DVec3, self_transfer: f64) -> f64 {
+        match self {
+            AreaBounds::Planar { area, normal } => area * normal.dot(w).max(0.0),
+            AreaBounds::Cluster(p) => p.external_estimate(w, self_transfer),
+        }
+    }
+
     /// The relative spread (⌈A(ω)⌉ − ⌊A(ω)⌋) / Â(ω): 0 for planar elements; when Â
     /// vanishes (grazing) the spread is measured against 10⁻⁹ of the upper bound, so an
     /// element seen edge-on but with faces towards ω counts as very uncertain.

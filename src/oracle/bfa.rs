@@ -19,7 +19,10 @@
 //!
 //! **Self-transfer.** ⌈F_ii⌉ = 1 − A_n/A and ⌊F_ii⌋ = max(0, 1 − S_box/A);
 //! δ_ii = B_i0 ⌈ρ_i⌉ (⌈F_ii⌉ − ⌊F_ii⌋) A for a leaf, and the whole δ_ii = B_i0 ⌈ρ_i⌉ ⌈F_ii⌉ A
-//! for an element with children (accepting its self-link would drop their exchange).
+//! for an element with children, which never accepts its self-link while its F_ii estimate
+//! ([`SelfLink::self_transfer`]) passes 10⁻⁶
+//! (accepting would drop their exchange; the report's rule, [`BfaOracle::report_self_bound`],
+//! accepts below the threshold).
 //!
 //! **Decision.** Above the threshold, refine the side whose relative projected-area spread
 //! (⌈A⌉ − ⌊A⌋)/Â in the transfer direction is larger (the larger element on a tie); a side
@@ -32,6 +35,10 @@ use super::{Decision, Link, Oracle, Recheck, SelfLink, Verdict};
 use crate::rgb::Rgb;
 use glam::DVec3;
 use std::f64::consts::PI;
+
+/// The F_ii estimate below which an element with children sees nothing of itself (the
+/// planar-cluster test's tolerance, `docs/MATH.md` "Clusters as emitters and receivers").
+const INTERNAL_SELF_MIN: f64 = 1e-6;
 
 /// δ_ij = max_c B_j0,c ⌈ρ_i,c⌉ ΔFA (watts).
 pub fn link_error(emitter_radiosity: Rgb, receiver_reflectance_max: Rgb, gap: f64) -> f64 {
@@ -135,7 +142,9 @@ fn transfer_gap(link: &Link<'_>) -> (f64, f64) {
 pub struct BfaOracle {
     /// The error threshold in watts: `link_error` × the largest power an object emits.
     pub threshold: f64,
-    /// Use the report's lower self-transfer bound 1 − ΣD/A instead of max(0, 1 − S_box/A).
+    /// The report's self-transfer rule: its lower bound 1 − ΣD/A instead of
+    /// max(0, 1 − S_box/A), and an element with children accepting its self-link below the
+    /// threshold.
     pub report_self_bound: bool,
     /// Add the emitter's radiosity variation to the error (see the module documentation).
     pub emitter_variation: bool,
@@ -239,7 +248,10 @@ impl Oracle for BfaOracle {
             (upper - lower).max(0.0)
         };
         let error = link_error(s.radiosity, s.reflectance_max, spread * s.area);
-        let refine = error > self.threshold;
+        // An element with children that may see itself carries its exchange through their
+        // links: accepting would drop it, whatever δ_ii says (the report's rule accepts).
+        let carries = s.internal && !self.report_self_bound && s.self_transfer > INTERNAL_SELF_MIN;
+        let refine = carries || error > self.threshold;
         Verdict {
             decision: if refine && s.refinable {
                 Decision::RefineReceiver
@@ -273,6 +285,44 @@ mod tests {
         assert_eq!(self_transfer_bounds(6.0, 0.0, 6.0), (0.0, 1.0));
         // The report's lower bound is ≤ 0 for a planar square along its box axes.
         assert!(report_self_transfer_lower(1.0, 1.0) <= 0.0);
+    }
+
+    /// An element with children that sees itself (its F_ii estimate) never accepts its
+    /// self-link (their exchange would be dropped), however small δ_ii; the report's rule and
+    /// a leaf accept it.
+    #[test]
+    fn internal_self_link_is_carried_by_the_children() {
+        let oracle = |report| BfaOracle {
+            threshold: 1.0,
+            report_self_bound: report,
+            emitter_variation: true,
+        };
+        // A shallow cap: F = ⌈F⌉ = 10⁻³, δ_ii = 10⁻³ W, far under the threshold.
+        let cap = |internal, normal_area: f64| SelfLink {
+            area: 1.0,
+            normal_area,
+            box_surface_area: 2.1,
+            sample_sum: 1.1,
+            radiosity: Rgb([1.0; 3]),
+            reflectance_max: Rgb([1.0; 3]),
+            refinable: true,
+            internal,
+            self_transfer: 1.0 - normal_area,
+        };
+        let decide = |o: &BfaOracle, s| o.self_link(&s).decision;
+        assert_eq!(
+            decide(&oracle(false), cap(true, 0.999)),
+            Decision::RefineReceiver
+        );
+        assert_eq!(decide(&oracle(false), cap(false, 0.999)), Decision::Accept);
+        assert_eq!(decide(&oracle(true), cap(true, 0.999)), Decision::Accept);
+        // A planar element with children sees nothing of itself, nor a convex one.
+        assert_eq!(decide(&oracle(false), cap(true, 1.0)), Decision::Accept);
+        let convex = SelfLink {
+            self_transfer: 0.0,
+            ..cap(true, 0.999)
+        };
+        assert_eq!(decide(&oracle(false), convex), Decision::Accept);
     }
 
     /// A square emitter of side `side` centred at (0, 0, 1), facing down.

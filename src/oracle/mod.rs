@@ -135,6 +135,9 @@ pub struct SelfLink {
     pub refinable: bool,
     /// True when the element has children already.
     pub internal: bool,
+    /// The solve's F_ii estimate (the leaf update's; by rays 0 for a convex cluster), the
+    /// share of its light an element with children would drop by accepting.
+    pub self_transfer: f64,
 }
 
 /// A refinement rule.

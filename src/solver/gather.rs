@@ -559,6 +559,11 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         out
     }
 
+    /// True when `side` is an arena element with children.
+    fn has_children(&self, side: &Side<'_, R, E>) -> bool {
+        side.node != NONE && self.nodes[side.node as usize].children > 0
+    }
+
     /// SELF-ORACLE: asks the oracle about the self-transfer of `side` (δ_ii with B_i0); when
     /// it refines, splits the element, links its children to each other and recurses into
     /// the children that are not elements yet (those that are have their own work item).
@@ -573,7 +578,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             return;
         }
         let gi = &side.geo;
-        let internal = side.node != NONE && self.nodes[side.node as usize].children > 0;
+        let internal = self.has_children(side);
         let verdict = self.linker.decide_self(
             gi,
             side.b.as_ref()[0],
@@ -609,8 +614,13 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         out: &mut Refined,
         depth: u32,
     ) {
-        self.linker
-            .couple::<R>(&r.geo, &s.geo, scratch, &mut out.tally);
+        self.linker.couple::<R>(
+            &r.geo,
+            &s.geo,
+            self.has_children(s),
+            scratch,
+            &mut out.tally,
+        );
         let rr = refinable && self.linker.floors_allow(r.data);
         let er = refinable && self.linker.floors_allow(s.data);
         let verdict = self.linker.decide::<R>(

@@ -10,7 +10,7 @@ use super::reflector::Reflector;
 use super::tally::Tally;
 use crate::basis::harmonics::SH_COUNT;
 use crate::basis::{Basis, SubBasis};
-use crate::oracle::{AreaBounds, Link, LinkSamples, LinkSide, Oracle, SelfLink, Verdict};
+use crate::oracle::{Link, LinkSamples, LinkSide, Oracle, SelfLink, Verdict};
 use crate::rgb::Rgb;
 use crate::transport::{InnerIntegral, NearField, coupling_observed};
 use crate::visibility::{Exclusion, Visibility};
@@ -100,21 +100,14 @@ impl<E: Basis> Linker<'_, '_, E> {
         &self,
         gi: &ElementGeometry,
         gj: &ElementGeometry,
+        emitter_internal: bool,
         scratch: &mut Scratch,
         tally: &mut Tally,
     ) {
         let harmonics = self.keeps_harmonics(gi);
-        let mean = self.options.emitter_estimate == EmitterEstimate::Mean;
-        let estimate = |b: AreaBounds| {
-            move |w: DVec3| {
-                if mean {
-                    0.5 * (b.lower(w) + b.upper(w))
-                } else {
-                    b.estimate(w)
-                }
-            }
-        };
-        let (est_i, est_j) = (estimate(gi.bounds), estimate(gj.bounds));
+        // The receiver's projection is never evaluated (its nodes take the vector).
+        let est_i = |w: DVec3| gi.bounds.estimate(w);
+        let est_j = self.emission(gj, emitter_internal);
         let (patch_i, patch_j) = (gi.patch(&est_i), gj.patch(&est_j));
         let exclude = Exclusion::two(gi.exclusion.clone(), gj.exclusion.clone());
         let inner = InnerIntegral::<R>::with_near_field(
@@ -140,6 +133,39 @@ impl<E: Basis> Linker<'_, '_, E> {
             }
         }
         tally.links += 1;
+    }
+
+    /// The projected area through which emitter `gj` sends its radiosity to the rest of the
+    /// scene (`docs/MATH.md` "Clusters as emitters and receivers"): the report's mean of the
+    /// bounds, or the energy-preserving Â; on a curved element that keeps its self-transfer
+    /// (harmonics), what leaves it, Â_ext, which sends π A (1 − F_ii): an element with
+    /// children (`internal`) sends that, their links carry the rest; a leaf, whose radiosity
+    /// is already what leaves it, (1 − F_ii) B_f, sends b A in Â_ext's directions.
+    fn emission(&self, gj: &ElementGeometry, internal: bool) -> impl Fn(DVec3) -> f64 + Sync {
+        let b = gj.bounds;
+        let mean = self.options.emitter_estimate == EmitterEstimate::Mean;
+        let external = !mean && self.keeps_harmonics(gj);
+        let f = if external {
+            gj.self_transfer(self.options.self_transfer)
+        } else {
+            0.0
+        };
+        let scale = if internal || f <= 0.0 {
+            1.0
+        } else if f < 1.0 - 1e-9 {
+            1.0 / (1.0 - f)
+        } else {
+            0.0
+        };
+        move |w: DVec3| {
+            if mean {
+                0.5 * (b.lower(w) + b.upper(w))
+            } else if external {
+                scale * b.external_estimate(w, f)
+            } else {
+                b.estimate(w)
+            }
+        }
     }
 
     /// The oracle's verdict on the link whose coupling [`Linker::couple`] left in
@@ -204,6 +230,7 @@ impl<E: Basis> Linker<'_, '_, E> {
             reflectance_max: gi.reflectance_max,
             refinable,
             internal,
+            self_transfer: gi.self_transfer(self.options.self_transfer),
         });
         if verdict.at_floor {
             tally.floor_accepts += 1;
@@ -217,13 +244,6 @@ impl<E: Basis> Linker<'_, '_, E> {
         gi: &ElementGeometry,
         data: &ElementData<R, E>,
     ) -> Reflector {
-        let estimate = self.ctx.self_transfer_estimate(data.instance, &data.domain);
-        Reflector::new(
-            gi,
-            data.is_subface(),
-            self.options,
-            data.moments(),
-            estimate,
-        )
+        Reflector::new(gi, self.options, data.moments())
     }
 }

@@ -4,12 +4,11 @@
 //! (`docs/MATH.md` "Directional irradiance").
 
 use super::element::ElementGeometry;
-use super::options::{SelfTransfer, SolveOptions};
+use super::options::SolveOptions;
 use super::received::Received;
 use super::tally::Tally;
 use crate::basis::harmonics::SH_COUNT;
 use crate::basis::{Basis, SubBasis};
-use crate::oracle::self_transfer_bounds;
 use crate::rgb::Rgb;
 use glam::Vec3;
 
@@ -38,26 +37,14 @@ pub(crate) struct Reflector {
 
 impl Reflector {
     /// The update of element `gi` under `options` (`moments` for a curved leaf that keeps
-    /// harmonics; `estimate`, F_ii by rays, used with `self_transfer = rays`).
+    /// harmonics).
     pub(crate) fn new(
         gi: &ElementGeometry,
-        subface: bool,
         options: &SolveOptions,
         moments: Option<[f32; SH_COUNT]>,
-        estimate: Option<f64>,
     ) -> Self {
         let n = gi.cluster_normal(options.cluster_normal).as_vec3();
-        let (lo, hi) = if subface {
-            (0.0, 0.0)
-        } else {
-            self_transfer_bounds(gi.area, gi.normal_area(), gi.box_surface_area)
-        };
-        let f = match options.self_transfer {
-            SelfTransfer::Midpoint => 0.5 * (lo + hi),
-            SelfTransfer::Upper => hi,
-            // Within the bounds (they hold for the exact F_ii; the estimate is noisy).
-            SelfTransfer::Rays => estimate.map_or(0.5 * (lo + hi), |f| f.clamp(lo, hi)),
-        };
+        let f = gi.self_transfer(options.self_transfer);
         Reflector {
             normal: n,
             reflectance: gi.reflectance,

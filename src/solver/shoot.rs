@@ -440,7 +440,9 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         budget: u64,
         tally: &mut Tally,
     ) -> Decision {
-        self.linker.couple::<R>(gi, &j.geo, scratch, tally);
+        let internal = j.snap != NONE && self.snapshot.entry(j.snap).children > 0;
+        self.linker
+            .couple::<R>(gi, &j.geo, internal, scratch, tally);
         let receiver_refinable = self.receiver_refinable(node, budget, tally);
         let emitter_refinable = self.linker.floors_allow(j.data);
         self.linker

@@ -65,6 +65,9 @@ pub struct Shell {
     pub axes: [DVec3; 3],
     /// Half-extents along the axes.
     pub half: [f64; 3],
+    /// True when no face of the element faces against `axes[2]`: its surface is one sheet
+    /// over its rectangle (a height field), the case [`Shell::towards`] stretches.
+    pub sheet: bool,
 }
 
 impl Shell {
@@ -90,6 +93,25 @@ impl Shell {
             }
         }
         Some((t0, t1))
+    }
+
+    /// The region a query along `d` from (or towards) the element ignores: the box, and for
+    /// a sheet and a direction into its front (`d · axes[2] > 0`) the box stretched above its
+    /// front face by its own height (`docs/MATH.md` "Visibility"): the nodes lie on the
+    /// mid-rectangle, up to half the box's height under the surface, where a neighbour's
+    /// faces rising just above the box hid the light from whole nodes. A planar cluster's
+    /// box has no height; a cluster whose faces turn back (both sides of a thin wall) is not
+    /// stretched.
+    pub fn towards(&self, d: DVec3) -> Shell {
+        if !self.sheet || d.dot(self.axes[2]) <= 0.0 {
+            return *self;
+        }
+        let h = self.half[2];
+        Shell {
+            centre: self.centre + self.axes[2] * h,
+            half: [self.half[0], self.half[1], 2.0 * h],
+            ..*self
+        }
     }
 }
 
@@ -379,14 +401,14 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
     ) -> f64 {
         let d = y - x;
         let start = receiver_shell
-            .and_then(|s| s.clip(x, d))
+            .and_then(|s| s.towards(d).clip(x, d))
             .filter(|(t0, _)| *t0 <= 0.0)
             .map_or(0.0, |(_, t1)| t1);
         let end = self
             .emitter
             .shell
             .as_ref()
-            .and_then(|s| s.clip(x, d))
+            .and_then(|s| s.towards(-d).clip(x, d))
             .filter(|(_, t1)| *t1 >= 1.0)
             .map_or(1.0, |(t0, _)| t0);
         if start <= 0.0 && end >= 1.0 {

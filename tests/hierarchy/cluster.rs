@@ -136,6 +136,8 @@ fn sphere_blend_is_two_thirds() {
     assert!((p.blend() - 2.0 / 3.0).abs() < 0.01, "c = {}", p.blend());
 }
 
+/// Â integrates to π A, and Â_ext with F_ii to π A (1 − F_ii), both between the bounds, for
+/// every F_ii between 0 and ⌈F_ii⌉ = 1 − A_n/A (where Â_ext is the lower bound).
 #[test]
 fn estimate_integrates_to_pi_area_and_stays_between_bounds() {
     let m = torus(50, 24, 0.15);
@@ -145,17 +147,27 @@ fn estimate_integrates_to_pi_area_and_stays_between_bounds() {
     for i in (0..h.internal_count() as u32).step_by(17).chain([0]) {
         let id = ClusterId(i);
         let p = h.projected(id);
-        let mut integral = 0.0;
-        for &w in &dirs {
-            let (lo, hi, est) = (p.lower(w), p.upper(w), p.estimate(w));
-            assert!(lo <= est + 1e-12 * p.area && est <= hi + 1e-12 * p.area);
-            integral += est * wgt;
+        let upper_f = 1.0 - p.normal_area() / p.area;
+        for (k, f) in [None, Some(0.0), Some(0.5 * upper_f), Some(upper_f)]
+            .into_iter()
+            .enumerate()
+        {
+            let mut integral = 0.0;
+            for &w in &dirs {
+                let est = f.map_or_else(|| p.estimate(w), |f| p.external_estimate(w, f));
+                let (lo, hi) = (p.lower(w), p.upper(w));
+                assert!(lo <= est + 1e-12 * p.area && est <= hi + 1e-12 * p.area);
+                if k == 3 {
+                    assert!((est - lo).abs() <= 1e-9 * p.area, "cluster {i}");
+                }
+                integral += est * wgt;
+            }
+            let expect = std::f64::consts::PI * p.area * (1.0 - f.unwrap_or(0.0));
+            assert!(
+                (integral - expect).abs() < 2e-3 * std::f64::consts::PI * p.area,
+                "cluster {i}, F {f:?}: {integral} vs {expect}"
+            );
         }
-        let expect = std::f64::consts::PI * p.area;
-        assert!(
-            (integral - expect).abs() < 2e-3 * expect,
-            "cluster {i}: {integral} vs {expect}"
-        );
     }
 }
 

@@ -129,7 +129,7 @@ fn uneven_sphere(dir: &std::path::Path) -> (Scene, Vec<f32>) {
 /// The closed sphere with uneven emission, every pair within 2%, and the error falling with
 /// the irradiance order (constant → linear → quadratic → cubic, constant radiosity).
 #[test]
-#[ignore = "measured 8.76% (linear/linear) to 11.83% (constant/cubic), not falling with the order; bound 2%"]
+#[ignore = "measured 5.58% (linear/linear) to 8.83% (constant/cubic), not falling with the order; bound 2%"]
 fn closed_sphere_with_uneven_emission() {
     let dir = tempfile::tempdir().unwrap();
     let (scene, _) = uneven_sphere(dir.path());

@@ -279,3 +279,37 @@ fn irradiance_coefficients_converge_as_the_order_rises() {
         "bilinear {bilinear}, {e:?}"
     );
 }
+
+/// A curved cluster's visibility queries ignore its box and, towards its front, the box
+/// stretched above its front face by its own height; a flat box stays as it is.
+#[test]
+fn shell_towards_the_front_reaches_its_height_above_the_box() {
+    use hofcr::transport::Shell;
+    let shell = Shell {
+        centre: DVec3::ZERO,
+        axes: [DVec3::X, DVec3::Y, DVec3::Z],
+        half: [1.0, 1.0, 0.1],
+        sheet: true,
+    };
+    let x = DVec3::new(0.5, 0.0, 0.0);
+    let up = DVec3::new(0.0, 0.0, 1.0);
+    // Up through the front: the box ends at z = 0.1, the stretched one at z = 0.3.
+    let (_, t1) = shell.clip(x, up).unwrap();
+    assert!((t1 - 0.1).abs() < 1e-12);
+    let (_, t1) = shell.towards(up).clip(x, up).unwrap();
+    assert!((t1 - 0.3).abs() < 1e-12);
+    // Down through the back: unchanged.
+    assert_eq!(shell.towards(-up), shell);
+    // A cluster whose faces turn back is not stretched.
+    let folded = Shell {
+        sheet: false,
+        ..shell
+    };
+    assert_eq!(folded.towards(up), folded);
+    // A flat box stays flat.
+    let flat = Shell {
+        half: [1.0, 1.0, 0.0],
+        ..shell
+    };
+    assert_eq!(flat.towards(up).half, flat.half);
+}

@@ -5,15 +5,24 @@
 use super::data::{Domain, TreeContext};
 use crate::basis::{Basis, RectFrame};
 use crate::cluster::ProjectedArea;
-use crate::oracle::AreaBounds;
+use crate::oracle::{AreaBounds, self_transfer_bounds};
 use crate::rgb::Rgb;
-use crate::solver::ClusterNormal;
+use crate::solver::{ClusterNormal, SelfTransfer};
 use crate::transport::{ElementShape, Patch, Projection, Shell, barycentric};
 use crate::visibility::ExclusionItem;
 use glam::{DVec3, Vec3};
 
 /// A cluster is treated as planar (for the facing test) when A − A_n ≤ this × A.
 const PLANAR_TOLERANCE: f64 = 1e-6;
+
+/// A cluster is a sheet over its rectangle ([`Shell::sheet`]) when the faces facing against
+/// its normal axis hold at most this × A of projected area (rounding) ...
+const SHEET_TOLERANCE: f64 = 1e-6;
+
+/// ... and it is gently curved, A_n ≥ this × A: a folded one (a room's corner, whose box
+/// reaches through the walls beside it) is not. Measured: 0.8, 0.9 and 0.95 give the same
+/// statue and thin-wall figures; a fold of two perpendicular faces has A_n = 0.71 A.
+const SHEET_NORMAL_AREA: f64 = 0.9;
 
 /// Everything the solver asks of an element's geometry and materials, in world space.
 #[derive(Clone, Debug)]
@@ -47,6 +56,8 @@ pub struct ElementGeometry {
     /// A cluster element's box, inside which its visibility queries ignore what they cross
     /// (None for a sub-face element).
     pub shell: Option<Shell>,
+    /// F_ii estimated by rays, where the solve estimated it (None for a sub-face element).
+    pub self_transfer_rays: Option<f64>,
 }
 
 impl ElementGeometry {
@@ -64,6 +75,24 @@ impl ElementGeometry {
                 .area_normal
                 .try_normalize()
                 .unwrap_or(self.frame_normal),
+        }
+    }
+
+    /// F_ii under `rule` (`docs/MATH.md` "Self-transfer bounds"): the midpoint of the corrected
+    /// bounds, the report's upper bound, or the ray estimate clamped to the bounds; 0 for a
+    /// sub-face element.
+    pub fn self_transfer(&self, rule: SelfTransfer) -> f64 {
+        if self.shell.is_none() {
+            return 0.0;
+        }
+        let (lo, hi) = self_transfer_bounds(self.area, self.normal_area(), self.box_surface_area);
+        match rule {
+            SelfTransfer::Midpoint => 0.5 * (lo + hi),
+            SelfTransfer::Upper => hi,
+            // Within the bounds (they hold for the exact F_ii; the estimate is noisy).
+            SelfTransfer::Rays => self
+                .self_transfer_rays
+                .map_or(0.5 * (lo + hi), |f| f.clamp(lo, hi)),
         }
     }
 
@@ -177,6 +206,7 @@ impl<E: Basis> TreeContext<'_, E> {
                         keys: sf.position..sf.position + 1,
                     },
                     shell: None,
+                    self_transfer_rays: None,
                 };
             }
             Domain::Cluster(cid) => cid,
@@ -221,7 +251,11 @@ impl<E: Basis> TreeContext<'_, E> {
                 centre: obb.centre.as_dvec3(),
                 axes: obb.axes.map(Vec3::as_dvec3),
                 half: obb.half.as_dvec3().to_array(),
+                // D⁻ along the box's normal axis: the faces facing against it.
+                sheet: projected.d_minus[2] <= SHEET_TOLERANCE * area
+                    && projected.normal_area() >= SHEET_NORMAL_AREA * area,
             }),
+            self_transfer_rays: self.self_transfer_estimate(instance, domain),
         }
     }
 }
