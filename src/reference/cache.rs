@@ -5,9 +5,10 @@
 use super::monte_carlo::{McOptions, MonteCarlo};
 use super::probe_data::{ReferenceProbe, read_reference_probes, write_reference_probes};
 use super::surface_error::surface_probes;
+use super::vertex_yardstick::{VertexYardstick, sampled_rows};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
-use crate::solution::scene_geometry_hash;
+use crate::solution::{Probe, VertexTable, scene_geometry_hash};
 use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -111,6 +112,90 @@ pub fn cached_reference(
         probes: read_reference_probes(&path)?,
         path,
         computed_seconds: Some(start.elapsed().as_secs_f64()),
+    })
+}
+
+/// Vertex rows of a cached per-vertex reference: every this-th used row.
+pub const CACHE_VERTEX_STRIDE: usize = 10;
+
+/// Paths per vertex of a cached per-vertex reference (at most; `hofcr chart` takes the smaller
+/// of this and its `--reference-samples`).
+pub const CACHE_VERTEX_SAMPLES: u64 = 1024;
+
+/// A per-vertex reference read from the cache, or computed and written there.
+pub struct CachedVertexReference {
+    /// The yardstick at the sampled rows.
+    pub yardstick: VertexYardstick,
+    /// The cache file.
+    pub path: PathBuf,
+    /// Seconds the Monte Carlo run took when it was computed now; None when read back.
+    pub computed_seconds: Option<f64>,
+}
+
+/// The per-vertex reference of `scene` at every `stride`-th used vertex row, `samples` paths
+/// per vertex: read from `dir/NAME-KEY-vertices.csv` when it exists, else computed
+/// ([`MonteCarlo::vertex_rows`]), written there (the probe CSV, the vertex normal as the
+/// probe's) and read back. A file whose rows do not match the scene's is an error naming it.
+pub fn cached_vertex_reference(
+    scene: &Scene,
+    name: &str,
+    samples: u64,
+    stride: usize,
+    dir: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<CachedVertexReference> {
+    let mut h = std::hash::DefaultHasher::new();
+    (reference_key(scene, samples), stride).hash(&mut h);
+    let path = dir.join(format!("{name}-{:016x}-vertices.csv", h.finish()));
+    let table = VertexTable::new(scene);
+    let rows = sampled_rows(&table, stride);
+    let probes: Vec<Probe> = rows
+        .iter()
+        .map(|&r| {
+            let row = &table.rows()[r as usize];
+            Probe {
+                position: row.position,
+                normal: row.normal,
+            }
+        })
+        .collect();
+    let start = Instant::now();
+    let computed = if path.exists() {
+        None
+    } else {
+        let opts = McOptions {
+            samples,
+            ..McOptions::default()
+        };
+        let mc = MonteCarlo::new(scene)?;
+        let (estimates, _) = mc.vertex_rows(&table, &rows, &opts, progress)?;
+        std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
+        write_reference_probes(&path, &probes, &estimates)?;
+        Some(start.elapsed().as_secs_f64())
+    };
+    let read = read_reference_probes(&path)?;
+    let matches = read.len() == probes.len()
+        && read
+            .iter()
+            .zip(&probes)
+            .all(|(r, p)| r.probe.position == p.position);
+    if !matches {
+        return Err(Error::Option(format!(
+            "{}: {} rows that are not this scene's {} sampled vertices",
+            path.display(),
+            read.len(),
+            probes.len()
+        )));
+    }
+    let truth = read.iter().map(|r| r.irradiance).collect();
+    let std_error = read
+        .iter()
+        .map(ReferenceProbe::luminance_std_error)
+        .collect();
+    Ok(CachedVertexReference {
+        yardstick: VertexYardstick::new(scene, rows, truth, std_error)?,
+        path,
+        computed_seconds: computed,
     })
 }
 

@@ -2,15 +2,17 @@
 //! brute-force Monte Carlo irradiance estimator with exact visibility ([`monte_carlo`]),
 //! with the surface error measure that compares any solution against it
 //! ([`surface_error`]), and the cached Monte Carlo probes of `tests/data/` it is measured
-//! at ([`probe_data`]). The per-vertex rows and the CSV files are
+//! at ([`probe_data`]), and the per-vertex yardstick at a scene's own vertices
+//! ([`vertex_yardstick`]). The per-vertex rows and the CSV files are
 //! [`display`](crate::display)'s, shared with every solver.
 
 pub mod cache;
 pub mod form_factors;
 
 pub use cache::{
-    CACHE_DIR, CACHE_PROBE_SEED, CACHE_PROBES, CACHE_SAMPLES, CachedReference, cached_reference,
-    reference_key, short_name,
+    CACHE_DIR, CACHE_PROBE_SEED, CACHE_PROBES, CACHE_SAMPLES, CACHE_VERTEX_SAMPLES,
+    CACHE_VERTEX_STRIDE, CachedReference, CachedVertexReference, cached_reference,
+    cached_vertex_reference, reference_key, short_name,
 };
 pub use form_factors::{
     disk_to_coaxial_disk, lambert_polygon, parallel_rectangles, perpendicular_rectangles,
@@ -31,3 +33,6 @@ pub use probe_data::{
 pub mod yardstick;
 
 pub use yardstick::{GroupError, InstanceError, MapError, TILT_BINS, Yardstick};
+pub mod vertex_yardstick;
+
+pub use vertex_yardstick::{BlockError, VertexYardstick, sampled_rows};

@@ -496,6 +496,23 @@ impl<'a> MonteCarlo<'a> {
         })
     }
 
+    /// The rows `rows` of `table`, in parallel (deterministic); each row keeps the seed it has
+    /// in [`MonteCarlo::vertices`], so a subset gives the same values as the full run.
+    pub fn vertex_rows(
+        &self,
+        table: &VertexTable,
+        rows: &[u32],
+        opts: &McOptions,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<PointEstimate>, RayCounters)> {
+        let all = table.rows();
+        par_points(opts, rows.len(), progress, |k, rc| {
+            let i = rows[k] as usize;
+            let row = &all[i];
+            self.vertex_estimate(row.position, table.faces_of(row), i as u64, opts, rc)
+        })
+    }
+
     /// Every probe, in parallel (deterministic); as [`MonteCarlo::vertices`].
     pub fn probes(
         &self,

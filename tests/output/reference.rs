@@ -8,8 +8,9 @@ use crate::common;
 use glam::{DVec3, Vec3};
 use hofcr::mesh::load_scene;
 use hofcr::reference::{
-    McOptions, MonteCarlo, PointEstimate, lambert_polygon, parallel_rectangles,
-    perpendicular_rectangles, point_to_parallel_rectangle, relative_surface_error, surface_probes,
+    McOptions, MonteCarlo, PointEstimate, cached_vertex_reference, lambert_polygon,
+    parallel_rectangles, perpendicular_rectangles, point_to_parallel_rectangle,
+    relative_surface_error, sampled_rows, surface_probes,
 };
 use hofcr::solution::{Probe, VertexTable};
 
@@ -125,12 +126,42 @@ fn vertex_run(spec: &str, samples: u64) -> (VertexTable, Vec<PointEstimate>, u64
     (table, est, rays.rays)
 }
 
+/// The estimator at the plates' vertices against Lambert's formula; every 7th row alone
+/// gives those rows' values bit for bit (each row keeps its seed), and the cached per-vertex
+/// yardstick reads them back and measures them as exact.
 #[test]
 fn plates_vertices_match_lambert_by_chi2() {
     let (table, est, rays) = vertex_run("builtin:plates", 512);
     assert_eq!(est.len(), 17 * 17 + 5 * 5);
     assert!(rays > 0);
     assert_chi2("plates vertices", chi2(&est, &plates_expected(&table)));
+    let scene = load_scene("builtin:plates").unwrap();
+    let rows = sampled_rows(&table, 7);
+    let opts = McOptions {
+        samples: 512,
+        ..McOptions::default()
+    };
+    let mc = MonteCarlo::new(&scene).unwrap();
+    let (some, _) = mc.vertex_rows(&table, &rows, &opts, &no_progress).unwrap();
+    for (k, &r) in rows.iter().enumerate() {
+        assert_eq!(some[k], est[r as usize], "row {r}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let cached =
+        cached_vertex_reference(&scene, "plates", 512, 7, dir.path(), &no_progress).unwrap();
+    assert!(cached.computed_seconds.is_some());
+    let again =
+        cached_vertex_reference(&scene, "plates", 512, 7, dir.path(), &no_progress).unwrap();
+    assert!(again.computed_seconds.is_none());
+    let y = again.yardstick;
+    assert_eq!(y.rows(), rows.as_slice());
+    let exact: Vec<[f64; 3]> = rows.iter().map(|&r| est[r as usize].irradiance).collect();
+    let e = y.error_of(&exact).unwrap();
+    assert!(
+        e.relative < 1e-6 && (e.mean_ratio - 1.0).abs() < 1e-6,
+        "{e:?}"
+    );
+    assert!(y.reference_std_error() > 0.0);
 }
 
 #[test]

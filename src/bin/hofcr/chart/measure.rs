@@ -2,7 +2,7 @@
 
 use hofcr::basis::BasisPair;
 use hofcr::mesh::Scene;
-use hofcr::reference::Yardstick;
+use hofcr::reference::{VertexYardstick, Yardstick};
 use hofcr::solution::IrradianceMap;
 use hofcr::solver::{IterationReport, PreparedScene, SolveOptions, SolverKind};
 
@@ -18,6 +18,8 @@ pub struct Bench {
     pub prebuilt: Vec<Option<hofcr::cluster::PrebuiltHierarchy>>,
     /// Its reference probes.
     pub yardstick: Yardstick,
+    /// Its per-vertex reference at every [`hofcr::reference::CACHE_VERTEX_STRIDE`]-th vertex.
+    pub vertices: VertexYardstick,
 }
 
 impl Bench {

@@ -8,8 +8,11 @@ use crate::load_scene_reporting;
 use crate::progress::progress;
 use hofcr::mesh::Scene;
 use hofcr::reference::{
-    CACHE_PROBES, ReferenceProbe, Yardstick, cached_reference, read_reference_probes, short_name,
+    CACHE_PROBES, CACHE_VERTEX_SAMPLES, CACHE_VERTEX_STRIDE, ReferenceProbe, VertexYardstick,
+    Yardstick, cached_reference, cached_vertex_reference, read_reference_probes, sampled_rows,
+    short_name,
 };
+use hofcr::solution::VertexTable;
 use std::path::{Path, PathBuf};
 
 /// A standard scene of the charts (tests/data/README.md says how their probes were made).
@@ -73,12 +76,14 @@ pub fn load_benches(args: &ChartArgs) -> hofcr::Result<Vec<Bench>> {
         };
         let reference = reference_for(args, &spec, &loaded.scene)?;
         let yardstick = Yardstick::new(&loaded.scene, &reference)?;
+        let vertices = vertex_reference_for(args, &spec, &loaded.scene)?;
         benches.push(Bench {
             name: short_name(&spec),
             spec,
             scene: loaded.scene,
             prebuilt: loaded.prebuilt,
             yardstick,
+            vertices,
         });
     }
     if benches.is_empty() {
@@ -125,4 +130,37 @@ fn reference_for(
         None => eprintln!("chart: {spec}: cached reference {}", cached.path.display()),
     }
     Ok(cached.probes)
+}
+
+/// The per-vertex reference of `spec` (every [`CACHE_VERTEX_STRIDE`]-th vertex, at most
+/// [`CACHE_VERTEX_SAMPLES`] paths each, `--reference-samples` if fewer): cached, else
+/// computed and cached under `--cache`.
+fn vertex_reference_for(
+    args: &ChartArgs,
+    spec: &str,
+    scene: &Scene,
+) -> hofcr::Result<VertexYardstick> {
+    let samples = args.reference_samples.min(CACHE_VERTEX_SAMPLES);
+    let rows = sampled_rows(&VertexTable::new(scene), CACHE_VERTEX_STRIDE).len();
+    let bar = progress(rows as u64, "reference vertices");
+    let cached = cached_vertex_reference(
+        scene,
+        &short_name(spec),
+        samples,
+        CACHE_VERTEX_STRIDE,
+        &args.cache,
+        &|k| bar.inc(k),
+    )?;
+    bar.finish_and_clear();
+    match cached.computed_seconds {
+        Some(s) => eprintln!(
+            "chart: {spec}: per-vertex Monte Carlo reference ({rows} vertices × {samples} samples) in {s:.1} s, cached as {}",
+            cached.path.display()
+        ),
+        None => eprintln!(
+            "chart: {spec}: cached per-vertex reference {}",
+            cached.path.display()
+        ),
+    }
+    Ok(cached.yardstick)
 }

@@ -286,6 +286,9 @@ const CONFIGS: [Config; 12] = [
 /// The configurations whose error is also split by normal tilt.
 const TILT_CONFIGS: [&str; 3] = ["hofcr defaults", "--directional vector", "--paper-literal"];
 
+/// The configurations whose per-vertex error is split by object.
+const BLOCK_CONFIGS: [&str; 2] = ["hofcr defaults", "--paper-literal"];
+
 /// The pairs of the decomposition: the default and a higher-order one.
 const DECOMPOSITION_PAIRS: [BasisPair; 2] = [BasisPair::ConstantLinear, BasisPair::LinearQuadratic];
 
@@ -298,6 +301,7 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
         "surface error",
         "change",
         "mean ratio",
+        "vertex error",
         "solve s",
         "time ratio",
         "leaves",
@@ -311,6 +315,8 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
         "solve_seconds",
         "leaves",
         "iterations",
+        "vertex_error",
+        "vertex_mean_ratio",
     ]);
     let mut by_tilt = Table::new(&[
         "scene",
@@ -331,7 +337,23 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
         "its own relative error",
         "mean ratio",
     ]);
+    let mut by_block = Table::new(&[
+        "scene",
+        "pair",
+        "configuration",
+        "object",
+        "vertices",
+        "vertex error",
+        "mean ratio",
+    ]);
+    let mut floors = Vec::new();
     for bench in benches {
+        floors.push(format!(
+            "{}: {} vertices, the reference's RMS standard error {:.2}%",
+            bench.name,
+            bench.vertices.rows().len(),
+            100.0 * bench.vertices.reference_std_error()
+        ));
         let bar = progress(
             (CONFIGS.len() * DECOMPOSITION_PAIRS.len()) as u64,
             &format!("decomposition {}", bench.name),
@@ -354,7 +376,30 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
                     .map(|(_, p)| p)
                     .ok_or_else(|| hofcr::Error::Option("no prepared visibility".into()))?;
                 let (run, map) = measure(p, &bench.yardstick, pair, &options)?;
-                say(&bar, format!("{} [{}]", run.line(&bench.name), c.name));
+                let at_vertices = bench.vertices.estimate(&map);
+                let vertex = bench.vertices.error_of(&at_vertices)?;
+                say(
+                    &bar,
+                    format!(
+                        "{} [{}], per vertex {:.2}%",
+                        run.line(&bench.name),
+                        c.name,
+                        100.0 * vertex.relative
+                    ),
+                );
+                if BLOCK_CONFIGS.contains(&c.name) {
+                    for part in bench.vertices.error_by_block(&at_vertices)? {
+                        by_block.push(vec![
+                            bench.name.clone(),
+                            pair.to_string(),
+                            format!("`{}`", c.name),
+                            bench.scene.blocks[part.block as usize].source.to_string(),
+                            part.vertices.to_string(),
+                            format!("{:.1}%", 100.0 * part.error.relative),
+                            format!("{:.3}", part.error.mean_ratio),
+                        ]);
+                    }
+                }
                 if baseline.is_none() {
                     let estimate = bench.yardstick.estimate(&map);
                     for part in bench.yardstick.error_by_instance(&estimate)? {
@@ -393,6 +438,7 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
                     format!("{:.2}%", 100.0 * run.error),
                     format!("{:+.2} pp", 100.0 * (run.error - base.error)),
                     format!("{:.3}", run.mean_ratio),
+                    format!("{:.2}%", 100.0 * vertex.relative),
                     format!("{:.3}", run.solve_seconds),
                     format!("{:.2}", run.solve_seconds / base.solve_seconds.max(1e-9)),
                     run.leaves.to_string(),
@@ -406,6 +452,8 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
                     format!("{:.4}", run.solve_seconds),
                     run.leaves.to_string(),
                     run.iterations.to_string(),
+                    format!("{:.6}", vertex.relative),
+                    format!("{:.4}", vertex.mean_ratio),
                 ]);
             }
         }
@@ -420,7 +468,10 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
          hybrid`, `--self-transfer rays`), then `--paper-literal` (the emitter estimate, \
          the cluster normal, the self-transfer bound and the irradiance vector all the \
          report's; the half-space push rule is on in both). \"change\" is the surface error \
-         minus the defaults'; \"time ratio\" the solve time over the defaults'.\n\n{}\n\
+         minus the defaults'; \"time ratio\" the solve time over the defaults'; \
+         \"vertex error\" the same measure at every {stride}th vertex of the scene's own \
+         meshes (the vertex irradiance the CSV holds, against a per-vertex Monte Carlo \
+         reference: what a user who bakes vertex colours sees; {floors}).\n\n{}\n\
          ## Where the error is, at the defaults\n\n\
          The surface error's squared differences summed per object (the probes are uniform \
          by area, so an object's probe count is its share of the area), and each object's \
@@ -428,10 +479,16 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
          ## By the tilt of the surface normal\n\n\
          The same split by the probe normal's z (down < −0.75 ≤ tilted down < −0.25 ≤ \
          sideways < 0.25 ≤ tilted up < 0.75 ≤ up), for the defaults, the report's vector \
-         and `--paper-literal`: where the directional representation gains.\n\n{}",
+         and `--paper-literal`: where the directional representation gains.\n\n{}\n\
+         ## Per vertex, by object\n\n\
+         The vertex error of each object (each output block of the CSV), for the defaults \
+         and `--paper-literal`.\n\n{}",
         table.markdown(),
         by_object.markdown(),
-        by_tilt.markdown()
+        by_tilt.markdown(),
+        by_block.markdown(),
+        stride = hofcr::reference::CACHE_VERTEX_STRIDE,
+        floors = floors.join("; "),
     );
     write_text(&stem.with_extension("md"), &text)?;
     println!("{text}");
