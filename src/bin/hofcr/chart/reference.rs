@@ -121,14 +121,11 @@ fn reference_for(
         &|k| bar.inc(k),
     )?;
     bar.finish_and_clear();
-    match cached.computed_seconds {
-        Some(s) => eprintln!(
-            "chart: {spec}: Monte Carlo reference ({CACHE_PROBES} probes × {} samples) in {s:.1} s, cached as {}",
-            args.reference_samples,
-            cached.path.display()
-        ),
-        None => eprintln!("chart: {spec}: cached reference {}", cached.path.display()),
-    }
+    let what = format!(
+        "Monte Carlo reference ({CACHE_PROBES} probes × {} samples)",
+        args.reference_samples
+    );
+    say_cached(spec, &what, cached.computed_seconds, &cached.path);
     Ok(cached.probes)
 }
 
@@ -152,15 +149,18 @@ fn vertex_reference_for(
         &|k| bar.inc(k),
     )?;
     bar.finish_and_clear();
-    match cached.computed_seconds {
-        Some(s) => eprintln!(
-            "chart: {spec}: per-vertex Monte Carlo reference ({rows} vertices × {samples} samples) in {s:.1} s, cached as {}",
-            cached.path.display()
-        ),
-        None => eprintln!(
-            "chart: {spec}: cached per-vertex reference {}",
-            cached.path.display()
-        ),
-    }
+    let what = format!("per-vertex Monte Carlo reference ({rows} vertices × {samples} samples)");
+    say_cached(spec, &what, cached.computed_seconds, &cached.path);
     Ok(cached.yardstick)
+}
+
+/// Says where a reference came from: computed now (with its seconds) or read from the cache.
+fn say_cached(spec: &str, what: &str, computed_seconds: Option<f64>, path: &Path) {
+    match computed_seconds {
+        Some(s) => eprintln!(
+            "chart: {spec}: {what} in {s:.1} s, cached as {}",
+            path.display()
+        ),
+        None => eprintln!("chart: {spec}: {what}, cached: {}", path.display()),
+    }
 }
