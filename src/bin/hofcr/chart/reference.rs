@@ -161,6 +161,9 @@ fn say_cached(spec: &str, what: &str, computed_seconds: Option<f64>, path: &Path
             "chart: {spec}: {what} in {s:.1} s, cached as {}",
             path.display()
         ),
-        None => eprintln!("chart: {spec}: {what}, cached: {}", path.display()),
+        None => eprintln!(
+            "chart: {spec}: {what} from the cached reference {}",
+            path.display()
+        ),
     }
 }
