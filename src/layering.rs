@@ -16,6 +16,7 @@ const LAYERS: &[&[&str]] = &[
         "heap",
         "prefetch",
         "rgb",
+        "sampling",
         "container",
     ],
     &["mesh"],
@@ -27,6 +28,7 @@ const LAYERS: &[&[&str]] = &[
     &["oracle"],
     &["solver"],
     &["solution"],
+    &["final_gather"],
     &["display", "reference"],
 ];
 

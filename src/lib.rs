@@ -39,6 +39,7 @@ pub mod cluster;
 pub mod container;
 pub mod display;
 pub mod error;
+pub mod final_gather;
 pub mod heap;
 #[cfg(test)]
 mod layering;
@@ -49,6 +50,7 @@ pub mod output;
 mod prefetch;
 pub mod reference;
 pub mod rgb;
+pub mod sampling;
 pub mod solution;
 pub mod solver;
 pub mod storage;

@@ -7,6 +7,7 @@ mod common;
 /// One module per former test file, in `tests/output/`.
 mod output {
     mod display_map;
+    mod final_gather;
     mod irrmap;
     mod reference;
     mod reference_data;

@@ -60,6 +60,8 @@ pub enum Stroke {
     Solid,
     /// A dashed line with markers (references, extrapolations).
     Dashed,
+    /// A dotted line with markers (a second variant of the same curve).
+    Dotted,
 }
 
 /// One curve.
@@ -252,11 +254,16 @@ impl Chart {
                 Stroke::Solid => {
                     chart.draw_series(LineSeries::new(points.iter().copied(), style))?;
                 }
-                Stroke::Dashed => {
+                Stroke::Dashed | Stroke::Dotted => {
+                    let (dash, gap) = if s.stroke == Stroke::Dashed {
+                        (8, 5)
+                    } else {
+                        (2, 4)
+                    };
                     chart.draw_series(DashedLineSeries::new(
                         points.iter().copied(),
-                        8,
-                        5,
+                        dash,
+                        gap,
                         style,
                     ))?;
                 }
@@ -279,6 +286,12 @@ impl Chart {
                 Stroke::Dashed => {
                     root.draw(&PathElement::new(vec![(x, y), (x + 7, y)], style))?;
                     root.draw(&PathElement::new(vec![(x + 21, y), (x + 28, y)], style))?;
+                }
+                Stroke::Dotted => {
+                    for k in 0..5 {
+                        let a = x + 6 * k;
+                        root.draw(&PathElement::new(vec![(a, y), (a + 2, y)], style))?;
+                    }
                 }
             }
             root.draw(&Circle::new(

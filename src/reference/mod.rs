@@ -20,7 +20,8 @@ pub use form_factors::{
 };
 pub mod monte_carlo;
 
-pub use monte_carlo::{McOptions, MonteCarlo, PointEstimate, SplitMix64};
+pub use crate::sampling::{PointEstimate, SplitMix64};
+pub use monte_carlo::{McOptions, MonteCarlo};
 pub mod surface_error;
 
 pub use surface_error::{luminance, relative_surface_error, surface_probes};

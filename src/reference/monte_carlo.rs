@@ -6,7 +6,10 @@
 //! is described in `docs/VALIDATION.md` "The Monte Carlo yardstick".
 
 use crate::error::{Error, Result};
-use crate::mesh::{Rgb, Scene};
+use crate::mesh::Scene;
+use crate::sampling::{
+    Accumulator, PointEstimate, SplitMix64, cosine_direction, uniform_on_triangle,
+};
 use crate::solution::{FaceRef, Probe, VertexTable};
 use crate::visibility::{ExactVisibility, Exclusion, ExclusionItem, RayCounters};
 use glam::Vec3;
@@ -35,87 +38,6 @@ impl Default for McOptions {
     }
 }
 
-/// The estimate at one point: mean irradiance and its standard error per channel (W/m²).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PointEstimate {
-    /// Mean irradiance per RGB channel.
-    pub irradiance: [f64; 3],
-    /// Standard error of the mean per channel, √(s²/N).
-    pub std_error: [f64; 3],
-}
-
-impl PointEstimate {
-    /// The mean irradiance as stored output (f32).
-    pub fn irradiance_rgb(&self) -> Rgb {
-        Rgb(self.irradiance.map(|v| v as f32))
-    }
-
-    /// The standard error as stored output (f32).
-    pub fn std_error_rgb(&self) -> Rgb {
-        Rgb(self.std_error.map(|v| v as f32))
-    }
-}
-
-/// A SplitMix64 generator (Steele, Lea, Flood 2014): 64-bit state, passes BigCrush; small
-/// and fast enough for one stream per point.
-#[derive(Clone, Debug)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A generator for point `index` of stream `stream` under `seed`.
-    pub fn for_point(seed: u64, stream: u64, index: u64) -> SplitMix64 {
-        let mut s = SplitMix64(seed ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03));
-        let a = s.next_u64();
-        SplitMix64(a ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15))
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1) with 53 bits.
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-}
-
-/// An orthonormal basis (t, b) with t × b = n for a unit n (Duff et al. 2017, branchless).
-fn tangent_frame(n: Vec3) -> (Vec3, Vec3) {
-    let sign = 1.0f32.copysign(n.z);
-    let a = -1.0 / (sign + n.z);
-    let b = n.x * n.y * a;
-    (
-        Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
-        Vec3::new(b, sign + n.y * n.y * a, -n.y),
-    )
-}
-
-/// A cosine-distributed direction about unit n (Malley's method).
-fn cosine_direction(n: Vec3, rng: &mut SplitMix64) -> Vec3 {
-    let u1 = rng.next_f64();
-    let u2 = rng.next_f64();
-    let r = u1.sqrt();
-    let phi = 2.0 * PI * u2;
-    let (x, y) = (r * phi.cos(), r * phi.sin());
-    let z = (1.0 - u1).max(0.0).sqrt();
-    let (t, b) = tangent_frame(n);
-    (t * x as f32 + b * y as f32 + n * z as f32).normalize_or(n)
-}
-
-/// A uniform point on a triangle's corners: barycentrics (1 − √u, v√u, (1 − v)√u).
-fn uniform_on_triangle(c: &[Vec3; 3], rng: &mut SplitMix64) -> Vec3 {
-    let su = rng.next_f64().sqrt();
-    let v = rng.next_f64();
-    let w1 = (v * su) as f32;
-    let w2 = ((1.0 - v) * su) as f32;
-    c[0] + w1 * (c[1] - c[0]) + w2 * (c[2] - c[0])
-}
-
 /// A surface point from which a sample starts.
 #[derive(Clone, Copy, Debug)]
 struct Start {
@@ -140,10 +62,6 @@ pub struct MonteCarlo<'a> {
     /// Selection probability per global triangle (0 for non-emitters).
     light_prob: Vec<f64>,
 }
-
-/// Relative push of a start point from a vertex (or a probe's surface point) towards the
-/// face's centroid.
-const INTO_FACE: f32 = 1e-3;
 
 impl<'a> MonteCarlo<'a> {
     /// Prepares the estimator: the BVH of all triangles (default keys: the mesh triangle
@@ -235,26 +153,16 @@ impl<'a> MonteCarlo<'a> {
             .map(f64::from)
     }
 
-    /// A start point at `p` on triangle (instance, face), moved a relative [`INTO_FACE`]
-    /// towards the centroid (at least 10 floating-point guards, at most half-way).
+    /// A start point at `p` on triangle (instance, face), moved into it
+    /// ([`ExactVisibility::into_face`]).
     fn start_on_face(&self, p: Vec3, instance: u32, face: u32, receiver: Vec3) -> Option<Start> {
         let g = self.global(instance, face)?;
-        let t = self.vis.triangle(g)?;
-        let c = (t.corners[0] + t.corners[1] + t.corners[2]) / 3.0;
-        let d = c - p;
-        let len = d.length();
-        let guard = self.vis.origin_guard(p);
-        let k = if len > 0.0 {
-            INTO_FACE.max(10.0 * guard / len).min(0.5)
-        } else {
-            0.0
-        };
+        let x = self.vis.into_face(p, g)?;
         let n = self.normals[g];
-        let r = receiver.normalize_or(n);
         Some(Start {
-            x: p + k * d,
+            x,
             face_normal: n,
-            receiver_normal: r,
+            receiver_normal: receiver.normalize_or(n),
             instance,
             face,
         })
@@ -398,31 +306,14 @@ impl<'a> MonteCarlo<'a> {
         rc: &mut RayCounters,
         mut pick: impl FnMut(&mut SplitMix64) -> Option<Start>,
     ) -> PointEstimate {
-        let n = opts.samples.max(1);
-        let mut sum = [0.0f64; 3];
-        let mut sum2 = [0.0f64; 3];
-        for _ in 0..n {
-            let x = match pick(&mut rng) {
+        let mut acc = Accumulator::default();
+        for _ in 0..opts.samples.max(1) {
+            acc.add(match pick(&mut rng) {
                 Some(s) => self.sample(&s, opts, &mut rng, rc),
                 None => [0.0; 3],
-            };
-            for c in 0..3 {
-                sum[c] += x[c];
-                sum2[c] += x[c] * x[c];
-            }
+            });
         }
-        let nf = n as f64;
-        let mut est = PointEstimate::default();
-        for c in 0..3 {
-            let mean = sum[c] / nf;
-            est.irradiance[c] = mean;
-            est.std_error[c] = if n > 1 {
-                ((sum2[c] - nf * mean * mean).max(0.0) / (nf - 1.0) / nf).sqrt()
-            } else {
-                0.0
-            };
-        }
-        est
+        acc.estimate()
     }
 
     /// The vertex irradiance irr(v) (`docs/MATH.md` "Vertex radiosity") at `position` with the

@@ -2,9 +2,9 @@
 //! probe points spread uniformly by area (fixed seed), relative to the mean reference
 //! luminance.
 
-use super::monte_carlo::SplitMix64;
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
+use crate::sampling::SplitMix64;
 use crate::solution::Probe;
 
 /// Rec. 709 luminance Y = 0.2126 R + 0.7152 G + 0.0722 B.

@@ -13,6 +13,32 @@ use crate::solver::LeafTable;
 use crate::transport::{ElementShape, RectangleRule, TriangleRule, barycentric};
 use glam::{DVec3, Vec3};
 
+/// Σ_f A_f value(f, v) / Σ_f A_f over each row's adjacent faces f (zero for unused
+/// vertices), `value(instance, face, x, n_f)`.
+fn vertex_mean(table: &VertexTable, value: impl Fn(u32, u32, DVec3, Vec3) -> Rgb) -> Vec<Rgb> {
+    table
+        .rows()
+        .iter()
+        .map(|row| {
+            let faces = table.faces_of(row);
+            let mut sum = [0.0f64; 3];
+            let mut w = 0.0f64;
+            for f in faces {
+                let irr = value(f.instance, f.face, row.position.as_dvec3(), f.normal);
+                for (s, c) in sum.iter_mut().zip(irr.0) {
+                    *s += f64::from(f.area) * f64::from(c);
+                }
+                w += f64::from(f.area);
+            }
+            if w > 0.0 {
+                Rgb(sum.map(|s| (s / w) as f32))
+            } else {
+                Rgb::ZERO
+            }
+        })
+        .collect()
+}
+
 /// Which child of the midpoint subdivision contains parent coordinates (u, v), and the
 /// coordinates in that child.
 fn child_containing([u, v]: [f64; 2]) -> (usize, [f64; 2]) {
@@ -122,14 +148,8 @@ impl IrradianceMap {
         let Some((leaf, p)) = self.leaf_at(instance, face, x) else {
             return Rgb::ZERO;
         };
-        let e = self.evaluate(leaf, p);
-        let mut out = e.0.map(|v| n.dot(v).max(0.0));
-        if let Some(sh) = self.evaluate_harmonics(leaf, p) {
-            for (o, s) in out.iter_mut().zip(sh.irradiance(n)) {
-                *o += s.max(0.0);
-            }
-        }
-        Rgb(out)
+        let sh = self.harmonics(leaf).map(|(sh, _)| sh);
+        self.evaluate_parts(leaf, p, n, self.coefficients(leaf), sh)
     }
 
     /// Radiosity b(x) = e + ρ max(0, n·E(x)) per channel at the point `x` of face `face` of
@@ -158,28 +178,89 @@ impl IrradianceMap {
     /// evaluated at v from f's own leaf, so creases keep their per-face normals. Zero for
     /// unused vertices.
     pub fn vertex_irradiance(&self, table: &VertexTable) -> Vec<Rgb> {
-        table
-            .rows()
+        vertex_mean(table, |i, f, x, n| self.irradiance(i, f, x, n))
+    }
+
+    /// The part of the irradiance about `n` at the point `x` of face `face` of `instance`
+    /// that came straight from the emitters, as [`IrradianceMap::irradiance`] evaluates the
+    /// total (None for a map without a direct part).
+    pub fn direct_irradiance(&self, instance: u32, face: u32, x: DVec3, n: Vec3) -> Option<Rgb> {
+        let (leaf, p) = self.leaf_at(instance, face, x)?;
+        let (vector, sh) = self.direct(leaf)?;
+        Some(self.evaluate_parts(leaf, p, n, vector, sh))
+    }
+
+    /// The rest, what the light reached x by way of other surfaces: the total's coefficients
+    /// less the direct part's, evaluated as [`IrradianceMap::irradiance`] does (None for a
+    /// map without a direct part).
+    pub fn indirect_irradiance(&self, instance: u32, face: u32, x: DVec3, n: Vec3) -> Option<Rgb> {
+        if !self.has_direct_part() {
+            return None;
+        }
+        let Some((leaf, p)) = self.leaf_at(instance, face, x) else {
+            return Some(Rgb::ZERO);
+        };
+        let (dv, dsh) = self.direct(leaf)?;
+        let vector: Vec<RgbVector> = self
+            .coefficients(leaf)
             .iter()
-            .map(|row| {
-                let faces = table.faces_of(row);
-                let mut sum = [0.0f64; 3];
-                let mut w = 0.0f64;
-                for f in faces {
-                    let irr =
-                        self.irradiance(f.instance, f.face, row.position.as_dvec3(), f.normal);
-                    for (s, c) in sum.iter_mut().zip(irr.0) {
-                        *s += f64::from(f.area) * f64::from(c);
+            .zip(dv)
+            .map(|(t, d)| RgbVector([0, 1, 2].map(|c| t.0[c] - d.0[c])))
+            .collect();
+        let sh: Option<Vec<RgbSh>> = self.harmonics(leaf).map(|(t, _)| {
+            t.iter()
+                .enumerate()
+                .map(|(k, t)| {
+                    let mut out = *t;
+                    if let Some(d) = dsh {
+                        out.add_scaled(-1.0, &d[k]);
                     }
-                    w += f64::from(f.area);
-                }
-                if w > 0.0 {
-                    Rgb(sum.map(|s| (s / w) as f32))
-                } else {
-                    Rgb::ZERO
-                }
+                    out
+                })
+                .collect()
+        });
+        Some(self.evaluate_parts(leaf, p, n, &vector, sh.as_deref()))
+    }
+
+    /// The vertex irradiance (as [`IrradianceMap::vertex_irradiance`]) of the indirect part
+    /// (None for a map without a direct part).
+    pub fn vertex_indirect(&self, table: &VertexTable) -> Option<Vec<Rgb>> {
+        self.has_direct_part().then(|| {
+            vertex_mean(table, |i, f, x, n| {
+                self.indirect_irradiance(i, f, x, n).unwrap_or(Rgb::ZERO)
             })
-            .collect()
+        })
+    }
+
+    /// max(0, n·Σ_α v_α Φ_α(p)) plus, with harmonics, max(0, Σ_lm Â_l (Σ_α s_α Φ_α(p))_lm
+    /// Y_lm(n)) at domain coordinates `p` of a leaf.
+    fn evaluate_parts(
+        &self,
+        leaf: u32,
+        p: [f64; 2],
+        n: Vec3,
+        vector: &[RgbVector],
+        sh: Option<&[RgbSh]>,
+    ) -> Rgb {
+        let el = &self.elements()[leaf as usize];
+        let phi = Cubic::eval(el.shape.domain(), p);
+        let mut e = [Vec3::ZERO; 3];
+        for (c, phi) in vector.iter().zip(phi.as_ref()) {
+            for (ec, cc) in e.iter_mut().zip(&c.0) {
+                *ec += *cc * (*phi as f32);
+            }
+        }
+        let mut out = e.map(|v| n.dot(v).max(0.0));
+        if let Some(sh) = sh {
+            let mut at = RgbSh::default();
+            for (c, phi) in sh.iter().zip(phi.as_ref()) {
+                at.add_scaled(*phi as f32, c);
+            }
+            for (o, s) in out.iter_mut().zip(at.irradiance(n)) {
+                *o += s.max(0.0);
+            }
+        }
+        Rgb(out)
     }
 
     /// Absorbed power Σ over leaves of ∫ (1 − ρ) max(0, n·E) dA per channel (W), by the

@@ -4,19 +4,19 @@
 //! (atomically), [`read_irrmap`] reads one back and [`parse_irrmap`] decodes the bytes of
 //! one, checking the container ([`crate::container`]), the counts, every record and every
 //! index; any failure is an [`Error::Invalid`] naming the file. The layout is in
-//! `docs/FORMATS.md` ".irrmap vector irradiance map" (version 3: with the harmonics of curved
-//! leaves).
+//! `docs/FORMATS.md` ".irrmap vector irradiance map" (version 4: with the harmonics of curved
+//! leaves and, when the solve recorded it, the direct part).
 
 use super::IrradianceMap;
 use super::geometry_hash::scene_geometry_hash;
 use crate::basis::harmonics::SH_COUNT;
 use crate::basis::{BasisKind, BasisPair, RectFrame, RgbSh, RgbVector};
-use crate::container::{CHECKSUM_BYTES, Decoder, Format};
+use crate::container::{CHECKSUM_BYTES, Decoder, Encoder, Format};
 use crate::error::{Error, Result, Source};
 use crate::mesh::Scene;
 use crate::output::{io_err, write_atomic};
 use crate::rgb::Rgb;
-use crate::solver::{LeafData, LeafTable, MapElement};
+use crate::solver::{DirectPart, LeafData, LeafTable, MapElement};
 use crate::transport::ElementShape;
 use glam::{DVec3, Vec3};
 use std::path::{Path, PathBuf};
@@ -25,7 +25,10 @@ use std::path::{Path, PathBuf};
 pub const IRRMAP_MAGIC: [u8; 8] = *b"HOFCRIRR";
 
 /// The format version this build writes and reads.
-pub const IRRMAP_VERSION: u32 = 3;
+pub const IRRMAP_VERSION: u32 = 4;
+
+/// Header flag: the file holds the direct part (`docs/FORMATS.md`).
+const FLAG_DIRECT: u16 = 1;
 
 /// The container of the format.
 const IRRMAP: Format = Format {
@@ -125,7 +128,10 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
     let (sh, moments) = map.raw_harmonics();
     let n_h = count_u32(path, "harmonic leaves", moments.len())?;
     let total_faces: usize = faces.iter().map(Vec::len).sum();
-    let size = HEADER_BYTES
+    let direct = map.raw_direct();
+    let direct_bytes = direct.map_or(0, |_| COEFF_BYTES * coeffs.len() + SH_BYTES * sh.len());
+    let size = direct_bytes
+        + HEADER_BYTES
         + scene_spec.len()
         + 4 * faces.len()
         + ELEMENT_BYTES * elements.len()
@@ -138,7 +144,7 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
     let pair = map.pair();
     w.u8(basis_index(pair.radiosity()));
     w.u8(basis_index(pair.irradiance()));
-    w.u16(0);
+    w.u16(if direct.is_some() { FLAG_DIRECT } else { 0 });
     w.u64(scene_geometry_hash(scene));
     w.u32(map.irradiance_count() as u32);
     w.u32(n_el);
@@ -185,22 +191,16 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
             w.f32(c);
         }
     }
-    for c in coeffs {
-        for v in c.0 {
-            for x in v.to_array() {
-                w.f32(x);
-            }
-        }
-    }
-    for c in sh {
-        for x in c.0.iter().flatten() {
-            w.f32(*x);
-        }
-    }
+    write_vectors(&mut w, coeffs);
+    write_harmonics(&mut w, sh);
     for m in moments {
         for x in m {
             w.f32(*x);
         }
+    }
+    if let Some(d) = direct {
+        write_vectors(&mut w, &d.coefficients);
+        write_harmonics(&mut w, &d.sh);
     }
     for f in faces {
         for &e in f {
@@ -210,6 +210,44 @@ fn encode(path: &Path, map: &IrradianceMap, scene: &Scene, scene_spec: &str) -> 
     let file = w.finish();
     debug_assert_eq!(file.len(), size);
     Ok(file)
+}
+
+/// Writes coefficient vectors: per vector, per channel, x y z (f32).
+fn write_vectors(w: &mut Encoder, v: &[RgbVector]) {
+    for c in v {
+        for v in c.0 {
+            for x in v.to_array() {
+                w.f32(x);
+            }
+        }
+    }
+}
+
+/// Writes harmonic coefficients: per coefficient, per channel, the nine f32.
+fn write_harmonics(w: &mut Encoder, sh: &[RgbSh]) {
+    for c in sh {
+        for x in c.0.iter().flatten() {
+            w.f32(*x);
+        }
+    }
+}
+
+/// Reads `n` coefficient vectors ([`write_vectors`]).
+fn read_vectors(r: &mut Decoder<'_>, n: u64) -> Vec<RgbVector> {
+    (0..n)
+        .map(|_| {
+            RgbVector(std::array::from_fn(|_| {
+                Vec3::new(r.f32(), r.f32(), r.f32())
+            }))
+        })
+        .collect()
+}
+
+/// Reads `n` harmonic coefficients ([`write_harmonics`]).
+fn read_harmonics(r: &mut Decoder<'_>, n: u64) -> Vec<RgbSh> {
+    (0..n)
+        .map(|_| RgbSh(std::array::from_fn(|_| std::array::from_fn(|_| r.f32()))))
+        .collect()
 }
 
 /// Writes `map`, baked from `scene` (named `scene_spec` on the command line), as a `.irrmap`
@@ -241,7 +279,7 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
     let version = IRRMAP_VERSION;
     let mut r = Decoder::at(data, 12);
     let (rb, eb) = (r.u8(), r.u8());
-    let reserved = r.u16();
+    let flags = r.u16();
     let geometry_hash = r.u64();
     let n_e = r.u32();
     let n_el = r.u32();
@@ -257,11 +295,12 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
     };
     let (rk, ek) = (kind(rb)?, kind(eb)?);
     let pair = BasisPair::new(rk, ek).map_err(|e| bad(e.to_string()))?;
-    if reserved != 0 {
+    if flags & !FLAG_DIRECT != 0 {
         return Err(bad(format!(
-            "reserved header field is {reserved}, must be 0"
+            "unknown header flags {flags:#06x} (only {FLAG_DIRECT:#06x}, the direct part, is defined)"
         )));
     }
+    let has_direct = flags & FLAG_DIRECT != 0;
     if n_e as usize != pair.irradiance_count() {
         return Err(bad(format!(
             "N_e = {n_e} does not match the basis pair {pair} (N_e = {})",
@@ -284,7 +323,13 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
     let face_counts: Vec<u32> = (0..n_i).map(|_| r.u32()).collect();
     let total_faces: u64 = face_counts.iter().map(|&f| u64::from(f)).sum();
     let n_sh = u64::from(n_h) * u64::from(n_e);
+    let direct_bytes = if has_direct {
+        COEFF_BYTES as u64 * u64::from(n_c) + SH_BYTES as u64 * n_sh
+    } else {
+        0
+    };
     let expected = prefix
+        + direct_bytes
         + ELEMENT_BYTES as u64 * u64::from(n_el)
         + COEFF_BYTES as u64 * u64::from(n_c)
         + SH_BYTES as u64 * n_sh
@@ -345,18 +390,14 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
         };
         elements.push(MapElement::from_raw(data, children, first, harmonics));
     }
-    let coefficients: Vec<RgbVector> = (0..n_c)
-        .map(|_| {
-            RgbVector(std::array::from_fn(|_| {
-                Vec3::new(r.f32(), r.f32(), r.f32())
-            }))
-        })
-        .collect();
-    let sh_coefficients: Vec<RgbSh> = (0..n_sh)
-        .map(|_| RgbSh(std::array::from_fn(|_| std::array::from_fn(|_| r.f32()))))
-        .collect();
+    let coefficients = read_vectors(&mut r, u64::from(n_c));
+    let sh_coefficients = read_harmonics(&mut r, n_sh);
     let sh_moments: Vec<[f32; SH_COUNT]> =
         (0..n_h).map(|_| std::array::from_fn(|_| r.f32())).collect();
+    let direct = has_direct.then(|| DirectPart {
+        coefficients: read_vectors(&mut r, u64::from(n_c)),
+        sh: read_harmonics(&mut r, n_sh),
+    });
     let face_elements: Vec<Vec<u32>> = face_counts
         .iter()
         .map(|&n| (0..n).map(|_| r.u32()).collect())
@@ -370,6 +411,7 @@ pub fn parse_irrmap(path: &Path, data: &[u8]) -> Result<IrrmapFile> {
             face_elements,
             sh_coefficients,
             sh_moments,
+            direct,
         )
         .map_err(bad)?,
     );

@@ -162,7 +162,7 @@ pub(crate) fn solve<R: SubBasis<E>, E: Basis>(
             }
         }
     };
-    finish(scene, hierarchies, pair, &tree, run)
+    finish(scene, hierarchies, pair, &tree, run, options.direct_part)
 }
 
 /// The iterations: until the convergence test holds or `max_iterations`.
@@ -231,8 +231,12 @@ fn finish<R: SubBasis<E>, E: Basis>(
     pair: BasisPair,
     tree: &ElementTree<'_, R, E>,
     run: Run,
+    direct_part: bool,
 ) -> Result<Solved> {
     let mut leaves = LeafTable::new(pair, scene);
+    if direct_part {
+        leaves.keep_direct_part()?;
+    }
     tree.fill_leaves(&mut leaves)?;
     let memory = tree.memory();
     let stats = SolveStats {

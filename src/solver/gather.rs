@@ -189,6 +189,8 @@ pub(crate) struct Gathering<'l, 'a, 's, R: SubBasis<E>, E: Basis> {
     spread: Vec<Rgb>,
     /// E per element after the last sweep's gather and push.
     irradiance: Vec<Received<E>>,
+    /// Its direct part, when recorded (`SolveOptions::direct_part`).
+    direct: Option<Vec<Received<E>>>,
     /// The number of top-level elements (arena ids 0..top).
     top: usize,
 }
@@ -203,6 +205,7 @@ impl<'l, 'a, 's, R: SubBasis<E>, E: Basis> Gathering<'l, 'a, 's, R, E> {
             links: Links::default(),
             spread: Vec::new(),
             irradiance: Vec::new(),
+            direct: None,
             top: top.len(),
         };
         for t in top {
@@ -229,11 +232,15 @@ impl<R: SubBasis<E>, E: Basis> Sweep<R, E> for Gathering<'_, '_, '_, R, E> {
             .filter(|&id| self.nodes[id as usize].children == 0)
             .collect();
         let changed = self.refine(iteration == 1, refinable, &mut tally);
-        let mut irradiance = self.gather();
+        let (mut irradiance, mut direct) = self.gather();
         let next = self.push_pull(&mut irradiance, &mut tally);
+        if let Some(d) = &mut direct {
+            self.push(d);
+        }
         let (change, power) = self.change(&next, &leaves);
         self.b = next;
         self.irradiance = irradiance;
+        self.direct = direct;
         Ok(SweepEnd {
             tally,
             change,
@@ -251,9 +258,7 @@ impl<R: SubBasis<E>, E: Basis> Sweep<R, E> for Gathering<'_, '_, '_, R, E> {
         let arena_rest = (self.nodes.capacity() * std::mem::size_of::<Node<R, E>>()
             + self.b.capacity() * std::mem::size_of::<R::Array<Rgb>>())
             as u64;
-        *top = (0..self.top as u32)
-            .map(|id| self.assemble(id, &self.irradiance))
-            .collect();
+        *top = (0..self.top as u32).map(|id| self.assemble(id)).collect();
         Held {
             links_stored,
             link_bytes,
@@ -706,62 +711,84 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
     }
 
     /// E_iα = Σ_links Σ_β K_{iα;jβ} B_jβ at every element, from its own links (f64 sums in
-    /// link order; one task per element).
-    fn gather(&self) -> Vec<Received<E>> {
-        let block = E::N * R::N;
-        let hybrid = self.linker.options.directional == Directional::Hybrid;
-        self.nodes
+    /// link order; one task per element); with `SolveOptions::direct_part` also the direct
+    /// part, the same sums over the emitters' emittance e_jβ.
+    fn gather(&self) -> (Vec<Received<E>>, Option<Vec<Received<E>>>) {
+        let direct = self.linker.options.direct_part;
+        let both: Vec<(Received<E>, Option<Received<E>>)> = self
+            .nodes
             .par_iter()
             .enumerate()
             .map(|(id, node)| {
-                let mut acc = [[DVec3::ZERO; 3]; 10];
-                let mut acc_sh = [[[0.0f64; SH_COUNT]; 3]; 10];
-                for l in self.links.of(id) {
-                    let j = self.links.emitters[l] as usize;
-                    let bj = &self.b[j];
-                    let k = &self.links.k[l * block..(l + 1) * block];
-                    let k_sh = self.links.sh_of(id, l, block);
-                    // The hybrid mode keeps the light straight from the emitters (their
-                    // emittance) in the vector, the rest in the harmonics.
-                    let emission = self.nodes[j].data.emission();
-                    for beta in 0..R::N {
-                        let b = bj.as_ref()[beta].0;
-                        let (to_vector, to_sh) = match k_sh {
-                            None => (b, [0.0; 3]),
-                            Some(_) if hybrid => {
-                                let e = emission.as_ref()[beta].0;
-                                (e, [0, 1, 2].map(|c| b[c] - e[c]))
-                            }
-                            Some(_) => ([0.0; 3], b),
-                        };
-                        for alpha in 0..E::N {
-                            let kv = k[alpha * R::N + beta].as_dvec3();
-                            for (ac, bc) in acc[alpha].iter_mut().zip(to_vector) {
-                                *ac += kv * f64::from(bc);
-                            }
-                            if let Some(k_sh) = k_sh {
-                                let ks = &k_sh[alpha * R::N + beta];
-                                for (ac, bc) in acc_sh[alpha].iter_mut().zip(to_sh) {
-                                    for (a, k) in ac.iter_mut().zip(ks) {
-                                        *a += f64::from(*k) * f64::from(bc);
-                                    }
-                                }
+                let total = self.gather_one(id, node.harmonics, false);
+                (
+                    total,
+                    direct.then(|| self.gather_one(id, node.harmonics, true)),
+                )
+            })
+            .collect();
+        let mut totals = Vec::with_capacity(both.len());
+        let mut directs = direct.then(|| Vec::with_capacity(both.len()));
+        for (t, d) in both {
+            totals.push(t);
+            if let (Some(ds), Some(d)) = (&mut directs, d) {
+                ds.push(d);
+            }
+        }
+        (totals, directs)
+    }
+
+    /// The gather of element `id` (see [`Gathering::gather`]): from the emitters' B, or
+    /// their emittance only (`emitted`).
+    fn gather_one(&self, id: usize, harmonics: bool, emitted: bool) -> Received<E> {
+        let block = E::N * R::N;
+        let hybrid = self.linker.options.directional == Directional::Hybrid;
+        let mut acc = [[DVec3::ZERO; 3]; 10];
+        let mut acc_sh = [[[0.0f64; SH_COUNT]; 3]; 10];
+        for l in self.links.of(id) {
+            let j = self.links.emitters[l] as usize;
+            let k = &self.links.k[l * block..(l + 1) * block];
+            let k_sh = self.links.sh_of(id, l, block);
+            // The hybrid mode keeps the light straight from the emitters (their emittance)
+            // in the vector, the rest in the harmonics.
+            let emission = self.nodes[j].data.emission();
+            let bj = if emitted { &emission } else { &self.b[j] };
+            for beta in 0..R::N {
+                let b = bj.as_ref()[beta].0;
+                let (to_vector, to_sh) = match k_sh {
+                    None => (b, [0.0; 3]),
+                    Some(_) if hybrid => {
+                        let e = emission.as_ref()[beta].0;
+                        (e, [0, 1, 2].map(|c| b[c] - e[c]))
+                    }
+                    Some(_) => ([0.0; 3], b),
+                };
+                for alpha in 0..E::N {
+                    let kv = k[alpha * R::N + beta].as_dvec3();
+                    for (ac, bc) in acc[alpha].iter_mut().zip(to_vector) {
+                        *ac += kv * f64::from(bc);
+                    }
+                    if let Some(k_sh) = k_sh {
+                        let ks = &k_sh[alpha * R::N + beta];
+                        for (ac, bc) in acc_sh[alpha].iter_mut().zip(to_sh) {
+                            for (a, k) in ac.iter_mut().zip(ks) {
+                                *a += f64::from(*k) * f64::from(bc);
                             }
                         }
                     }
                 }
-                let mut e = Received::<E>::zero(node.harmonics);
-                for (out, a) in e.vector.as_mut().iter_mut().zip(&acc) {
-                    *out = RgbVector(a.map(|v| v.as_vec3()));
-                }
-                if let Some(sh) = &mut e.sh {
-                    for (out, a) in sh.as_mut().iter_mut().zip(&acc_sh) {
-                        *out = RgbSh(a.map(|c| c.map(|v| v as f32)));
-                    }
-                }
-                e
-            })
-            .collect()
+            }
+        }
+        let mut e = Received::<E>::zero(harmonics);
+        for (out, a) in e.vector.as_mut().iter_mut().zip(&acc) {
+            *out = RgbVector(a.map(|v| v.as_vec3()));
+        }
+        if let Some(sh) = &mut e.sh {
+            for (out, a) in sh.as_mut().iter_mut().zip(&acc_sh) {
+                *out = RgbSh(a.map(|c| c.map(|v| v as f32)));
+            }
+        }
+        e
     }
 
     /// (max |B′ − B| over the coefficients of `leaves`, Σ_leaves A |B′_0 − B_0| of the
@@ -783,9 +810,8 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         (change, power.into_iter().fold(0.0, f64::max))
     }
 
-    /// Push-pull: E pushed down the tree (half-space rule) onto `e`; B′ = e + (1 − F_ii) ρ
-    /// n·E at the leaves, pulled up to the internal elements.
-    fn push_pull(&self, e: &mut [Received<E>], tally: &mut Tally) -> Vec<R::Array<Rgb>> {
+    /// E pushed down the tree (half-space rule) onto `e`.
+    fn push(&self, e: &mut [Received<E>]) {
         let ctx = self.linker.ctx;
         let half = self.linker.options.half_space_push;
         for id in 0..self.nodes.len() {
@@ -801,6 +827,13 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                 e[c as usize].add(&pushed);
             }
         }
+    }
+
+    /// Push-pull: E pushed down the tree ([`Gathering::push`]); B′ = e + (1 − F_ii) ρ n·E
+    /// at the leaves, pulled up to the internal elements.
+    fn push_pull(&self, e: &mut [Received<E>], tally: &mut Tally) -> Vec<R::Array<Rgb>> {
+        let ctx = self.linker.ctx;
+        self.push(e);
         let mut next = vec![R::Array::<Rgb>::default(); self.nodes.len()];
         for id in (0..self.nodes.len()).rev() {
             let node = &self.nodes[id];
@@ -830,14 +863,16 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
     }
 
     /// The element tree of arena element `id`, for the map and the memory accounting.
-    fn assemble(&self, id: u32, e: &[Received<E>]) -> ElementNode<R, E> {
+    fn assemble(&self, id: u32) -> ElementNode<R, E> {
         let node = &self.nodes[id as usize];
-        let children: Vec<ElementNode<R, E>> =
-            node.child_ids().map(|c| self.assemble(c, e)).collect();
+        let children: Vec<ElementNode<R, E>> = node.child_ids().map(|c| self.assemble(c)).collect();
         ElementNode::assembled(
             Arc::clone(&node.data),
             self.b[id as usize],
-            e.get(id as usize).copied(),
+            self.irradiance.get(id as usize).copied(),
+            self.direct
+                .as_ref()
+                .and_then(|d| d.get(id as usize).copied()),
             children,
         )
     }

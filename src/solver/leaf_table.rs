@@ -88,6 +88,16 @@ pub struct LeafTable {
     sh_coefficients: Vec<RgbSh>,
     /// The harmonic moments of each such leaf.
     sh_moments: Vec<[f32; SH_COUNT]>,
+    /// The direct part (what came straight from the emitters), when the solve recorded it.
+    direct: Option<DirectPart>,
+}
+
+/// What of each leaf's irradiance came straight from the emitters: coefficients laid out
+/// as the totals' (`coefficients` beside [`LeafTable`]'s, `sh` beside its harmonics).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct DirectPart {
+    pub(crate) coefficients: Vec<RgbVector>,
+    pub(crate) sh: Vec<RgbSh>,
 }
 
 impl LeafTable {
@@ -105,7 +115,76 @@ impl LeafTable {
                 .collect(),
             sh_coefficients: Vec::new(),
             sh_moments: Vec::new(),
+            direct: None,
         }
+    }
+
+    /// Makes the table keep each leaf's direct part beside its total (before any leaf is
+    /// added; zeros until [`LeafTable::set_direct`]).
+    pub fn keep_direct_part(&mut self) -> Result<()> {
+        if !self.elements.is_empty() {
+            return Err(Error::Option(
+                "irradiance map: the direct part must be kept from the first leaf".into(),
+            ));
+        }
+        self.direct = Some(DirectPart::default());
+        Ok(())
+    }
+
+    /// True when the table keeps the direct part.
+    pub fn has_direct_part(&self) -> bool {
+        self.direct.is_some()
+    }
+
+    /// Sets the direct part of leaf `element`: N_e vector coefficients, and N_e harmonic
+    /// ones for a leaf that keeps harmonics (where its direct light is not in the vector).
+    pub fn set_direct(
+        &mut self,
+        element: u32,
+        vector: &[RgbVector],
+        sh: Option<&[RgbSh]>,
+    ) -> Result<()> {
+        let n_e = self.n_e;
+        let el = self.elements.get(element as usize).cloned();
+        let (Some(el), Some(d)) = (el, self.direct.as_mut()) else {
+            return Err(Error::Option(format!(
+                "irradiance map: no leaf {element} with a direct part"
+            )));
+        };
+        if !el.is_leaf() || vector.len() != n_e || sh.is_some_and(|s| s.len() != n_e) {
+            return Err(Error::Option(format!(
+                "irradiance map: a direct part of leaf {element} needs {n_e} coefficients"
+            )));
+        }
+        let c = el.coeffs as usize;
+        d.coefficients[c..c + n_e].copy_from_slice(vector);
+        if let (Some(sh), true) = (sh, el.sh != NONE) {
+            let k = el.sh as usize * n_e;
+            d.sh[k..k + n_e].copy_from_slice(sh);
+        }
+        Ok(())
+    }
+
+    /// The direct part of a leaf: its vector coefficients and, on a leaf that keeps
+    /// harmonics, its harmonic ones (None without a direct part or for an internal
+    /// element).
+    pub fn direct(&self, element: u32) -> Option<(&[RgbVector], Option<&[RgbSh]>)> {
+        let d = self.direct.as_ref()?;
+        let el = self.elements.get(element as usize)?;
+        if !el.is_leaf() {
+            return None;
+        }
+        let c = el.coeffs as usize;
+        let sh = (el.sh != NONE).then(|| {
+            let k = el.sh as usize * self.n_e;
+            &d.sh[k..k + self.n_e]
+        });
+        Some((&d.coefficients[c..c + self.n_e], sh))
+    }
+
+    /// The stored direct part (the `.irrmap` writer).
+    pub(crate) fn raw_direct(&self) -> Option<&DirectPart> {
+        self.direct.as_ref()
     }
 
     /// The basis pair of the solution.
@@ -129,6 +208,7 @@ impl LeafTable {
         face_elements: Vec<Vec<u32>>,
         sh_coefficients: Vec<RgbSh>,
         sh_moments: Vec<[f32; SH_COUNT]>,
+        direct: Option<DirectPart>,
     ) -> std::result::Result<LeafTable, String> {
         let n_e = pair.irradiance().coefficient_count();
         let n_el = elements.len();
@@ -202,6 +282,18 @@ impl LeafTable {
         if let Some(k) = sh_moments.iter().position(|m| !finite(m)) {
             return Err(format!("harmonic moments {k} are not finite"));
         }
+        if let Some(d) = &direct {
+            if d.coefficients.len() != coefficients.len() || d.sh.len() != sh_coefficients.len() {
+                return Err("the direct part's sizes differ from the totals'".into());
+            }
+            if d.coefficients
+                .iter()
+                .any(|c| !c.0.iter().all(|v| v.is_finite()))
+                || d.sh.iter().any(|c| !c.0.iter().all(|ch| finite(ch)))
+            {
+                return Err("a direct coefficient is not finite".into());
+            }
+        }
         for (inst, faces) in face_elements.iter().enumerate() {
             if let Some(f) = faces.iter().position(|&e| e != NONE && e as usize >= n_el) {
                 return Err(format!(
@@ -218,6 +310,7 @@ impl LeafTable {
             face_elements,
             sh_coefficients,
             sh_moments,
+            direct,
         })
     }
 
@@ -259,6 +352,9 @@ impl LeafTable {
         self.elements[idx as usize].sh = self.sh_moments.len() as u32;
         self.sh_coefficients.extend_from_slice(sh);
         self.sh_moments.push(moments);
+        if let Some(d) = &mut self.direct {
+            d.sh.resize(self.sh_coefficients.len(), RgbSh::default());
+        }
         Ok(idx)
     }
 
@@ -316,6 +412,10 @@ impl LeafTable {
         let idx = self.elements.len() as u32;
         let first = self.coefficients.len() as u32;
         self.coefficients.extend_from_slice(coeffs);
+        if let Some(d) = &mut self.direct {
+            d.coefficients
+                .resize(self.coefficients.len(), RgbVector::default());
+        }
         self.elements.push(element.into_element(NONE, first));
         Ok(idx)
     }

@@ -33,6 +33,7 @@ pub use element::{
     TreeContext,
 };
 pub use gather::stored_link_bytes;
+pub(crate) use leaf_table::DirectPart;
 pub use leaf_table::{LeafData, LeafTable, MapElement};
 pub use linker::{MIN_LINK_ORDER, SHOOTING_NEAR_FIELD};
 pub use options::{

@@ -171,6 +171,11 @@ pub struct SolveOptions {
     pub directional: Directional,
     /// Whether the oracle bounds the emitter's radiosity variation.
     pub emitter_variation: EmitterVariation,
+    /// Whether the solution records, per leaf, the irradiance that came straight from the
+    /// emitters beside the total (`docs/MATH.md` "Final gather"): shooting's first
+    /// iteration, gathering's links applied to the emitters' emittance. It doubles the
+    /// leaves' irradiance storage; the final gather's `direct` mode reads it.
+    pub direct_part: bool,
 }
 
 impl Default for SolveOptions {
@@ -198,6 +203,7 @@ impl SolveOptions {
         half_space_push: HalfSpaceRule::On,
         directional: Directional::Hybrid,
         emitter_variation: EmitterVariation::On,
+        direct_part: false,
     };
 
     /// Sets the error-decomposition switches to the report's literal choices

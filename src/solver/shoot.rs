@@ -421,6 +421,10 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         mut de: Received<E>,
         tally: &mut Tally,
     ) {
+        // The first iteration shoots the emittance only: what arrives is direct.
+        if self.first && self.options.direct_part {
+            node.add_direct(&de);
+        }
         let b = self
             .linker
             .reflector(gi, node.data())

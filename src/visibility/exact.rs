@@ -209,6 +209,10 @@ pub(crate) fn closest_point_on_triangle(
     (a + ab * v + ac * w, [1.0 - v - w, v, w])
 }
 
+/// Relative push of a start point from a vertex (or a probe's surface point) towards the
+/// face's centroid ([`ExactVisibility::into_face`]).
+pub const INTO_FACE: f32 = 1e-3;
+
 /// Two distances count as a tie for [`ExactVisibility::nearest_point`] when the larger is
 /// within this slack of the smaller: d ≤ d_min (1 + 1e-6) + 1e-7 · scene diagonal.
 pub fn nearest_tie_slack(d_min: f64, guard: f64) -> f64 {
@@ -386,6 +390,23 @@ impl ExactVisibility {
     /// 4 ε_f32 ‖origin‖_∞ + 1e-7 × the scene diagonal are rounding noise and ignored.
     pub fn origin_guard(&self, origin: Vec3) -> f32 {
         origin_guard(origin, self.guard)
+    }
+
+    /// The point `p` of triangle `global` moved a relative [`INTO_FACE`] towards the
+    /// triangle's centroid (at least 10 floating-point guards, at most half-way): where a
+    /// sample at a vertex starts, so that it belongs to one face. None for an unknown index.
+    pub fn into_face(&self, p: Vec3, global: usize) -> Option<Vec3> {
+        let t = self.triangle(global)?;
+        let c = (t.corners[0] + t.corners[1] + t.corners[2]) / 3.0;
+        let d = c - p;
+        let len = d.length();
+        let guard = self.origin_guard(p);
+        let k = if len > 0.0 {
+            INTO_FACE.max(10.0 * guard / len).min(0.5)
+        } else {
+            0.0
+        };
+        Some(p + k * d)
     }
 
     /// A ray origin for leaving a surface point `p` with unit front normal `n`: p moved along

@@ -27,7 +27,8 @@ mod wide;
 pub use counters::RayCounters;
 pub(crate) use exact::closest_point_on_triangle;
 pub use exact::{
-    ExactVisibility, Hit, NearestPoint, SEGMENT_EPSILON, WorldTriangle, nearest_tie_slack,
+    ExactVisibility, Hit, INTO_FACE, NearestPoint, SEGMENT_EPSILON, WorldTriangle,
+    nearest_tie_slack,
 };
 pub use exclusion::{Exclusion, ExclusionItem};
 pub use multires::{DEFAULT_RELATIVE_SPACING, MultiresVisibility, NodeSpacing};

@@ -90,6 +90,19 @@ fn error_time_charts_a_sweep_and_caches_its_reference() {
             .unwrap()
     };
     assert!(err("constant/linear", "1e-3") <= err("constant/linear", "1e-2"));
+    // Per vertex: the map, `direct` and `full` after shooting each gather pair at each link
+    // error, and the Monte Carlo points; the gathers are no worse than their map here (one
+    // direct transfer, which they compute exactly).
+    assert_chart(&out.join("error-time-vertices-plates"), "final gather full");
+    let rows = csv_rows(&out.join("error-time-vertices-plates.csv"));
+    assert_eq!(rows.len(), 1 + 2 * 3 + 2);
+    for k in [1, 4] {
+        let map: f64 = rows[k][4].parse().unwrap();
+        for r in &rows[k + 1..k + 3] {
+            let e: f64 = r[4].parse().unwrap();
+            assert!(e <= map + 0.01, "{r:?} against the map's {map}");
+        }
+    }
     // The second run finds the reference in the cache.
     let again = hofcr(&args);
     assert!(again.status.success(), "{}", text(&again));

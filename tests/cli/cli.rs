@@ -115,6 +115,14 @@ fn every_bake_option_parses() {
         "upper",
         "--half-space-push",
         "off",
+        "--final-gather",
+        "full",
+        "--gather-error",
+        "0.05",
+        "--gather-bounces",
+        "2",
+        "--gather-cache",
+        "0.3",
         "--paper-literal",
         "--out",
         "a.csv",
@@ -167,6 +175,44 @@ fn bake_with_the_gathering_solver() {
     assert!(std::fs::read_to_string(&out).unwrap().lines().count() > 1);
 }
 
+/// `--final-gather direct` and `full` write the standard-error columns after the contract's,
+/// the gathered irradiance in the `irr_*` columns, and a `final_gather` object in the stats.
+#[test]
+fn bake_with_a_final_gather() {
+    let _heap = super::examples::heap_shared();
+    let dir = tempfile::tempdir().unwrap();
+    for mode in ["direct", "full"] {
+        let out = dir.path().join(format!("{mode}.csv"));
+        let stats = dir.path().join(format!("{mode}.json"));
+        let o = hofcr(&[
+            "bake",
+            "builtin:plates",
+            "--final-gather",
+            mode,
+            "--out",
+            out.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let csv = std::fs::read_to_string(&out).unwrap();
+        let header = csv.lines().next().unwrap();
+        assert_eq!(
+            header,
+            format!(
+                "{},irr_se_r,irr_se_g,irr_se_b",
+                hofcr::solution::VERTEX_CSV_HEADER
+            )
+        );
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        assert_eq!(json["final_gather"]["mode"], mode);
+        assert!(json["final_gather"]["shadow_rays"].as_u64().unwrap() > 0);
+        // The solve's keys are still there, at the top level.
+        assert_eq!(json["solver"], "shoot");
+    }
+}
+
 #[test]
 fn bad_options_are_refused() {
     let _heap = super::examples::heap_shared();
@@ -209,6 +255,28 @@ fn bad_options_are_refused() {
             "7 numbers",
         ),
         (vec!["bake", "builtin:furnace"], "--out"),
+        (
+            vec![
+                "bake",
+                "builtin:furnace",
+                "--out",
+                "x.csv",
+                "--final-gather",
+                "all",
+            ],
+            "unknown final gather",
+        ),
+        (
+            vec![
+                "bake",
+                "builtin:furnace",
+                "--out",
+                "x.csv",
+                "--gather-error",
+                "0",
+            ],
+            "gather-error",
+        ),
     ] {
         let o = hofcr(&args);
         assert_ne!(o.status.code(), Some(0), "{args:?}");
@@ -459,7 +527,9 @@ fn info_describes_an_irrmap() {
     let hash =
         hofcr::solution::scene_geometry_hash(&hofcr::mesh::load_scene("builtin:plates").unwrap());
     for key in [
-        "format version: 3".to_string(),
+        "format version: 4".to_string(),
+        // The dense solver records no direct part.
+        "direct part: none".to_string(),
         "basis pair: constant/linear".to_string(),
         "scene: builtin:plates".to_string(),
         format!("geometry hash: {hash:016x}"),

@@ -127,7 +127,7 @@ fn assert_round_trip(scene: &Scene, map: &IrradianceMap, path: &Path) {
     assert_eq!(&file.map, map, "the map read back differs");
     assert_eq!(file.scene_spec, "builtin:plates");
     assert_eq!(file.geometry_hash, scene_geometry_hash(scene));
-    assert_eq!(file.version, 3);
+    assert_eq!(file.version, 4);
     assert_eq!(file.bytes, std::fs::metadata(path).unwrap().len());
     file.check_scene(scene).unwrap();
     let cam = scene.camera.unwrap();
@@ -199,6 +199,50 @@ fn a_solved_map_round_trips_with_identical_queries() {
     assert_eq!(map.absorbed_power(), back.absorbed_power());
 }
 
+/// A shooting solve that records the direct part (`SolveOptions::direct_part`) round-trips
+/// with it: the direct and indirect queries of the map read back are the same, and the
+/// file is larger by exactly the direct coefficients.
+#[test]
+fn a_map_with_its_direct_part_round_trips() {
+    let scene = load_scene("builtin:plates").unwrap();
+    let options = SolveOptions {
+        direct_part: true,
+        ..SolveOptions::default()
+    };
+    let map = common::solve(&scene, BasisPair::default(), &options).map;
+    assert!(map.has_direct_part());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("direct.irrmap");
+    assert_round_trip(&scene, &map, &path);
+    let back = read_irrmap(&path).unwrap().map;
+    assert!(back.has_direct_part());
+    let x = DVec3::new(0.3, 0.6, 0.0);
+    for f in [0u32, 100, 311] {
+        assert_eq!(
+            map.direct_irradiance(0, f, x, Vec3::Z),
+            back.direct_irradiance(0, f, x, Vec3::Z)
+        );
+        assert_eq!(
+            map.indirect_irradiance(0, f, x, Vec3::Z),
+            back.indirect_irradiance(0, f, x, Vec3::Z)
+        );
+    }
+    let without = common::solve(&scene, BasisPair::default(), &SolveOptions::default()).map;
+    assert!(!without.has_direct_part() && without.indirect_irradiance(0, 0, x, Vec3::Z).is_none());
+    let plain = dir.path().join("plain.irrmap");
+    write_irrmap(&plain, &without, &scene, "builtin:plates").unwrap();
+    let (a, b) = (
+        std::fs::metadata(&path).unwrap().len(),
+        std::fs::metadata(&plain).unwrap().len(),
+    );
+    let n_e = map.irradiance_count() as u64;
+    let leaves = map.leaf_count() as u64;
+    let curved = map.elements().iter().filter(|e| e.has_harmonics()).count() as u64;
+    // The two solves are the same but for the direct part (the same leaves).
+    assert_eq!(leaves, without.leaf_count() as u64);
+    assert_eq!(a - b, 36 * n_e * leaves + 108 * n_e * curved);
+}
+
 #[test]
 fn exr_images_hold_linear_radiance() {
     let scene = load_scene("builtin:plates").unwrap();
@@ -253,18 +297,18 @@ fn corrupt_files_are_refused_naming_the_file() {
     assert!(refused(d, "text.irrmap", b"hello, world, this is not a map").contains("bad magic"));
 
     let mut b = bytes.clone();
-    b[8..12].copy_from_slice(&4u32.to_le_bytes());
+    b[8..12].copy_from_slice(&5u32.to_le_bytes());
     let e = refused(d, "version.irrmap", &b);
-    assert!(e.contains("unknown .irrmap version 4"), "{e}");
-    // Older files (version 1: FNV-1a trailer; version 2: no harmonics) are refused as older,
-    // before their checksum is read.
-    for old in [1u32, 2] {
+    assert!(e.contains("unknown .irrmap version 5"), "{e}");
+    // Older files (version 1: FNV-1a trailer; version 2: no harmonics; version 3: no direct
+    // part) are refused as older, before their checksum is read.
+    for old in [1u32, 2, 3] {
         let mut b = bytes.clone();
         b[8..12].copy_from_slice(&old.to_le_bytes());
         let e = refused(d, "old.irrmap", &b);
         assert!(
             e.contains(&format!(
-                ".irrmap version {old} is older than this build's version 3"
+                ".irrmap version {old} is older than this build's version 4"
             )),
             "{e}"
         );

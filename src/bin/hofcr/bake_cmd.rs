@@ -8,11 +8,13 @@ use hofcr::display::{
     automatic_camera, automatic_exposure, render, vertex_exposure, write_glb, write_image,
     write_radiosity_ply,
 };
+use hofcr::final_gather::{FinalGather, FinalGatherMode, GatherStats};
 use hofcr::mesh::{Camera, Rgb, Scene};
 use hofcr::output::write_json;
+use hofcr::reference::PointEstimate;
 use hofcr::solution::{
-    IrradianceMap, VertexTable, default_probes_out, probe_irradiance, read_probes, write_irrmap,
-    write_probe_csv, write_vertex_csv,
+    ExtraColumns, IrradianceMap, STANDARD_ERROR_COLUMNS, VertexTable, default_probes_out,
+    probe_irradiance, read_probes, write_irrmap, write_probe_csv, write_vertex_csv,
 };
 use hofcr::solver::{PreparedScene, SolveOptions, SolveStats, SolverKind};
 use hofcr::visibility::ExactVisibility;
@@ -90,6 +92,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         Err(outcome) => return Ok(outcome),
     };
     let options = args.solve_options()?;
+    let gather = args.gather_options()?;
     let weights = match &args.cluster_weights {
         Some(w) => w.parse::<ClusterWeights>()?,
         None => ClusterWeights::default(),
@@ -107,28 +110,66 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     let load_seconds = start.elapsed().as_secs_f64();
     let (map, mut stats) = solve(scene, &loaded.prebuilt, pair, &options, &weights)?;
     let camera = camera_for(scene, args.camera);
+    let table = VertexTable::new(scene);
+    let gatherer = match gather.mode {
+        FinalGatherMode::Off => None,
+        _ => Some(FinalGather::new(scene, &map)?),
+    };
+    let mut gather_stats = None;
+    let vertex_values = match &gatherer {
+        None => VertexValues::from_map(&map, &table),
+        Some(fg) => {
+            let bar = progress(table.len() as u64, "final gather");
+            let (est, s) = fg.vertices(&table, &gather, &|k| bar.inc(k))?;
+            bar.finish_and_clear();
+            say_gather(&s, fg.emitter_triangles());
+            gather_stats = Some(s);
+            VertexValues::gathered(&est)
+        }
+    };
     write_outputs(
         scene,
         &args.scene,
         &map,
+        &table,
+        &vertex_values,
         &args.out,
         &camera,
         [args.width, args.height],
         renderer,
     )?;
     if let (Some(path), Some(probes)) = (&args.probes, &probes) {
-        // Nearest-point queries use the exact structure whatever the solve's visibility.
-        let nearest = ExactVisibility::build(scene, None)?;
-        let values = probe_irradiance(&map, &nearest, probes);
         let out = args
             .probes_out
             .clone()
             .unwrap_or_else(|| default_probes_out(path));
-        write_probe_csv(&out, probes, &values, None)?;
+        match &gatherer {
+            None => {
+                // Nearest-point queries use the exact structure whatever the solve's
+                // visibility.
+                let nearest = ExactVisibility::build(scene, None)?;
+                let values = probe_irradiance(&map, &nearest, probes);
+                write_probe_csv(&out, probes, &values, None)?;
+            }
+            Some(fg) => {
+                let (est, s) = fg.probes(probes, &gather, &|_| {})?;
+                let v = VertexValues::gathered(&est);
+                write_probe_csv(&out, probes, &v.irradiance, v.columns())?;
+                if let Some(g) = &mut gather_stats {
+                    g.seconds += s.seconds;
+                }
+            }
+        }
     }
     stats.peak_heap_bytes = peak_heap_bytes();
     if let Some(path) = &args.stats {
-        write_json(path, &stats)?;
+        write_json(
+            path,
+            &BakeStats {
+                solve: &stats,
+                final_gather: gather_stats.as_ref(),
+            },
+        )?;
     }
     println!(
         "bake: {} ({}), {} triangles, {} leaf elements, {} links, {} rays",
@@ -147,6 +188,70 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         }
     );
     Ok(Outcome::Done)
+}
+
+/// The stats file of `bake`: the solve's keys, and the final gather's under
+/// `final_gather` when one ran (`docs/CLI.md`).
+#[derive(serde::Serialize)]
+struct BakeStats<'a> {
+    #[serde(flatten)]
+    solve: &'a SolveStats,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    final_gather: Option<&'a GatherStats>,
+}
+
+/// Prints the final gather's summary line.
+fn say_gather(s: &GatherStats, emitters: usize) {
+    println!(
+        "final gather ({}): {} points ({} gathered the indirect light) in {:.3} s, {} shadow \
+         rays ({} emitting triangles), {} indirect rays, stated error {:.2}% mean, {:.2}% max, \
+         {} points at a ray cap",
+        s.mode,
+        s.points,
+        s.records,
+        s.seconds,
+        s.shadow_rays,
+        emitters,
+        s.gather_rays,
+        100.0 * s.mean_relative_std_error,
+        100.0 * s.max_relative_std_error,
+        s.points_at_cap
+    );
+}
+
+/// The per-vertex irradiance the outputs write, from the map or gathered (with its
+/// standard error, the CSV's `irr_se_*` columns).
+pub struct VertexValues {
+    /// Irradiance per row.
+    pub irradiance: Vec<Rgb>,
+    /// The standard error per row, when gathered.
+    pub std_error: Option<Vec<Rgb>>,
+}
+
+impl VertexValues {
+    /// The map's vertex irradiance.
+    pub fn from_map(map: &IrradianceMap, table: &VertexTable) -> VertexValues {
+        VertexValues {
+            irradiance: map.vertex_irradiance(table),
+            std_error: None,
+        }
+    }
+
+    /// Gathered estimates.
+    pub fn gathered(est: &[PointEstimate]) -> VertexValues {
+        VertexValues {
+            irradiance: est.iter().map(PointEstimate::irradiance_rgb).collect(),
+            std_error: Some(est.iter().map(PointEstimate::std_error_rgb).collect()),
+        }
+    }
+
+    /// The standard-error columns, when gathered.
+    pub fn columns(&self) -> Option<ExtraColumns<'_>> {
+        self.std_error.as_ref().map(|v| ExtraColumns {
+            names: STANDARD_ERROR_COLUMNS,
+            values: v,
+        })
+    }
 }
 
 /// The camera of `--camera`, else the scene's, else an automatic framing.
@@ -234,19 +339,21 @@ fn solve(
 }
 
 /// Writes every output of `outs` by extension: per-vertex CSV, `.irrmap`, `.ply`/`.glb` with
-/// vertex colours, and images rendered per pixel from the map (rendered once for all image
-/// outputs) with `camera` at `size` pixels.
+/// vertex colours (all three from `values`), and images rendered per pixel from the map
+/// (rendered once for all image outputs) with `camera` at `size` pixels.
+#[allow(clippy::too_many_arguments)]
 pub fn write_outputs(
     scene: &Scene,
     scene_spec: &str,
     map: &IrradianceMap,
+    table: &VertexTable,
+    values: &VertexValues,
     outs: &[std::path::PathBuf],
     camera: &Camera,
     size: [u32; 2],
     renderer: Renderer,
 ) -> hofcr::Result<()> {
-    let table = VertexTable::new(scene);
-    let irr = map.vertex_irradiance(&table);
+    let irr = &values.irradiance;
     let mut image = None;
     for o in outs {
         let ext = o
@@ -254,7 +361,7 @@ pub fn write_outputs(
             .map(|e| e.to_string_lossy().to_ascii_lowercase())
             .unwrap_or_default();
         if ext == "csv" {
-            write_vertex_csv(o, &table, &irr, None)?;
+            write_vertex_csv(o, table, irr, values.columns())?;
             continue;
         }
         if ext == "irrmap" {
@@ -265,14 +372,14 @@ pub fn write_outputs(
             let rad: Vec<Rgb> = table
                 .rows()
                 .iter()
-                .zip(&irr)
+                .zip(irr)
                 .map(|(r, e)| r.radiosity(*e))
                 .collect();
             let exposure = vertex_exposure(&rad);
             if ext == "ply" {
-                write_radiosity_ply(o, scene, &table, &irr, exposure)?;
+                write_radiosity_ply(o, scene, table, irr, exposure)?;
             } else {
-                write_glb(o, scene, &table, &irr, exposure)?;
+                write_glb(o, scene, table, irr, exposure)?;
             }
             continue;
         }

@@ -2,12 +2,12 @@
 //! the shooting solver for constant/linear and linear/quadratic, write an image of each, a
 //! `.ply` and a `.glb` of the first, and print what it cost.
 
-use crate::bake_cmd::{Renderer, camera_for, write_outputs};
+use crate::bake_cmd::{Renderer, VertexValues, camera_for, write_outputs};
 use crate::progress::{peak_heap_bytes, progress};
 use crate::{Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
-use hofcr::solution::IrradianceMap;
+use hofcr::solution::{IrradianceMap, VertexTable};
 use hofcr::solver::{PreparedScene, SolveOptions};
 use std::path::Path;
 use std::time::Instant;
@@ -52,10 +52,13 @@ pub fn run(out: &Path) -> hofcr::Result<Outcome> {
             outs.push(out.join(format!("{name}.glb")));
         }
         let t = Instant::now();
+        let table = VertexTable::new(&scene);
         write_outputs(
             &scene,
             SCENE,
             &map,
+            &table,
+            &VertexValues::from_map(&map, &table),
             &outs,
             &camera,
             [1280, 720],

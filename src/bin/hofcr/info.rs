@@ -83,6 +83,14 @@ pub fn describe_irrmap(file: &hofcr::solution::IrrmapFile) -> String {
     s += &format!("max depth: {max_depth}\n");
     let curved = map.elements().iter().filter(|e| e.has_harmonics()).count();
     s += &format!("leaves with harmonics: {curved}\n");
+    s += &format!(
+        "direct part: {}\n",
+        if map.has_direct_part() {
+            "kept (--final-gather direct can read it)"
+        } else {
+            "none"
+        }
+    );
     s += &format!("instances: {}\n", map.instance_count());
     s += &format!("faces per instance: {}\n", faces.join(", "));
     s += &format!("leaf area: {:.6} m2\n", map.leaf_area());

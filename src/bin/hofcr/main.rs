@@ -11,6 +11,7 @@ mod render_cmd;
 
 use clap::{Args, Parser, Subcommand};
 use hofcr::basis::{BasisKind, HalfSpaceRule};
+use hofcr::final_gather::{FinalGatherMode, GatherOptions};
 use hofcr::solver::{
     ClusterNormal, Directional, EmitterEstimate, EmitterVariation, SelfTransfer, SolveOptions,
     SolverKind, VisibilityKind,
@@ -145,6 +146,19 @@ pub struct BakeArgs {
     /// Set the switches above to the report's choices.
     #[arg(long)]
     pub paper_literal: bool,
+    /// Final gather at the output points: off, direct or full (the direct light exactly
+    /// and one bounce gathered from the map).
+    #[arg(long, default_value = "off", value_parser = parse_switch::<FinalGatherMode>)]
+    pub final_gather: FinalGatherMode,
+    /// The final gather's target relative standard error per point.
+    #[arg(long, allow_negative_numbers = true, default_value_t = GatherOptions::DEFAULT.target_error)]
+    pub gather_error: f64,
+    /// Bounces the final gather traces before it reads the map (full).
+    #[arg(long, default_value_t = GatherOptions::DEFAULT.bounces)]
+    pub gather_bounces: u32,
+    /// The final gather's irradiance cache accuracy a (full; 0: every point gathers).
+    #[arg(long, allow_negative_numbers = true, default_value_t = GatherOptions::DEFAULT.cache)]
+    pub gather_cache: f64,
     /// Output files (by extension); repeatable.
     #[arg(long, required = true)]
     pub out: Vec<PathBuf>,
@@ -179,12 +193,31 @@ impl BakeArgs {
             half_space_push: self.half_space_push,
             directional: self.directional,
             emitter_variation: self.emitter_variation,
+            // A `.irrmap` keeps it too, so that a later gather can read it.
+            direct_part: self.final_gather == FinalGatherMode::Direct
+                || self.out.iter().any(|o| {
+                    o.extension()
+                        .is_some_and(|e| e.eq_ignore_ascii_case("irrmap"))
+                }),
         };
         if self.paper_literal {
             o = o.paper_literal();
         }
         o.validate()?;
         Ok(o)
+    }
+
+    /// The final gather's options, validated (the mode off when no gather runs).
+    pub fn gather_options(&self) -> hofcr::Result<GatherOptions> {
+        let g = GatherOptions {
+            mode: self.final_gather,
+            target_error: self.gather_error,
+            bounces: self.gather_bounces,
+            cache: self.gather_cache,
+            ..GatherOptions::DEFAULT
+        };
+        g.check()?;
+        Ok(g)
     }
 }
 

@@ -9,7 +9,8 @@ use crate::error::Result;
 use crate::solver::{LeafData, LeafTable};
 
 impl<R: SubBasis<E>, E: Basis> ElementTree<'_, R, E> {
-    /// Writes the leaves into `map` (a [`LeafTable::new`] of the tree's scene) and checks
+    /// Writes the leaves into `map` (a [`LeafTable::new`] of the tree's scene, which keeps
+    /// the leaves' direct parts when [`LeafTable::keep_direct_part`] was called) and checks
     /// that every face is covered.
     pub fn fill_leaves(&self, map: &mut LeafTable) -> Result<()> {
         for top in &self.top {
@@ -30,6 +31,16 @@ impl<R: SubBasis<E>, E: Basis> ElementTree<'_, R, E> {
     }
 
     fn add_leaf(&self, map: &mut LeafTable, node: &ElementNode<R, E>, depth: u32) -> Result<u32> {
+        let idx = self.add_total(map, node, depth)?;
+        if map.has_direct_part()
+            && let Some(d) = node.direct()
+        {
+            map.set_direct(idx, d.vector.as_ref(), d.sh.as_ref().map(|s| s.as_ref()))?;
+        }
+        Ok(idx)
+    }
+
+    fn add_total(&self, map: &mut LeafTable, node: &ElementNode<R, E>, depth: u32) -> Result<u32> {
         let coeffs = node.irradiance().copied().unwrap_or_default();
         match (node.harmonics(), node.data.moments()) {
             (Some(sh), Some(moments)) => map.add_leaf_with_harmonics(

@@ -18,6 +18,9 @@ pub struct ElementNode<R: SubBasis<E>, E: Basis> {
     pub(crate) irradiance: Option<Box<E::Array<RgbVector>>>,
     /// The harmonics of a curved leaf that keeps them.
     pub(crate) sh: Option<Box<E::Array<RgbSh>>>,
+    /// What of E came straight from the emitters, at leaves of a solve that records it
+    /// (`SolveOptions::direct_part`).
+    pub(crate) direct: Option<Box<Received<E>>>,
     pub(crate) children: Box<[ElementNode<R, E>]>,
 }
 
@@ -29,21 +32,25 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
             next_unshot: R::Array::<Rgb>::default(),
             irradiance: Some(Box::default()),
             sh: None,
+            direct: None,
             children: Box::new([]),
         }
     }
 
     /// An element assembled by a solver that keeps its own state (Jacobi gathering): its
     /// radiosity B in the first radiosity slot (for gathering the two slots are B and B′;
-    /// B′ is left zero), E at a leaf, and its children in order.
+    /// B′ is left zero), E (and its direct part, when recorded) at a leaf, and its
+    /// children in order.
     pub(crate) fn assembled(
         data: Arc<ElementData<R, E>>,
         radiosity: R::Array<Rgb>,
         irradiance: Option<Received<E>>,
+        direct: Option<Received<E>>,
         children: Vec<ElementNode<R, E>>,
     ) -> Self {
         let leaf = children.is_empty();
         ElementNode {
+            direct: direct.filter(|_| leaf).map(Box::new),
             data,
             unshot: radiosity,
             next_unshot: R::Array::<Rgb>::default(),
@@ -81,6 +88,23 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
     /// The harmonics of a curved leaf that keeps them (None otherwise).
     pub fn harmonics(&self) -> Option<&E::Array<RgbSh>> {
         self.sh.as_deref()
+    }
+
+    /// What of a leaf's E came straight from the emitters (None for an internal element or
+    /// a solve that does not record it).
+    pub(crate) fn direct(&self) -> Option<&Received<E>> {
+        self.direct.as_deref()
+    }
+
+    /// Adds ΔE to a leaf's direct part (the first shooting iteration's).
+    pub(crate) fn add_direct(&mut self, de: &Received<E>) {
+        if self.irradiance.is_none() {
+            return;
+        }
+        match self.direct.as_deref_mut() {
+            Some(d) => d.add(de),
+            None => self.direct = Some(Box::new(*de)),
+        }
     }
 
     /// What a leaf has received so far (None for an internal element).
@@ -133,6 +157,7 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
             return 0;
         }
         let parent_e = self.received();
+        let parent_direct = self.direct.take();
         self.irradiance = None;
         self.sh = None;
         let kids: Vec<ElementNode<R, E>> = self
@@ -152,6 +177,10 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
                     let pushed = pe.push(p, normal, ctx.half_space, harmonics);
                     node.irradiance = Some(Box::new(pushed.vector));
                     node.sh = pushed.sh.map(Box::new);
+                }
+                if let Some(pd) = &parent_direct {
+                    let harmonics = keeps_harmonics(ctx.directional, g.planar);
+                    node.direct = Some(Box::new(pd.push(p, normal, ctx.half_space, harmonics)));
                 }
                 node.next_unshot = p.push_radiosity::<R, Rgb>(&self.next_unshot);
                 node
@@ -215,7 +244,11 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
                 + self
                     .sh
                     .as_ref()
-                    .map_or(0, |_| std::mem::size_of::<E::Array<RgbSh>>()),
+                    .map_or(0, |_| std::mem::size_of::<E::Array<RgbSh>>())
+                + self
+                    .direct
+                    .as_ref()
+                    .map_or(0, |_| std::mem::size_of::<Received<E>>()),
         );
         for c in self.children.iter() {
             let (n, l, p, b) = c.census();

@@ -16,6 +16,7 @@
 //! `--cache` for any other scene (the Venus room included).
 
 mod convergence;
+mod gather_curves;
 mod measure;
 mod reference;
 mod report;

@@ -71,6 +71,7 @@ pub fn error_time(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
             }
             runs.push(curve);
         }
+        super::gather_curves::gather_curves(args, bench, &prepared, &|line| say(&bar, line))?;
         drop(prepared);
         let mc = monte_carlo_curve(bench, &mc_samples, &|line| say(&bar, line), &|| bar.inc(1))?;
         bar.finish_and_clear();

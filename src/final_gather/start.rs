@@ -1,0 +1,97 @@
+//! Where a gathered point's samples start: a vertex's adjacent faces (the vertex moved into
+//! each, weighted by area, as `docs/MATH.md` "Vertex radiosity" averages them) or a probe's
+//! nearest surface point.
+
+use crate::solution::{FaceRef, Probe};
+use crate::visibility::{ExactVisibility, Exclusion, ExclusionItem, RayCounters};
+use glam::Vec3;
+
+/// A surface point samples leave from, with the normal its irradiance is measured about
+/// and the face's own (directions behind the face count as dark).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Start {
+    pub(crate) x: Vec3,
+    pub(crate) face_normal: Vec3,
+    pub(crate) receiver_normal: Vec3,
+    pub(crate) instance: u32,
+    pub(crate) face: u32,
+}
+
+impl Start {
+    /// What a ray leaving the start ignores: its own face.
+    pub(crate) fn own(&self) -> Exclusion {
+        Exclusion::NONE.with(face(self.instance, self.face))
+    }
+
+    /// What a shadow ray from the start to a point of triangle (instance, face) ignores: its
+    /// own face and that triangle.
+    pub(crate) fn towards(&self, instance: u32, face_index: u32) -> Exclusion {
+        self.own().with(face(instance, face_index))
+    }
+}
+
+/// The exclusion of one triangle.
+fn face(instance: u32, face: u32) -> ExclusionItem {
+    ExclusionItem {
+        instance,
+        keys: face..face.saturating_add(1),
+    }
+}
+
+/// The starts of a vertex at `position` with adjacent `faces`, weighted A_f / Σ A_f, each
+/// measured about its face's normal; empty for an unused vertex.
+pub(crate) fn vertex_starts(
+    vis: &ExactVisibility,
+    position: Vec3,
+    faces: &[FaceRef],
+) -> Vec<(Start, f64)> {
+    let total: f64 = faces.iter().map(|f| f64::from(f.area)).sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return Vec::new();
+    }
+    faces
+        .iter()
+        .filter_map(|f| {
+            let g = vis.global_index(f.instance, f.face)?;
+            let x = vis.into_face(position, g)?;
+            let start = Start {
+                x,
+                face_normal: f.normal,
+                receiver_normal: f.normal,
+                instance: f.instance,
+                face: f.face,
+            };
+            Some((start, f64::from(f.area) / total))
+        })
+        .collect()
+}
+
+/// The start of a probe: its nearest surface point (moved into the face), measured about
+/// the probe's normal; empty for an empty scene.
+pub(crate) fn probe_starts(
+    vis: &ExactVisibility,
+    normals: &[Vec3],
+    probe: &Probe,
+    rc: &mut RayCounters,
+) -> Vec<(Start, f64)> {
+    let Some(np) = vis.nearest_point(probe.position, rc) else {
+        return Vec::new();
+    };
+    let Some(g) = vis.global_index(np.instance, np.face) else {
+        return Vec::new();
+    };
+    let Some(x) = vis.into_face(np.point, g) else {
+        return Vec::new();
+    };
+    let n = normals[g];
+    vec![(
+        Start {
+            x,
+            face_normal: n,
+            receiver_normal: probe.normal.normalize_or(n),
+            instance: np.instance,
+            face: np.face,
+        },
+        1.0,
+    )]
+}
