@@ -106,11 +106,7 @@ fn monomial_matrix(domain: Domain) -> Result<nalgebra::SMatrix<f64, 10, 10>> {
 /// Builds the upload of `map` for `scene` (the scene it was solved on: refused when the
 /// instance or face counts differ).
 pub fn gpu_scene(scene: &Scene, map: &IrradianceMap) -> Result<GpuScene> {
-    let fits = map.instance_count() == scene.instances.len()
-        && scene.instances.iter().enumerate().all(|(i, inst)| {
-            map.face_count(i as u32) == scene.model_of(inst).mesh.triangle_count()
-        });
-    if !fits {
+    if !map.fits(scene) {
         return Err(Error::Option(format!(
             "{}: the irradiance map was not computed for this scene (instances or faces differ)",
             scene.name

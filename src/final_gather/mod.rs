@@ -56,11 +56,7 @@ impl<'a> FinalGather<'a> {
     /// Prepares the gather: the BVH of all triangles and the emitter table. Fails when the
     /// map's instances and faces are not the scene's.
     pub fn new(scene: &'a Scene, map: &'a IrradianceMap) -> Result<FinalGather<'a>> {
-        let matches = map.instance_count() == scene.instances.len()
-            && scene.instances.iter().enumerate().all(|(i, inst)| {
-                map.face_count(i as u32) == scene.model_of(inst).mesh.triangle_count()
-            });
-        if !matches {
+        if !map.fits(scene) {
             return Err(Error::Option(format!(
                 "final gather: the map's instances and faces are not those of the scene {}",
                 scene.name

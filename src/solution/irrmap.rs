@@ -82,11 +82,7 @@ impl IrrmapFile {
                 ),
             ));
         }
-        let counts_match = scene.instances.len() == self.map.instance_count()
-            && scene.instances.iter().enumerate().all(|(i, inst)| {
-                scene.model_of(inst).mesh.triangle_count() == self.map.face_count(i as u32)
-            });
-        if !counts_match {
+        if !self.map.fits(scene) {
             return Err(Error::invalid(
                 &source,
                 format!(

@@ -384,6 +384,15 @@ impl LeafTable {
         self.face_elements.len()
     }
 
+    /// True when the table's instances and their face counts are those of `scene` (the
+    /// scene it can be evaluated on).
+    pub fn fits(&self, scene: &Scene) -> bool {
+        self.instance_count() == scene.instances.len()
+            && scene.instances.iter().enumerate().all(|(i, inst)| {
+                self.face_count(i as u32) == scene.model_of(inst).mesh.triangle_count()
+            })
+    }
+
     /// Number of faces of `instance` the map has entries for (0 for no such instance).
     pub fn face_count(&self, instance: u32) -> usize {
         self.face_elements
