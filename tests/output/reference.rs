@@ -372,6 +372,30 @@ fn hofcr_reference_writes_vertices_and_probes() {
     assert_eq!(plines.len(), 3);
     let p0: Vec<f64> = plines[1].split(',').map(|v| v.parse().unwrap()).collect();
     assert!((p0[7] - 0.239456).abs() < 5.0 * p0[10], "{p0:?}");
+    // `--seed`: another seed is another (independent) run; the default seed's
+    // (0x5EED0F4EF) run is the one above.
+    for (seed, same) in [("7", false), ("25481508079", true)] {
+        let again = dir.path().join(format!("seed-{seed}.csv"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_hofcr"))
+            .args([
+                "reference",
+                "builtin:plates",
+                "--samples",
+                "64",
+                "--seed",
+                seed,
+            ])
+            .arg("--out")
+            .arg(&again)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(
+            std::fs::read_to_string(&again).unwrap() == text,
+            same,
+            "seed {seed}"
+        );
+    }
 }
 
 #[test]

@@ -246,6 +246,10 @@ pub struct ReferenceArgs {
     /// Paths per vertex (and per probe).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub samples: u64,
+    /// The run seed (default: the fixed one every reference uses); another seed gives an
+    /// independent run, which is how two references measure each other.
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Output CSV.
     #[arg(long)]
     pub out: PathBuf,

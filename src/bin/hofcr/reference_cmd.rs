@@ -29,6 +29,7 @@ pub fn run(args: &ReferenceArgs) -> hofcr::Result<Outcome> {
     let scene = load_scene_reporting(&args.scene)?.scene;
     let opts = McOptions {
         samples: args.samples,
+        seed: args.seed.unwrap_or(McOptions::default().seed),
         ..McOptions::default()
     };
     let mc = MonteCarlo::new(&scene)?;
