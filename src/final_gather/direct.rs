@@ -5,7 +5,7 @@
 //! with more rays only in penumbrae (`docs/MATH.md` "Final gather").
 
 use super::options::{SHADOW_ROUNDS, SHADOW_STRATUM_FACTOR};
-use super::start::Start;
+use super::start::{Start, pick};
 use crate::sampling::{SplitMix64, stratified_on_triangle};
 use crate::transport::polygon_irradiance_vector;
 use crate::visibility::{ExactVisibility, RayCounters};
@@ -141,13 +141,6 @@ pub(crate) fn direct(
     if total <= 0.0 {
         return out;
     }
-    let cdf: Vec<f64> = starts
-        .iter()
-        .scan(0.0, |a, (_, w)| {
-            *a += w;
-            Some(*a)
-        })
-        .collect();
     for (t, &f) in emitters.iter().zip(&factors) {
         let share = f * mean(&t.emittance);
         if share <= 0.0 {
@@ -166,9 +159,7 @@ pub(crate) fn direct(
             let round = SHADOW_ROUNDS[r];
             ratio.begin_round(round);
             for k in 0..round {
-                let u = rng.next_f64() * cdf[cdf.len() - 1];
-                let i = cdf.partition_point(|&c| c <= u).min(starts.len() - 1);
-                let s = &starts[i].0;
+                let s = pick(starts, rng);
                 let y = stratified_on_triangle(&t.corners, k, round, rng);
                 let d = y - s.x;
                 let r2 = f64::from(d.length_squared());

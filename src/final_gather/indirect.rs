@@ -120,15 +120,12 @@ impl Bounce<'_> {
         if rho.0.iter().all(|&r| r <= 0.0) {
             return (out, dist);
         }
-        let yd = y.as_dvec3();
+        let leaf = self.map.leaf_at(hit.instance, hit.face, y.as_dvec3());
         let short = depth + 1 < self.bounces
             || depth < MAX_SHORT_BOUNCES
-                && self
-                    .map
-                    .leaf_at(hit.instance, hit.face, yd)
-                    .is_some_and(|(leaf, _)| {
-                        f64::from(hit.t) < self.map.elements()[leaf as usize].area.sqrt()
-                    });
+                && leaf.is_some_and(|(leaf, _)| {
+                    f64::from(hit.t) < self.map.elements()[leaf as usize].area.sqrt()
+                });
         let irr = if short {
             // Off the surface, beyond the rounding of y.
             let at = Start {
@@ -142,10 +139,9 @@ impl Bounce<'_> {
             let b = self.bounce(&at, depth + 1, rng, rc);
             [0, 1, 2].map(|c| d[c] + b[c])
         } else {
-            self.map
-                .irradiance(hit.instance, hit.face, yd, n)
-                .0
-                .map(f64::from)
+            leaf.map_or([0.0; 3], |(leaf, p)| {
+                self.map.irradiance_in_leaf(leaf, p, n).0.map(f64::from)
+            })
         };
         for c in 0..3 {
             out[c] += f64::from(rho.0[c]) * irr[c];

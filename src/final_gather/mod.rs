@@ -28,7 +28,7 @@ use direct::{Direct, EmitterTriangle, direct};
 use glam::Vec3;
 use indirect::Bounce;
 use rayon::prelude::*;
-use start::{Start, probe_starts, vertex_starts};
+use start::{Start, pick, probe_starts, vertex_starts};
 use std::time::Instant;
 
 /// The final gather of one scene and its solved map: the exact visibility of every triangle
@@ -345,19 +345,10 @@ impl<'a> FinalGather<'a> {
             emitter_cdf: &self.emitter_cdf,
             bounces: opts.bounces,
         };
-        let total: f64 = starts.iter().map(|(_, w)| w).sum();
         for _ in 0..rounds {
             for k in 0..GATHER_ROUND {
-                let mut u = state.rng.next_f64() * total;
-                let mut pick = &starts[starts.len() - 1].0;
-                for (s, w) in starts {
-                    if u < *w {
-                        pick = s;
-                        break;
-                    }
-                    u -= w;
-                }
-                let (x, t) = bounce.sample(pick, (k, GATHER_ROUND), &mut state.rng, &mut state.rc);
+                let s = pick(starts, &mut state.rng);
+                let (x, t) = bounce.sample(s, (k, GATHER_ROUND), &mut state.rng, &mut state.rc);
                 state.acc.add(x);
                 state.inverse_distance += 1.0 / t;
             }

@@ -2,6 +2,7 @@
 //! each, weighted by area, as `docs/MATH.md` "Vertex radiosity" averages them) or a probe's
 //! nearest surface point.
 
+use crate::sampling::SplitMix64;
 use crate::solution::{FaceRef, Probe};
 use crate::visibility::{ExactVisibility, Exclusion, ExclusionItem, RayCounters};
 use glam::Vec3;
@@ -28,6 +29,19 @@ impl Start {
     pub(crate) fn towards(&self, instance: u32, face_index: u32) -> Exclusion {
         self.own().with(face(instance, face_index))
     }
+}
+
+/// A start drawn by its weight (the weights summing to 1 or so; the last on rounding).
+pub(crate) fn pick<'s>(starts: &'s [(Start, f64)], rng: &mut SplitMix64) -> &'s Start {
+    let total: f64 = starts.iter().map(|(_, w)| w).sum();
+    let mut u = rng.next_f64() * total;
+    for (s, w) in starts {
+        if u < *w {
+            return s;
+        }
+        u -= w;
+    }
+    &starts[starts.len() - 1].0
 }
 
 /// The exclusion of one triangle.

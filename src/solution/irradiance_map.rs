@@ -13,6 +13,26 @@ use crate::solver::LeafTable;
 use crate::transport::{ElementShape, RectangleRule, TriangleRule, barycentric};
 use glam::{DVec3, Vec3};
 
+/// Σ_α v_α Φ_α: vector coefficients at basis values `phi`.
+fn sum_vectors(coeffs: &[RgbVector], phi: &<Cubic as Basis>::Array<f64>) -> RgbVector {
+    let mut e = [Vec3::ZERO; 3];
+    for (c, phi) in coeffs.iter().zip(phi.as_ref()) {
+        for (ec, cc) in e.iter_mut().zip(&c.0) {
+            *ec += *cc * (*phi as f32);
+        }
+    }
+    RgbVector(e)
+}
+
+/// Σ_α L_α Φ_α: harmonic coefficients at basis values `phi`.
+fn sum_harmonics(coeffs: &[RgbSh], phi: &<Cubic as Basis>::Array<f64>) -> RgbSh {
+    let mut out = RgbSh::default();
+    for (c, phi) in coeffs.iter().zip(phi.as_ref()) {
+        out.add_scaled(*phi as f32, c);
+    }
+    out
+}
+
 /// Σ_f A_f value(f, v) / Σ_f A_f over each row's adjacent faces f (zero for unused
 /// vertices), `value(instance, face, x, n_f)`.
 fn vertex_mean(table: &VertexTable, value: impl Fn(u32, u32, DVec3, Vec3) -> Rgb) -> Vec<Rgb> {
@@ -116,28 +136,20 @@ impl IrradianceMap {
     /// E at domain coordinates `p` of a leaf. The families are prefixes of the cubic one
     /// (`docs/MATH.md` "Bases"), so the first N_e cubic functions are the irradiance basis.
     pub fn evaluate(&self, leaf: u32, p: [f64; 2]) -> RgbVector {
-        let el = &self.elements()[leaf as usize];
-        let phi = Cubic::eval(el.shape.domain(), p);
-        let mut e = [Vec3::ZERO; 3];
-        for (c, phi) in self.coefficients(leaf).iter().zip(phi.as_ref()) {
-            for (ec, cc) in e.iter_mut().zip(&c.0) {
-                *ec += *cc * (*phi as f32);
-            }
-        }
-        RgbVector(e)
+        sum_vectors(self.coefficients(leaf), &self.basis_at(leaf, p))
+    }
+
+    /// The irradiance basis functions (the first N_e cubic ones) at domain coordinates `p`
+    /// of a leaf.
+    fn basis_at(&self, leaf: u32, p: [f64; 2]) -> <Cubic as Basis>::Array<f64> {
+        Cubic::eval(self.elements()[leaf as usize].shape.domain(), p)
     }
 
     /// The harmonics of the incident radiance at domain coordinates `p` of a leaf that
     /// keeps them: Σ_α L_α,lm Φ_α(p) (None for a leaf with the vector only).
     pub fn evaluate_harmonics(&self, leaf: u32, p: [f64; 2]) -> Option<RgbSh> {
         let (sh, _) = self.harmonics(leaf)?;
-        let el = &self.elements()[leaf as usize];
-        let phi = Cubic::eval(el.shape.domain(), p);
-        let mut out = RgbSh::default();
-        for (c, phi) in sh.iter().zip(phi.as_ref()) {
-            out.add_scaled(*phi as f32, c);
-        }
-        Some(out)
+        Some(sum_harmonics(sh, &self.basis_at(leaf, p)))
     }
 
     /// Irradiance per channel about the unit normal `n` at the point `x` of face `face` of
@@ -145,9 +157,15 @@ impl IrradianceMap {
     /// Y_lm(n)) of the harmonics where the leaf keeps them (`docs/MATH.md` "Directional
     /// irradiance").
     pub fn irradiance(&self, instance: u32, face: u32, x: DVec3, n: Vec3) -> Rgb {
-        let Some((leaf, p)) = self.leaf_at(instance, face, x) else {
-            return Rgb::ZERO;
-        };
+        match self.leaf_at(instance, face, x) {
+            Some((leaf, p)) => self.irradiance_in_leaf(leaf, p, n),
+            None => Rgb::ZERO,
+        }
+    }
+
+    /// [`IrradianceMap::irradiance`] at domain coordinates `p` of a leaf (from
+    /// [`IrradianceMap::leaf_at`]).
+    pub fn irradiance_in_leaf(&self, leaf: u32, p: [f64; 2], n: Vec3) -> Rgb {
         let sh = self.harmonics(leaf).map(|(sh, _)| sh);
         self.evaluate_parts(leaf, p, n, self.coefficients(leaf), sh)
     }
@@ -242,21 +260,10 @@ impl IrradianceMap {
         vector: &[RgbVector],
         sh: Option<&[RgbSh]>,
     ) -> Rgb {
-        let el = &self.elements()[leaf as usize];
-        let phi = Cubic::eval(el.shape.domain(), p);
-        let mut e = [Vec3::ZERO; 3];
-        for (c, phi) in vector.iter().zip(phi.as_ref()) {
-            for (ec, cc) in e.iter_mut().zip(&c.0) {
-                *ec += *cc * (*phi as f32);
-            }
-        }
-        let mut out = e.map(|v| n.dot(v).max(0.0));
+        let phi = self.basis_at(leaf, p);
+        let mut out = sum_vectors(vector, &phi).0.map(|v| n.dot(v).max(0.0));
         if let Some(sh) = sh {
-            let mut at = RgbSh::default();
-            for (c, phi) in sh.iter().zip(phi.as_ref()) {
-                at.add_scaled(*phi as f32, c);
-            }
-            for (o, s) in out.iter_mut().zip(at.irradiance(n)) {
+            for (o, s) in out.iter_mut().zip(sum_harmonics(sh, &phi).irradiance(n)) {
                 *o += s.max(0.0);
             }
         }

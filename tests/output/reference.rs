@@ -376,20 +376,16 @@ fn hofcr_reference_writes_vertices_and_probes() {
     // (0x5EED0F4EF) run is the one above.
     for (seed, same) in [("7", false), ("25481508079", true)] {
         let again = dir.path().join(format!("seed-{seed}.csv"));
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_hofcr"))
-            .args([
-                "reference",
-                "builtin:plates",
-                "--samples",
-                "64",
-                "--seed",
-                seed,
-            ])
-            .arg("--out")
-            .arg(&again)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let args = [
+            "reference",
+            "builtin:plates",
+            "--samples",
+            "64",
+            "--seed",
+            seed,
+        ];
+        let o = common::hofcr(&[&args[..], &["--out", again.to_str().unwrap()]].concat());
+        assert!(o.status.success(), "{}", common::stderr(&o));
         assert_eq!(
             std::fs::read_to_string(&again).unwrap() == text,
             same,
