@@ -101,28 +101,21 @@ pub fn uniform_on_triangle(c: &[Vec3; 3], rng: &mut SplitMix64) -> Vec3 {
 
 /// The square-root warp of (u, v) ∈ [0, 1)² onto a triangle's corners: barycentrics
 /// (1 − √u, v√u, (1 − v)√u), area-preserving.
-fn on_triangle_at(c: &[Vec3; 3], u: f64, v: f64) -> Vec3 {
+pub(crate) fn on_triangle_at(c: &[Vec3; 3], u: f64, v: f64) -> Vec3 {
     let su = u.sqrt();
     let w1 = (v * su) as f32;
     let w2 = ((1.0 - v) * su) as f32;
     c[0] + w1 * (c[1] - c[0]) + w2 * (c[2] - c[0])
 }
 
-/// Cell `k` of the unit square cut into ⌈√count⌉² cells, jittered by `rng`.
-fn stratum(k: u64, count: u64, rng: &mut SplitMix64) -> (f64, f64) {
+/// Cell `k` of the unit square cut into ⌈√count⌉² cells, jittered by `rng` (consecutive
+/// cells differ in u).
+pub(crate) fn stratum(k: u64, count: u64, rng: &mut SplitMix64) -> (f64, f64) {
     let side = (count as f64).sqrt().ceil().max(1.0) as u64;
     let (i, j) = (k % side, (k / side) % side);
     let u = (i as f64 + rng.next_f64()) / side as f64;
     let v = (j as f64 + rng.next_f64()) / side as f64;
     (u, v)
-}
-
-/// The `k`-th of `n` stratified points on a triangle (0 ≤ k < n): the unit square cut into
-/// ⌈√n⌉² cells, cell `k` jittered by `rng`, mapped by the square-root warp of
-/// [`uniform_on_triangle`] (area-preserving, so strata of equal area stay equal).
-pub fn stratified_on_triangle(c: &[Vec3; 3], k: u64, n: u64, rng: &mut SplitMix64) -> Vec3 {
-    let (u, v) = stratum(k, n, rng);
-    on_triangle_at(c, u, v)
 }
 
 /// RGB samples taken in stratified rounds (each a square number of strata, in stratum

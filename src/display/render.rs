@@ -18,7 +18,7 @@ use std::path::Path;
 pub const CREASE_COS: f32 = 0.766; // cos 40°
 
 /// Background radiosity of pixels that see nothing.
-const BACKGROUND: f32 = 0.0;
+pub(super) const BACKGROUND: f32 = 0.0;
 
 /// A rendered image: linear radiosity b (W/m²) per pixel, row-major from the top.
 #[derive(Clone, Debug, PartialEq)]
@@ -98,11 +98,14 @@ pub(crate) fn corner_normals(scene: &Scene) -> Vec<Vec<[Vec3; 3]>> {
 
 /// What the z-buffer keeps per pixel.
 #[derive(Clone, Copy)]
-struct Fragment {
+pub(super) struct Fragment {
     depth: f64,
-    instance: u32,
-    face: u32,
-    bary: [f64; 3],
+    pub(super) instance: u32,
+    pub(super) face: u32,
+    /// Barycentric weights of the pixel's point on the (unclipped) triangle.
+    pub(super) bary: [f64; 3],
+    /// The projected area, in pixels, of the triangle (piece) drawn there.
+    pub(super) pixels: f32,
 }
 
 /// A camera-space vertex with its barycentric weights on the original triangle.
@@ -110,6 +113,53 @@ struct Fragment {
 struct ClipVertex {
     c: DVec3,
     w: [f64; 3],
+}
+
+/// The visible surface of every pixel of an image, row-major from the top.
+pub(super) struct Raster {
+    pub(super) width: u32,
+    pub(super) height: u32,
+    pub(super) eye: DVec3,
+    pub(super) fragments: Vec<Option<Fragment>>,
+}
+
+/// A pixel's surface point: where it is, the shading normal, and whether the camera sees
+/// the back of a one-sided face there (nothing was computed for it).
+pub(super) struct PixelSurface {
+    pub(super) x: DVec3,
+    pub(super) normal: Vec3,
+    pub(super) back: bool,
+}
+
+impl Raster {
+    /// The surface point of fragment `fr` with the shading normals `normals`
+    /// ([`corner_normals`]).
+    pub(super) fn surface(
+        &self,
+        scene: &Scene,
+        normals: &[Vec<[Vec3; 3]>],
+        fr: &Fragment,
+    ) -> PixelSurface {
+        let inst = &scene.instances[fr.instance as usize];
+        let mesh = &scene.model_of(inst).mesh;
+        let c = mesh
+            .corners(fr.face as usize)
+            .map(|p| inst.transform.point(p).as_dvec3());
+        let x = c[0] * fr.bary[0] + c[1] * fr.bary[1] + c[2] * fr.bary[2];
+        let face_n = inst
+            .transform
+            .direction(mesh.normal(fr.face as usize))
+            .as_dvec3();
+        let cn = normals[fr.instance as usize][fr.face as usize];
+        let normal =
+            (cn[0] * fr.bary[0] as f32 + cn[1] * fr.bary[1] as f32 + cn[2] * fr.bary[2] as f32)
+                .normalize_or_zero();
+        PixelSurface {
+            x,
+            normal,
+            back: (x - self.eye).dot(face_n) >= 0.0,
+        }
+    }
 }
 
 /// Renders `map` on `scene` through `camera` at `width` × `height`.
@@ -120,6 +170,38 @@ pub fn render(
     width: u32,
     height: u32,
 ) -> Result<Image> {
+    let raster = rasterise(scene, camera, width, height)?;
+    let normals = corner_normals(scene);
+    let shaded: Vec<(Rgb, bool)> = raster
+        .fragments
+        .par_iter()
+        .map(|frag| match frag {
+            None => (Rgb::splat(BACKGROUND), false),
+            Some(fr) => {
+                let p = raster.surface(scene, &normals, fr);
+                if p.back {
+                    return (Rgb::ZERO, true);
+                }
+                (
+                    map.radiosity(scene, fr.instance, fr.face, p.x, p.normal),
+                    true,
+                )
+            }
+        })
+        .collect();
+    let (pixels, covered) = shaded.into_iter().unzip();
+    Ok(Image {
+        width,
+        height,
+        pixels,
+        covered,
+    })
+}
+
+/// The nearest surface of every pixel through `camera` at `width` × `height`: triangles
+/// clipped to the near plane, rasterised in parallel bands of rows (the same result for any
+/// thread count).
+pub(super) fn rasterise(scene: &Scene, camera: &Camera, width: u32, height: u32) -> Result<Raster> {
     if width == 0 || height == 0 {
         return Err(Error::Option("image size must be at least 1 × 1".into()));
     }
@@ -237,6 +319,7 @@ pub fn render(
                             instance: *inst,
                             face: *face,
                             bary,
+                            pixels: (0.5 * area.abs()) as f32,
                         });
                     }
                 }
@@ -245,42 +328,11 @@ pub fn render(
         })
         .collect();
 
-    let normals = corner_normals(scene);
-    let fragments: Vec<Option<Fragment>> = bands.into_iter().flatten().collect();
-    let shaded: Vec<(Rgb, bool)> = fragments
-        .par_iter()
-        .map(|frag| match frag {
-            None => (Rgb::splat(BACKGROUND), false),
-            Some(fr) => {
-                let inst = &scene.instances[fr.instance as usize];
-                let mesh = &scene.model_of(inst).mesh;
-                let c = mesh
-                    .corners(fr.face as usize)
-                    .map(|p| inst.transform.point(p).as_dvec3());
-                let x = c[0] * fr.bary[0] + c[1] * fr.bary[1] + c[2] * fr.bary[2];
-                let face_n = inst
-                    .transform
-                    .direction(mesh.normal(fr.face as usize))
-                    .as_dvec3();
-                if (x - eye).dot(face_n) >= 0.0 {
-                    // The back of a one-sided surface: nothing was computed there.
-                    return (Rgb::ZERO, true);
-                }
-                let cn = normals[fr.instance as usize][fr.face as usize];
-                let n = (cn[0] * fr.bary[0] as f32
-                    + cn[1] * fr.bary[1] as f32
-                    + cn[2] * fr.bary[2] as f32)
-                    .normalize_or_zero();
-                (map.radiosity(scene, fr.instance, fr.face, x, n), true)
-            }
-        })
-        .collect();
-    let (pixels, covered) = shaded.into_iter().unzip();
-    Ok(Image {
+    Ok(Raster {
         width,
         height,
-        pixels,
-        covered,
+        eye,
+        fragments: bands.into_iter().flatten().collect(),
     })
 }
 

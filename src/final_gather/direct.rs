@@ -1,12 +1,13 @@
 //! The direct irradiance at a point from every emitting triangle, exact but for visibility:
 //! Lambert's formula over the triangle clipped to the receiver's half-spaces gives the
-//! unoccluded part, and stratified shadow rays the visible fraction, weighted by the point
-//! kernel (a ratio estimator: exact where the emitter is wholly visible or wholly hidden),
-//! with more rays only in penumbrae (`docs/MATH.md` "Final gather").
+//! unoccluded part, and stratified shadow rays spread over the emitting triangles by their
+//! unoccluded shares the visible fraction, weighted by the point kernel (a ratio estimator:
+//! exact where the emitters are wholly visible or wholly hidden), with more rays only in
+//! penumbrae (`docs/MATH.md` "Final gather").
 
 use super::options::{SHADOW_ROUNDS, SHADOW_STRATUM_FACTOR};
 use super::start::{Start, pick};
-use crate::sampling::{SplitMix64, stratified_on_triangle};
+use crate::sampling::{SplitMix64, on_triangle_at, stratum};
 use crate::transport::polygon_irradiance_vector;
 use crate::visibility::{ExactVisibility, RayCounters};
 use glam::{DVec3, Vec3};
@@ -69,14 +70,16 @@ pub(crate) struct Direct {
     pub(crate) at_cap: bool,
 }
 
-/// The shadow samples of one emitter triangle, round by round (kernel k, visibility v), and
-/// the ratio estimator V = Σ k v / Σ k of the visible fraction.
+/// The shadow samples of a point, round by round: per sample its weight w (the kernel
+/// over the kernel's mean on its triangle), its emitter's colour c (emittance over its
+/// channel mean) and its visibility v; the ratio estimator R_c = Σ w c_c v / Σ w c_c of the
+/// visible fraction per channel.
 #[derive(Default)]
 struct Ratio {
     /// Per round, its samples in stratum order.
-    rounds: Vec<Vec<(f64, bool)>>,
-    k: f64,
-    kv: f64,
+    rounds: Vec<Vec<(f64, [f64; 3], bool)>>,
+    wc: [f64; 3],
+    wcv: [f64; 3],
 }
 
 impl Ratio {
@@ -84,40 +87,52 @@ impl Ratio {
         self.rounds.push(Vec::with_capacity(n as usize));
     }
 
-    fn add(&mut self, k: f64, visible: bool) {
-        self.k += k;
-        if visible {
-            self.kv += k;
+    fn add(&mut self, w: f64, colour: [f64; 3], visible: bool) {
+        for ((wc, wcv), c) in self.wc.iter_mut().zip(&mut self.wcv).zip(colour) {
+            *wc += w * c;
+            if visible {
+                *wcv += w * c;
+            }
         }
         if let Some(r) = self.rounds.last_mut() {
-            r.push((k, visible));
+            r.push((w, colour, visible));
         }
     }
 
-    /// V and its variance by the delta method with collapsed strata: z = k (v − V) per
-    /// sample, var(V) ≈ Σ_pairs (z_a − z_b)² / (Σ k)² over neighbouring strata pairs of each
-    /// round (each round is a stratified sample, so the i.i.d. formula would overstate it).
-    fn visible(&self) -> (f64, f64) {
-        if self.k <= 0.0 {
-            return (0.0, 0.0);
-        }
-        let v = self.kv / self.k;
-        let z = |(k, vis): (f64, bool)| k * (f64::from(u8::from(vis)) - v);
-        let mut s = 0.0;
-        for r in &self.rounds {
-            for pair in r.chunks_exact(2) {
-                let d = z(pair[0]) - z(pair[1]);
-                s += d * d;
+    /// R_c and its variance per channel by the delta method with collapsed strata:
+    /// z = w c (v − R) per sample, var(R) ≈ Σ_pairs (z_a − z_b)² / (Σ w c)² over
+    /// neighbouring strata pairs of each round (each round is a stratified sample, so the
+    /// i.i.d. formula would overstate it).
+    fn visible(&self) -> ([f64; 3], [f64; 3]) {
+        let mut r = [0.0; 3];
+        let mut var = [0.0; 3];
+        for c in 0..3 {
+            if self.wc[c] <= 0.0 {
+                continue;
             }
+            r[c] = self.wcv[c] / self.wc[c];
+            let z = |(w, col, vis): (f64, [f64; 3], bool)| {
+                w * col[c] * (f64::from(u8::from(vis)) - r[c])
+            };
+            let mut s = 0.0;
+            for round in &self.rounds {
+                for pair in round.chunks_exact(2) {
+                    let d = z(pair[0]) - z(pair[1]);
+                    s += d * d;
+                }
+            }
+            var[c] = s / (self.wc[c] * self.wc[c]);
         }
-        (v, s / (self.k * self.k))
+        (r, var)
     }
 }
 
 /// The direct irradiance at the starts `starts` (weights summing to 1: a vertex's faces by
-/// area, or one start) from `emitters`, its variance below (`target` × the unoccluded total)²
-/// where the caps allow: each triangle's share of the target is its share of the unoccluded
-/// total.
+/// area, or one start) from `emitters`, its variance below (`target` × the unoccluded
+/// total)² where the caps allow. One ratio estimator covers every emitting triangle: a
+/// stratified round of shadow rays is spread over the triangles by their unoccluded share
+/// (the strata's first coordinate walks the shares' cumulative sum, then the triangle), so
+/// a light of many triangles costs what one triangle does.
 pub(crate) fn direct(
     vis: &ExactVisibility,
     emitters: &[EmitterTriangle],
@@ -127,71 +142,87 @@ pub(crate) fn direct(
     rc: &mut RayCounters,
 ) -> Direct {
     let mut out = Direct::default();
-    // The unoccluded factor per emitter (weighted over the starts) and the total.
-    let factors: Vec<f64> = emitters
-        .iter()
-        .map(|t| starts.iter().map(|(s, w)| w * unoccluded(s, t)).sum())
-        .collect();
     let mean = |e: &[f64; 3]| (e[0] + e[1] + e[2]) / 3.0;
-    let total: f64 = emitters
-        .iter()
-        .zip(&factors)
-        .map(|(t, f)| f * mean(&t.emittance))
-        .sum();
+    // The emitters that reach the point: index, unoccluded factor f_k (weighted over the
+    // starts), and the cumulative share Σ f_k ē_k.
+    let mut lit: Vec<(usize, f64, f64)> = Vec::new();
+    let mut total = 0.0;
+    let mut unoccluded_rgb = [0.0; 3];
+    let mut form_factor = 0.0;
+    for (k, t) in emitters.iter().enumerate() {
+        let f: f64 = starts.iter().map(|(s, w)| w * unoccluded(s, t)).sum();
+        let share = f * mean(&t.emittance);
+        if share > 0.0 {
+            total += share;
+            form_factor += f;
+            for (u, e) in unoccluded_rgb.iter_mut().zip(t.emittance) {
+                *u += f * e;
+            }
+            lit.push((k, f, total));
+        }
+    }
     if total <= 0.0 {
         return out;
     }
-    for (t, &f) in emitters.iter().zip(&factors) {
-        let share = f * mean(&t.emittance);
-        if share <= 0.0 {
-            continue;
-        }
-        // Its variance may be (target · total)² · share / total.
-        let allowed = target * target * total * share;
-        let mut ratio = Ratio::default();
-        // The first round whose strata cover at most SHADOW_STRATUM_FACTOR of form factor.
-        let mut r = SHADOW_ROUNDS
-            .iter()
-            .position(|&n| f <= n as f64 * SHADOW_STRATUM_FACTOR)
-            .unwrap_or(SHADOW_ROUNDS.len() - 1)
-            .min(2);
-        loop {
-            let round = SHADOW_ROUNDS[r];
-            ratio.begin_round(round);
-            for k in 0..round {
-                let s = pick(starts, rng);
-                let y = stratified_on_triangle(&t.corners, k, round, rng);
-                let d = y - s.x;
-                let r2 = f64::from(d.length_squared());
-                let dir = d.normalize_or_zero();
-                let cos_r = f64::from(s.receiver_normal.dot(dir));
-                let cos_f = f64::from(s.face_normal.dot(dir));
-                let cos_y = -f64::from(t.normal.dot(dir));
-                if !(cos_r > 0.0 && cos_f > 0.0 && cos_y > 0.0 && r2 > 0.0) {
-                    ratio.add(0.0, false);
-                    continue;
-                }
-                let excl = s.towards(t.instance, t.face);
-                let visible = !vis.occluded(s.x, y, &excl, rc);
-                ratio.add(cos_r * cos_y / r2, visible);
+    let allowed = (target * total).powi(2);
+    let mut ratio = Ratio::default();
+    // The first round whose strata cover at most SHADOW_STRATUM_FACTOR of form factor.
+    let mut r = SHADOW_ROUNDS
+        .iter()
+        .position(|&n| form_factor <= n as f64 * SHADOW_STRATUM_FACTOR)
+        .unwrap_or(SHADOW_ROUNDS.len() - 1)
+        .min(2);
+    loop {
+        let round = SHADOW_ROUNDS[r];
+        ratio.begin_round(round);
+        for j in 0..round {
+            let (u, v) = stratum(j, round, rng);
+            // The triangle whose share holds v, and v's place within it (neighbouring strata,
+            // the pairs of the error estimate, differ in u, the warp's radius).
+            let at = v * total;
+            let i = lit.partition_point(|l| l.2 <= at).min(lit.len() - 1);
+            let (k, f, upto) = lit[i];
+            let t = &emitters[k];
+            let share = f * mean(&t.emittance);
+            let within = ((at - (upto - share)) / share).clamp(0.0, 1.0);
+            let y = on_triangle_at(&t.corners, u, within);
+            let colour = t.emittance.map(|e| e / mean(&t.emittance));
+            let s = pick(starts, rng);
+            let d = y - s.x;
+            let r2 = f64::from(d.length_squared());
+            let dir = d.normalize_or_zero();
+            let cos_r = f64::from(s.receiver_normal.dot(dir));
+            let cos_f = f64::from(s.face_normal.dot(dir));
+            let cos_y = -f64::from(t.normal.dot(dir));
+            if !(cos_r > 0.0 && cos_f > 0.0 && cos_y > 0.0 && r2 > 0.0) {
+                ratio.add(0.0, colour, false);
+                continue;
             }
-            let (v, var) = ratio.visible();
-            let var_e = share * share * var;
-            if var_e <= allowed || v <= 0.0 || v >= 1.0 {
-                break;
-            }
-            if r + 1 == SHADOW_ROUNDS.len() {
-                out.at_cap = true;
-                break;
-            }
-            r += 1;
+            let excl = s.towards(t.instance, t.face);
+            let visible = !vis.occluded(s.x, y, &excl, rc);
+            // The kernel over its mean on the triangle, (1/π) ∫ k dA / A = f / A.
+            let w = cos_r * cos_y / r2 / std::f64::consts::PI * t.area / f;
+            ratio.add(w, colour, visible);
         }
         let (v, var) = ratio.visible();
-        for c in 0..3 {
-            let e = t.emittance[c] * f;
-            out.irradiance[c] += e * v;
-            out.variance[c] += e * e * var;
+        let var_e: f64 = (0..3)
+            .map(|c| unoccluded_rgb[c] * unoccluded_rgb[c] * var[c])
+            .sum::<f64>()
+            / 3.0;
+        let vm = mean(&v);
+        if var_e <= allowed || vm <= 0.0 || vm >= 1.0 {
+            break;
         }
+        if r + 1 == SHADOW_ROUNDS.len() {
+            out.at_cap = true;
+            break;
+        }
+        r += 1;
+    }
+    let (v, var) = ratio.visible();
+    for c in 0..3 {
+        out.irradiance[c] = unoccluded_rgb[c] * v[c];
+        out.variance[c] = unoccluded_rgb[c] * unoccluded_rgb[c] * var[c];
     }
     out
 }
@@ -222,9 +253,9 @@ mod tests {
             let mut r = Ratio::default();
             r.begin_round(4);
             for k in [0.5, 1.0, 2.0, 1.5] {
-                r.add(k, vis);
+                r.add(k, [0.5, 1.0, 1.5], vis);
             }
-            assert_eq!(r.visible(), (if vis { 1.0 } else { 0.0 }, 0.0));
+            assert_eq!(r.visible(), ([if vis { 1.0 } else { 0.0 }; 3], [0.0; 3]));
         }
     }
 }

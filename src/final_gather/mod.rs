@@ -2,8 +2,8 @@
 //! the scene and the solved map — the light straight from the emitters exactly (Lambert's
 //! formula and shadow rays, [`direct`]), and one bounce gathered from the map's radiosity
 //! ([`indirect`]) — with a standard error per point. Build a [`FinalGather`] for a scene and
-//! its map, then ask for [`FinalGather::vertices`] or [`FinalGather::probes`] with
-//! [`GatherOptions`]. The method and its error bar are in `docs/MATH.md` "Final gather".
+//! its map, then ask for [`FinalGather::vertices`], [`FinalGather::probes`] or
+//! [`FinalGather::surface_points`] (an image's pixels) with [`GatherOptions`]. The method and its error bar are in `docs/MATH.md` "Final gather".
 
 mod cache;
 mod direct;
@@ -16,6 +16,7 @@ pub use indirect::MAX_SHORT_BOUNCES;
 pub use options::{
     FinalGatherMode, GATHER_ROUND, GatherOptions, GatherStats, SHADOW_ROUNDS, SHADOW_STRATUM_FACTOR,
 };
+pub use start::SurfacePoint;
 
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
@@ -28,7 +29,7 @@ use direct::{Direct, EmitterTriangle, direct};
 use glam::Vec3;
 use indirect::Bounce;
 use rayon::prelude::*;
-use start::{Start, pick, probe_starts, vertex_starts};
+use start::{Start, pick, probe_starts, surface_starts, vertex_starts};
 use std::time::Instant;
 
 /// The final gather of one scene and its solved map: the exact visibility of every triangle
@@ -120,14 +121,16 @@ impl<'a> FinalGather<'a> {
     ) -> Result<(Vec<PointEstimate>, GatherStats)> {
         let rows = table.rows();
         let seeds: Vec<u64> = (0..rows.len() as u64).collect();
-        self.points(opts, &seeds, progress, |i, _| {
+        self.points(opts, VERTEX_STREAM, &seeds, progress, |i, _| {
             let row = &rows[i];
             vertex_starts(&self.vis, row.position, table.faces_of(row))
         })
     }
 
     /// The rows `rows` of `table`, as [`FinalGather::vertices`] gathers them (each with the
-    /// seed it has there, so a subset gives the same values as the full run).
+    /// seed it has there, so a subset gives the same values as the full run where each
+    /// point's value is its own: `direct`, or `full` without the cache; with the cache a
+    /// point may be interpolated from other records).
     pub fn vertex_rows(
         &self,
         table: &VertexTable,
@@ -137,7 +140,7 @@ impl<'a> FinalGather<'a> {
     ) -> Result<(Vec<PointEstimate>, GatherStats)> {
         let all = table.rows();
         let seeds: Vec<u64> = rows.iter().map(|&r| u64::from(r)).collect();
-        self.points(opts, &seeds, progress, |k, _| {
+        self.points(opts, VERTEX_STREAM, &seeds, progress, |k, _| {
             let row = &all[rows[k] as usize];
             vertex_starts(&self.vis, row.position, table.faces_of(row))
         })
@@ -152,15 +155,39 @@ impl<'a> FinalGather<'a> {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<PointEstimate>, GatherStats)> {
         let seeds: Vec<u64> = (0..probes.len() as u64).collect();
-        self.points(opts, &seeds, progress, |i, rc| {
+        self.points(opts, VERTEX_STREAM, &seeds, progress, |i, rc| {
             probe_starts(&self.vis, &self.normals, &probes[i], rc)
         })
     }
 
-    /// Gathers `seeds.len()` points, point i from `starts(i)` with seed `seeds[i]`.
+    /// The gathered irradiance at each surface point about its normal; point i is seeded
+    /// by `seeds[i]` (an image passes its pixel indices) on a stream of its own, apart
+    /// from the vertices'.
+    pub fn surface_points(
+        &self,
+        points: &[SurfacePoint],
+        seeds: &[u64],
+        opts: &GatherOptions,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<PointEstimate>, GatherStats)> {
+        if seeds.len() != points.len() {
+            return Err(Error::Option(format!(
+                "final gather: {} surface points but {} seeds",
+                points.len(),
+                seeds.len()
+            )));
+        }
+        self.points(opts, SURFACE_STREAM, seeds, progress, |i, _| {
+            surface_starts(&self.vis, &self.normals, &points[i])
+        })
+    }
+
+    /// Gathers `seeds.len()` points, point i from `starts(i)` with seed `seeds[i]` on the
+    /// streams `stream` (direct) and `stream + 1` (indirect).
     fn points(
         &self,
         opts: &GatherOptions,
+        stream: u64,
         seeds: &[u64],
         progress: &(dyn Fn(u64) + Sync),
         starts: impl Fn(usize, &mut RayCounters) -> Vec<(Start, f64)> + Sync,
@@ -191,7 +218,7 @@ impl<'a> FinalGather<'a> {
             .map(|i| {
                 let mut rc = RayCounters::default();
                 let s = starts(i, &mut rc);
-                let mut rng = SplitMix64::for_point(opts.seed, 3, seeds[i]);
+                let mut rng = SplitMix64::for_point(opts.seed, stream, seeds[i]);
                 let mut shadow = RayCounters::default();
                 let d = direct(&self.vis, &self.emitters, &s, half, &mut rng, &mut shadow);
                 if opts.mode == FinalGatherMode::Direct {
@@ -225,7 +252,7 @@ impl<'a> FinalGather<'a> {
             // of its estimate where it is computed.
             let begun: Vec<Indirect> = (0..n)
                 .into_par_iter()
-                .map(|i| self.begin_indirect(&firsts[i].0, seeds[i], opts))
+                .map(|i| self.begin_indirect(&firsts[i].0, stream + 1, seeds[i], opts))
                 .collect();
             let indirect = |i: usize| {
                 let c = self.finish_indirect(&firsts[i].0, &firsts[i].1, begun[i].clone(), opts);
@@ -312,11 +339,12 @@ impl<'a> FinalGather<'a> {
     fn begin_indirect(
         &self,
         starts: &[(Start, f64)],
+        stream: u64,
         index: u64,
         opts: &GatherOptions,
     ) -> Indirect {
         let mut state = Indirect {
-            rng: SplitMix64::for_point(opts.seed, 4, index),
+            rng: SplitMix64::for_point(opts.seed, stream, index),
             acc: StratifiedMean::default(),
             rc: RayCounters::default(),
             inverse_distance: 0.0,
@@ -406,6 +434,11 @@ impl Indirect {
         self.acc.count as f64 / self.inverse_distance
     }
 }
+
+/// The random streams of vertices and probes (direct; indirect is the next).
+const VERTEX_STREAM: u64 = 3;
+/// The random streams of surface points (direct; indirect is the next).
+const SURFACE_STREAM: u64 = 5;
 
 /// A point's starts (with their weights), its direct part and the shadow rays it took.
 type First = (Vec<(Start, f64)>, Direct, u64);

@@ -1,6 +1,6 @@
 //! Where a gathered point's samples start: a vertex's adjacent faces (the vertex moved into
-//! each, weighted by area, as `docs/MATH.md` "Vertex radiosity" averages them) or a probe's
-//! nearest surface point.
+//! each, weighted by area, as `docs/MATH.md` "Vertex radiosity" averages them), a probe's
+//! nearest surface point, or a given surface point (an image's pixel).
 
 use crate::sampling::SplitMix64;
 use crate::solution::{FaceRef, Probe};
@@ -105,6 +105,46 @@ pub(crate) fn probe_starts(
             receiver_normal: probe.normal.normalize_or(n),
             instance: np.instance,
             face: np.face,
+        },
+        1.0,
+    )]
+}
+
+/// A point on a face of the scene and the normal its irradiance is measured about (a
+/// pixel's surface point and its interpolated shading normal).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// Index into the scene's instances.
+    pub instance: u32,
+    /// Triangle index in the instance's mesh.
+    pub face: u32,
+    /// World position on the face.
+    pub x: Vec3,
+    /// The normal the irradiance is measured about (the face's own where zero).
+    pub normal: Vec3,
+}
+
+/// The start of a surface point: the point moved into its face, measured about its normal;
+/// empty for a face that is not the scene's.
+pub(crate) fn surface_starts(
+    vis: &ExactVisibility,
+    normals: &[Vec3],
+    point: &SurfacePoint,
+) -> Vec<(Start, f64)> {
+    let Some(g) = vis.global_index(point.instance, point.face) else {
+        return Vec::new();
+    };
+    let Some(x) = vis.into_face(point.x, g) else {
+        return Vec::new();
+    };
+    let n = normals[g];
+    vec![(
+        Start {
+            x,
+            face_normal: n,
+            receiver_normal: point.normal.normalize_or(n),
+            instance: point.instance,
+            face: point.face,
         },
         1.0,
     )]

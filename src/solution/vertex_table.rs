@@ -57,6 +57,8 @@ impl VertexRow {
 pub struct VertexTable {
     rows: Vec<VertexRow>,
     faces: Vec<FaceRef>,
+    /// The first row of each block.
+    block_start: Vec<u32>,
 }
 
 impl VertexTable {
@@ -64,7 +66,9 @@ impl VertexTable {
     pub fn new(scene: &Scene) -> VertexTable {
         let mut rows = Vec::new();
         let mut faces = Vec::new();
+        let mut block_start = Vec::with_capacity(scene.blocks.len());
         for (b, block) in scene.blocks.iter().enumerate() {
+            block_start.push(rows.len() as u32);
             let n = block.vertex_count as usize;
             // Per source vertex: the adjacent faces and the vertex colour, if any.
             let mut adjacent: Vec<Vec<FaceRef>> = vec![Vec::new(); n];
@@ -153,7 +157,29 @@ impl VertexTable {
                 });
             }
         }
-        VertexTable { rows, faces }
+        VertexTable {
+            rows,
+            faces,
+            block_start,
+        }
+    }
+
+    /// The row of vertex `vertex` of the mesh of instance `instance` of `scene` (the scene
+    /// the table was built from); None when there is no such vertex.
+    pub fn row_of(&self, scene: &Scene, instance: u32, vertex: u32) -> Option<usize> {
+        let inst = scene.instances.get(instance as usize)?;
+        let model = scene.model_of(inst);
+        if vertex as usize >= model.mesh.vertex_count() {
+            return None;
+        }
+        let b = inst.block as usize;
+        let start = *self.block_start.get(b)? as usize;
+        let end = self
+            .block_start
+            .get(b + 1)
+            .map_or(self.rows.len(), |&e| e as usize);
+        let row = start + model.source_vertex(vertex as usize) as usize;
+        (row < end).then_some(row)
     }
 
     /// The rows in output order.

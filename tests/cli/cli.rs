@@ -183,6 +183,8 @@ fn bake_with_a_final_gather() {
     let dir = tempfile::tempdir().unwrap();
     for mode in ["direct", "full"] {
         let out = dir.path().join(format!("{mode}.csv"));
+        let png = dir.path().join(format!("{mode}.png"));
+        let map = dir.path().join(format!("{mode}.irrmap"));
         let stats = dir.path().join(format!("{mode}.json"));
         let o = hofcr(&[
             "bake",
@@ -191,6 +193,14 @@ fn bake_with_a_final_gather() {
             mode,
             "--out",
             out.to_str().unwrap(),
+            "--out",
+            png.to_str().unwrap(),
+            "--out",
+            map.to_str().unwrap(),
+            "--width",
+            "48",
+            "--height",
+            "32",
             "--stats",
             stats.to_str().unwrap(),
         ]);
@@ -208,8 +218,43 @@ fn bake_with_a_final_gather() {
             serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
         assert_eq!(json["final_gather"]["mode"], mode);
         assert!(json["final_gather"]["shadow_rays"].as_u64().unwrap() > 0);
+        // The image was gathered too, reading the CSV's vertex gather where it needed
+        // vertices.
+        let image = &json["final_gather"]["image"];
+        let pixels = image["pixels"].as_u64().unwrap();
+        assert!(pixels > 0, "{image}");
+        assert_eq!(
+            image["pixels_gathered"].as_u64().unwrap()
+                + image["pixels_from_vertices"].as_u64().unwrap(),
+            pixels
+        );
+        assert_eq!(image["vertices_gathered"], 0);
+        assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (48, 32));
         // The solve's keys are still there, at the top level.
         assert_eq!(json["solver"], "shoot");
+        // `render` gathers from the saved map (which kept its direct part).
+        let again = dir.path().join(format!("{mode}-render.png"));
+        let o = hofcr(&[
+            "render",
+            map.to_str().unwrap(),
+            "--scene",
+            "builtin:plates",
+            "--final-gather",
+            mode,
+            "--out",
+            again.to_str().unwrap(),
+            "--width",
+            "40",
+            "--height",
+            "30",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let said = String::from_utf8_lossy(&o.stdout);
+        assert!(said.contains(&format!("final gather {mode}")), "{said}");
+        assert_eq!(
+            image::open(&again).unwrap().to_rgb8().dimensions(),
+            (40, 30)
+        );
     }
 }
 

@@ -5,10 +5,10 @@ use crate::{BakeArgs, Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
 use hofcr::cluster::{ClusterWeights, PrebuiltHierarchy};
 use hofcr::display::{
-    automatic_camera, automatic_exposure, render, vertex_exposure, write_glb, write_image,
-    write_radiosity_ply,
+    GatherImage, Image, ImageGatherStats, automatic_camera, automatic_exposure, render,
+    vertex_exposure, write_glb, write_image, write_radiosity_ply,
 };
-use hofcr::final_gather::{FinalGather, FinalGatherMode, GatherStats};
+use hofcr::final_gather::{FinalGather, FinalGatherMode, GatherOptions, GatherStats};
 use hofcr::mesh::{Camera, Rgb, Scene};
 use hofcr::output::write_json;
 use hofcr::reference::PointEstimate;
@@ -92,7 +92,16 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         Err(outcome) => return Ok(outcome),
     };
     let options = args.solve_options()?;
-    let gather = args.gather_options()?;
+    let gather = args.gather.options()?;
+    if gather.mode != FinalGatherMode::Off
+        && renderer == Renderer::Gpu
+        && args.out.iter().any(|o| has_extension(o, &IMAGE_OUTPUTS))
+    {
+        return Err(hofcr::Error::setting(
+            "renderer",
+            "gpu draws the map; with --final-gather the images are gathered per pixel by the              software renderer (leave --renderer out)",
+        ));
+    }
     let weights = match &args.cluster_weights {
         Some(w) => w.parse::<ClusterWeights>()?,
         None => ClusterWeights::default(),
@@ -116,18 +125,41 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         _ => Some(FinalGather::new(scene, &map)?),
     };
     let mut gather_stats = None;
+    let mut gathered_vertices = None;
+    let vertex_outputs = args
+        .out
+        .iter()
+        .any(|o| has_extension(o, &["csv", "ply", "glb"]));
     let vertex_values = match &gatherer {
-        None => VertexValues::from_map(&map, &table),
-        Some(fg) => {
+        Some(fg) if vertex_outputs => {
             let bar = progress(table.len() as u64, "final gather");
             let (est, s) = fg.vertices(&table, &gather, &|k| bar.inc(k))?;
             bar.finish_and_clear();
-            say_gather(&s, fg.emitter_triangles());
+            say_gather(&s, gather.mode, fg.emitter_triangles());
             gather_stats = Some(s);
-            VertexValues::gathered(&est)
+            let v = VertexValues::gathered(&est);
+            gathered_vertices = Some(est);
+            v
         }
+        Some(_) => {
+            // No vertex output: the gather runs where the images need it.
+            gather_stats = Some(GatherStats {
+                mode: gather.mode.to_string(),
+                ..GatherStats::default()
+            });
+            VertexValues::from_map(&map, &table)
+        }
+        None => VertexValues::from_map(&map, &table),
     };
-    write_outputs(
+    let shading = match &gatherer {
+        None => Shading::Map(renderer),
+        Some(fg) => Shading::Gathered {
+            gather: fg,
+            options: &gather,
+            vertices: gathered_vertices.as_deref(),
+        },
+    };
+    let image_stats = write_outputs(
         scene,
         &args.scene,
         &map,
@@ -136,7 +168,7 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
         &args.out,
         &camera,
         [args.width, args.height],
-        renderer,
+        &shading,
     )?;
     if let (Some(path), Some(probes)) = (&args.probes, &probes) {
         let out = args
@@ -167,7 +199,10 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
             path,
             &BakeStats {
                 solve: &stats,
-                final_gather: gather_stats.as_ref(),
+                final_gather: gather_stats.as_ref().map(|v| GatherReport {
+                    vertices: v,
+                    image: image_stats.as_ref(),
+                }),
             },
         )?;
     }
@@ -197,18 +232,92 @@ struct BakeStats<'a> {
     #[serde(flatten)]
     solve: &'a SolveStats,
     #[serde(skip_serializing_if = "Option::is_none")]
-    final_gather: Option<&'a GatherStats>,
+    final_gather: Option<GatherReport<'a>>,
+}
+
+/// The `final_gather` object: the output points' gather, and the image's under `image`
+/// when one was drawn.
+#[derive(serde::Serialize)]
+struct GatherReport<'a> {
+    #[serde(flatten)]
+    vertices: &'a GatherStats,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    image: Option<&'a ImageGatherStats>,
+}
+
+/// How images are shaded: from the map by a renderer, or by the final gather.
+pub enum Shading<'a> {
+    /// b = e + ρ max(0, n·E(x)) per pixel from the map.
+    Map(Renderer),
+    /// Gathered per pixel, or per vertex on triangles finer than the image
+    /// ([`GatherImage`]); `vertices` are the vertex table's gathered values when the bake
+    /// computed them.
+    Gathered {
+        gather: &'a FinalGather<'a>,
+        options: &'a GatherOptions,
+        vertices: Option<&'a [PointEstimate]>,
+    },
+}
+
+/// Draws the image of `shading`, printing the time (and the gather's summary).
+pub fn shade_image(
+    shading: &Shading,
+    scene: &Scene,
+    map: &IrradianceMap,
+    table: &VertexTable,
+    camera: &Camera,
+    size: [u32; 2],
+) -> hofcr::Result<(Image, Option<ImageGatherStats>)> {
+    match shading {
+        Shading::Map(renderer) => Ok((render_with(*renderer, scene, map, camera, size)?, None)),
+        Shading::Gathered {
+            gather,
+            options,
+            vertices,
+        } => {
+            let plan = GatherImage::new(scene, table, camera, size[0], size[1])?;
+            let bar = progress(
+                plan.points_to_gather(vertices.is_some()),
+                "final gather (image)",
+            );
+            let (image, s) = plan.shade(gather, table, *vertices, options, &|k| bar.inc(k))?;
+            bar.finish_and_clear();
+            println!(
+                "render: {}x{} gathered in {:.3} s: {} pixels at their own point ({}), {} from \
+                 {} gathered vertices, {} shadow rays, {} indirect rays, stated error {:.2}% mean",
+                size[0],
+                size[1],
+                s.seconds,
+                s.pixels_gathered,
+                indirect_source(options.mode, s.records),
+                s.pixels_from_vertices,
+                s.vertices_gathered,
+                s.shadow_rays,
+                s.gather_rays,
+                100.0 * s.mean_relative_std_error
+            );
+            Ok((image, Some(s)))
+        }
+    }
+}
+
+/// The image outputs' extensions.
+const IMAGE_OUTPUTS: [&str; 3] = ["png", "exr", "hdr"];
+
+/// True when `path` ends in one of `extensions` (any case).
+fn has_extension(path: &std::path::Path, extensions: &[&str]) -> bool {
+    path.extension()
+        .is_some_and(|e| extensions.iter().any(|x| e.eq_ignore_ascii_case(x)))
 }
 
 /// Prints the final gather's summary line.
-fn say_gather(s: &GatherStats, emitters: usize) {
+fn say_gather(s: &GatherStats, mode: FinalGatherMode, emitters: usize) {
     println!(
-        "final gather ({}): {} points ({} gathered the indirect light) in {:.3} s, {} shadow \
-         rays ({} emitting triangles), {} indirect rays, stated error {:.2}% mean, {:.2}% max, \
-         {} points at a ray cap",
+        "final gather ({}): {} points ({}) in {:.3} s, {} shadow rays ({} emitting triangles), \
+         {} indirect rays, stated error {:.2}% mean, {:.2}% max, {} points at a ray cap",
         s.mode,
         s.points,
-        s.records,
+        indirect_source(mode, s.records),
         s.seconds,
         s.shadow_rays,
         emitters,
@@ -217,6 +326,14 @@ fn say_gather(s: &GatherStats, emitters: usize) {
         100.0 * s.max_relative_std_error,
         s.points_at_cap
     );
+}
+
+/// Where the gathered points' indirect light came from, in words.
+fn indirect_source(mode: FinalGatherMode, records: u64) -> String {
+    match mode {
+        FinalGatherMode::Full => format!("{records} gathered the indirect light"),
+        _ => "the indirect part from the map".into(),
+    }
 }
 
 /// The per-vertex irradiance the outputs write, from the map or gathered (with its
@@ -339,8 +456,8 @@ fn solve(
 }
 
 /// Writes every output of `outs` by extension: per-vertex CSV, `.irrmap`, `.ply`/`.glb` with
-/// vertex colours (all three from `values`), and images rendered per pixel from the map
-/// (rendered once for all image outputs) with `camera` at `size` pixels.
+/// vertex colours (all three from `values`), and images shaded by `shading` (drawn once for
+/// all image outputs) with `camera` at `size` pixels. Returns the image's gather, if any.
 #[allow(clippy::too_many_arguments)]
 pub fn write_outputs(
     scene: &Scene,
@@ -351,10 +468,11 @@ pub fn write_outputs(
     outs: &[std::path::PathBuf],
     camera: &Camera,
     size: [u32; 2],
-    renderer: Renderer,
-) -> hofcr::Result<()> {
+    shading: &Shading,
+) -> hofcr::Result<Option<ImageGatherStats>> {
     let irr = &values.irradiance;
     let mut image = None;
+    let mut image_stats = None;
     for o in outs {
         let ext = o
             .extension()
@@ -384,11 +502,13 @@ pub fn write_outputs(
             continue;
         }
         if image.is_none() {
-            image = Some(render_with(renderer, scene, map, camera, size)?);
+            let (img, s) = shade_image(shading, scene, map, table, camera, size)?;
+            image = Some(img);
+            image_stats = s;
         }
         if let Some(img) = &image {
             write_image(o, img, automatic_exposure(img))?;
         }
     }
-    Ok(())
+    Ok(image_stats)
 }

@@ -2,7 +2,7 @@
 //! the shooting solver for constant/linear and linear/quadratic, write an image of each, a
 //! `.ply` and a `.glb` of the first, and print what it cost.
 
-use crate::bake_cmd::{Renderer, VertexValues, camera_for, write_outputs};
+use crate::bake_cmd::{Renderer, Shading, VertexValues, camera_for, write_outputs};
 use crate::progress::{peak_heap_bytes, progress};
 use crate::{Outcome, load_scene_reporting};
 use hofcr::basis::BasisPair;
@@ -62,7 +62,7 @@ pub fn run(out: &Path) -> hofcr::Result<Outcome> {
             &outs,
             &camera,
             [1280, 720],
-            Renderer::Software,
+            &Shading::Map(Renderer::Software),
         )?;
         let s = &r.stats;
         println!(

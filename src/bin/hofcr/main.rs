@@ -146,19 +146,9 @@ pub struct BakeArgs {
     /// Set the switches above to the report's choices.
     #[arg(long)]
     pub paper_literal: bool,
-    /// Final gather at the output points: off, direct or full (the direct light exactly
-    /// and one bounce gathered from the map).
-    #[arg(long, default_value = "off", value_parser = parse_switch::<FinalGatherMode>)]
-    pub final_gather: FinalGatherMode,
-    /// The final gather's target relative standard error per point.
-    #[arg(long, allow_negative_numbers = true, default_value_t = GatherOptions::DEFAULT.target_error)]
-    pub gather_error: f64,
-    /// Bounces the final gather traces before it reads the map (full).
-    #[arg(long, default_value_t = GatherOptions::DEFAULT.bounces)]
-    pub gather_bounces: u32,
-    /// The final gather's irradiance cache accuracy a (full; 0: every point gathers).
-    #[arg(long, allow_negative_numbers = true, default_value_t = GatherOptions::DEFAULT.cache)]
-    pub gather_cache: f64,
+    /// The final gather.
+    #[command(flatten)]
+    pub gather: GatherArgs,
     /// Output files (by extension); repeatable.
     #[arg(long, required = true)]
     pub out: Vec<PathBuf>,
@@ -194,7 +184,7 @@ impl BakeArgs {
             directional: self.directional,
             emitter_variation: self.emitter_variation,
             // A `.irrmap` keeps it too, so that a later gather can read it.
-            direct_part: self.final_gather == FinalGatherMode::Direct
+            direct_part: self.gather.final_gather == FinalGatherMode::Direct
                 || self.out.iter().any(|o| {
                     o.extension()
                         .is_some_and(|e| e.eq_ignore_ascii_case("irrmap"))
@@ -206,9 +196,29 @@ impl BakeArgs {
         o.validate()?;
         Ok(o)
     }
+}
 
+/// The final gather's options, for `bake` and `render`.
+#[derive(Args, Debug)]
+pub struct GatherArgs {
+    /// Final gather at the output points: off, direct or full (the direct light exactly
+    /// and one bounce gathered from the map).
+    #[arg(long, default_value = "off", value_parser = parse_switch::<FinalGatherMode>)]
+    pub final_gather: FinalGatherMode,
+    /// The final gather's target relative standard error per point.
+    #[arg(long, allow_negative_numbers = true, default_value_t = GatherOptions::DEFAULT.target_error)]
+    pub gather_error: f64,
+    /// Bounces the final gather traces before it reads the map (full).
+    #[arg(long, default_value_t = GatherOptions::DEFAULT.bounces)]
+    pub gather_bounces: u32,
+    /// The final gather's irradiance cache accuracy a (full; 0: every point gathers).
+    #[arg(long, allow_negative_numbers = true, default_value_t = GatherOptions::DEFAULT.cache)]
+    pub gather_cache: f64,
+}
+
+impl GatherArgs {
     /// The final gather's options, validated (the mode off when no gather runs).
-    pub fn gather_options(&self) -> hofcr::Result<GatherOptions> {
+    pub fn options(&self) -> hofcr::Result<GatherOptions> {
         let g = GatherOptions {
             mode: self.final_gather,
             target_error: self.gather_error,
@@ -287,6 +297,9 @@ pub struct RenderArgs {
     /// Image height.
     #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub height: u32,
+    /// The final gather (per pixel, or per vertex on triangles finer than the image).
+    #[command(flatten)]
+    pub gather: GatherArgs,
 }
 
 fn parse_camera(s: &str) -> Result<[f32; 7], String> {
