@@ -91,23 +91,13 @@ pub(crate) fn probe_starts(
     let Some(np) = vis.nearest_point(probe.position, rc) else {
         return Vec::new();
     };
-    let Some(g) = vis.global_index(np.instance, np.face) else {
-        return Vec::new();
+    let at = SurfacePoint {
+        instance: np.instance,
+        face: np.face,
+        x: np.point,
+        normal: probe.normal,
     };
-    let Some(x) = vis.into_face(np.point, g) else {
-        return Vec::new();
-    };
-    let n = normals[g];
-    vec![(
-        Start {
-            x,
-            face_normal: n,
-            receiver_normal: probe.normal.normalize_or(n),
-            instance: np.instance,
-            face: np.face,
-        },
-        1.0,
-    )]
+    surface_starts(vis, normals, &at)
 }
 
 /// A point on a face of the scene and the normal its irradiance is measured about (a

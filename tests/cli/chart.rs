@@ -94,6 +94,11 @@ fn error_time_charts_a_sweep_and_caches_its_reference() {
     // error, and the Monte Carlo points; the gathers are no worse than their map here (one
     // direct transfer, which they compute exactly).
     assert_chart(&out.join("error-time-vertices-plates"), "final gather full");
+    // The same curves by surface at the probes.
+    assert_chart(
+        &out.join("error-time-gather-surface-plates"),
+        "final gather direct",
+    );
     let rows = csv_rows(&out.join("error-time-vertices-plates.csv"));
     assert_eq!(rows.len(), 1 + 2 * 3 + 2);
     for k in [1, 4] {

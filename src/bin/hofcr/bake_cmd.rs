@@ -99,7 +99,8 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     {
         return Err(hofcr::Error::setting(
             "renderer",
-            "gpu draws the map; with --final-gather the images are gathered per pixel by the              software renderer (leave --renderer out)",
+            "gpu draws the map; with --final-gather the images are gathered per pixel by the \
+             software renderer (leave --renderer out)",
         ));
     }
     let weights = match &args.cluster_weights {

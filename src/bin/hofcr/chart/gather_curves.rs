@@ -170,9 +170,38 @@ fn write(args: &ChartArgs, bench: &Bench, points: &[Point], vertices: usize) -> 
     }
     let stem = args.out.join(format!("error-time-vertices-{}", bench.name));
     t.write_csv(&stem)?;
+    Chart {
+        title: format!(
+            "{}: per-vertex error against solve + gather time",
+            bench.spec
+        ),
+        x: Axis::log("seconds for all vertices, 2 cores"),
+        y: Axis::log("per-vertex error against Monte Carlo (%)"),
+        series: curves(points, vertices, |p| Some(p.vertex_error)),
+    }
+    .write(&stem)?;
+    // By surface at the probes (the Monte Carlo estimator's surface curve is on
+    // `error-time-SCENE`).
+    Chart {
+        title: format!("{}: surface error against solve + gather time", bench.spec),
+        x: Axis::log("seconds for all vertices, 2 cores"),
+        y: Axis::log("surface error at the probes (%)"),
+        series: curves(points, vertices, |p| p.surface_error),
+    }
+    .write(
+        &args
+            .out
+            .join(format!("error-time-gather-surface-{}", bench.name)),
+    )?;
+    Ok(())
+}
+
+/// One series per curve and pair (and the Monte Carlo estimator's), of the points' seconds
+/// against `error` in percent where it is measured.
+fn curves(points: &[Point], vertices: usize, error: impl Fn(&Point) -> Option<f64>) -> Vec<Series> {
     let mut series: Vec<Series> = Vec::new();
     let mut names: Vec<(String, Option<BasisPair>, Stroke)> = Vec::new();
-    for p in points {
+    for p in points.iter().filter(|p| error(p).is_some()) {
         let key = if p.pair.is_none() {
             "monte-carlo".to_string()
         } else {
@@ -188,7 +217,7 @@ fn write(args: &ChartArgs, bench: &Bench, points: &[Point], vertices: usize) -> 
             .filter(|p| {
                 p.pair == pair && (p.curve == name || (pair.is_none() && name == "monte-carlo"))
             })
-            .map(|p| (p.seconds, 100.0 * p.vertex_error))
+            .filter_map(|p| error(p).map(|e| (p.seconds, 100.0 * e)))
             .collect();
         series.push(Series {
             name: match pair {
@@ -200,15 +229,5 @@ fn write(args: &ChartArgs, bench: &Bench, points: &[Point], vertices: usize) -> 
             stroke,
         });
     }
-    Chart {
-        title: format!(
-            "{}: per-vertex error against solve + gather time",
-            bench.spec
-        ),
-        x: Axis::log("seconds for all vertices, 2 cores"),
-        y: Axis::log("per-vertex error against Monte Carlo (%)"),
-        series,
-    }
-    .write(&stem)?;
-    Ok(())
+    series
 }
