@@ -65,8 +65,8 @@ pub(crate) struct Direct {
     pub(crate) irradiance: [f64; 3],
     /// Its variance per channel (W²/m⁴).
     pub(crate) variance: [f64; 3],
-    /// True when some triangle ran its last round of [`SHADOW_ROUNDS`] and stayed above its
-    /// share of the target.
+    /// True when the point ran its last round of [`SHADOW_ROUNDS`] and stayed above the
+    /// target.
     pub(crate) at_cap: bool,
 }
 
@@ -127,12 +127,26 @@ impl Ratio {
     }
 }
 
+/// An emitting triangle that reaches a point.
+struct Lit {
+    /// Its index in the emitters.
+    emitter: usize,
+    /// Its unoccluded factor f (weighted over the point's starts).
+    factor: f64,
+    /// f ē, its share of the unoccluded total.
+    share: f64,
+    /// The shares up to and with it.
+    upto: f64,
+    /// Its emittance over its channel mean.
+    colour: [f64; 3],
+}
+
 /// The direct irradiance at the starts `starts` (weights summing to 1: a vertex's faces by
 /// area, or one start) from `emitters`, its variance below (`target` × the unoccluded
 /// total)² where the caps allow. One ratio estimator covers every emitting triangle: a
 /// stratified round of shadow rays is spread over the triangles by their unoccluded share
-/// (the strata's first coordinate walks the shares' cumulative sum, then the triangle), so
-/// a light of many triangles costs what one triangle does.
+/// (a stratum's v walks the shares' cumulative sum, then the triangle; u is the warp's
+/// radius on it), so a light of many triangles costs what one triangle does.
 pub(crate) fn direct(
     vis: &ExactVisibility,
     emitters: &[EmitterTriangle],
@@ -143,9 +157,7 @@ pub(crate) fn direct(
 ) -> Direct {
     let mut out = Direct::default();
     let mean = |e: &[f64; 3]| (e[0] + e[1] + e[2]) / 3.0;
-    // The emitters that reach the point: index, unoccluded factor f_k (weighted over the
-    // starts), and the cumulative share Σ f_k ē_k.
-    let mut lit: Vec<(usize, f64, f64)> = Vec::new();
+    let mut lit: Vec<Lit> = Vec::new();
     let mut total = 0.0;
     let mut unoccluded_rgb = [0.0; 3];
     let mut form_factor = 0.0;
@@ -158,7 +170,13 @@ pub(crate) fn direct(
             for (u, e) in unoccluded_rgb.iter_mut().zip(t.emittance) {
                 *u += f * e;
             }
-            lit.push((k, f, total));
+            lit.push(Lit {
+                emitter: k,
+                factor: f,
+                share,
+                upto: total,
+                colour: t.emittance.map(|e| e / mean(&t.emittance)),
+            });
         }
     }
     if total <= 0.0 {
@@ -180,13 +198,11 @@ pub(crate) fn direct(
             // The triangle whose share holds v, and v's place within it (neighbouring strata,
             // the pairs of the error estimate, differ in u, the warp's radius).
             let at = v * total;
-            let i = lit.partition_point(|l| l.2 <= at).min(lit.len() - 1);
-            let (k, f, upto) = lit[i];
-            let t = &emitters[k];
-            let share = f * mean(&t.emittance);
-            let within = ((at - (upto - share)) / share).clamp(0.0, 1.0);
+            let l = &lit[lit.partition_point(|l| l.upto <= at).min(lit.len() - 1)];
+            let t = &emitters[l.emitter];
+            let within = ((at - (l.upto - l.share)) / l.share).clamp(0.0, 1.0);
             let y = on_triangle_at(&t.corners, u, within);
-            let colour = t.emittance.map(|e| e / mean(&t.emittance));
+            let colour = l.colour;
             let s = pick(starts, rng);
             let d = y - s.x;
             let r2 = f64::from(d.length_squared());
@@ -201,7 +217,7 @@ pub(crate) fn direct(
             let excl = s.towards(t.instance, t.face);
             let visible = !vis.occluded(s.x, y, &excl, rc);
             // The kernel over its mean on the triangle, (1/π) ∫ k dA / A = f / A.
-            let w = cos_r * cos_y / r2 / std::f64::consts::PI * t.area / f;
+            let w = cos_r * cos_y / r2 / std::f64::consts::PI * t.area / l.factor;
             ratio.add(w, colour, visible);
         }
         let (v, var) = ratio.visible();

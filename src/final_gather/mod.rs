@@ -3,7 +3,8 @@
 //! formula and shadow rays, [`direct`]), and one bounce gathered from the map's radiosity
 //! ([`indirect`]) — with a standard error per point. Build a [`FinalGather`] for a scene and
 //! its map, then ask for [`FinalGather::vertices`], [`FinalGather::probes`] or
-//! [`FinalGather::surface_points`] (an image's pixels) with [`GatherOptions`]. The method and its error bar are in `docs/MATH.md` "Final gather".
+//! [`FinalGather::surface_points`] (an image's pixels) with [`GatherOptions`]. The method
+//! and its error bar are in `docs/MATH.md` "Final gather".
 
 mod cache;
 mod direct;
