@@ -1,13 +1,14 @@
-//! An irradiance cache for the indirect part (after Ward, Rubinstein & Clear 1988, without
-//! gradients): records computed at some output points, the rest interpolated from records
-//! whose weight w_i(x) = 1 / (‖x − x_i‖ / R_i + √(1 − n·n_i)) passes 1/a, R_i the
+//! An irradiance cache for the indirect part (after Ward, Rubinstein & Clear 1988, with
+//! Ward & Heckbert's 1992 gradients): records computed at some output points, the rest
+//! interpolated as Σ w_i (E_i + (n − n_i)·g_rot,i + (x − x_i)·g_trans,i) / Σ w_i over the
+//! records whose weight w_i(x) = 1 / (‖x − x_i‖ / R_i + √(1 − n·n_i)) passes 1/a, R_i the
 //! harmonic mean distance of the record's rays (its surroundings' scale: small near
-//! contacts and corners, where the indirect light varies). Deterministic and parallel:
-//! each point's own first rays bound the reach of the records near it (see [`CachePoint`]);
-//! records are made in waves, each wave's candidates the lowest-numbered uncovered point
-//! of every cell of a grid that halves each wave, computed in parallel, so every choice
-//! depends only on earlier waves; the last wave computes every point still uncovered
-//! (`docs/MATH.md` "Final gather").
+//! contacts and corners, where the indirect light varies), at most E_i / |g_trans,i|.
+//! Deterministic and parallel: each point's own first rays bound the reach of the records
+//! near it (see [`CachePoint`]); records are made in waves, each wave's candidates the
+//! lowest-numbered uncovered point of every cell of a grid that halves each wave, computed
+//! in parallel, so every choice depends only on earlier waves; the last wave computes
+//! every point still uncovered (`docs/MATH.md` "Final gather").
 
 use crate::sampling::PointEstimate;
 use glam::{DVec3, Vec3};
@@ -34,6 +35,10 @@ pub(crate) struct CachePoint {
 pub(crate) struct Computed<T> {
     pub(crate) estimate: PointEstimate,
     pub(crate) harmonic_distance: f64,
+    /// The estimate's rotation gradient per channel (∂E/∂n, tangent to the point's normal).
+    pub(crate) rotation: [DVec3; 3],
+    /// Its translation gradient per channel (∇_t E, in the point's tangent plane).
+    pub(crate) translation: [DVec3; 3],
     /// Whatever else the computation reports (ray counts).
     pub(crate) extra: T,
 }
@@ -47,6 +52,8 @@ struct Record {
     /// R_i clamped to its wave's cell / a, so that a record reaches at most one cell.
     radius: f64,
     estimate: PointEstimate,
+    rotation: [DVec3; 3],
+    translation: [DVec3; 3],
 }
 
 /// What the cache did.
@@ -120,8 +127,10 @@ pub(crate) fn cached<T: Send + Copy + Default>(
             records.push(Record {
                 x: p.x.as_dvec3(),
                 n: p.n.as_dvec3(),
-                radius: c.harmonic_distance.min(h / a),
+                radius: c.harmonic_distance.min(h / a).min(gradient_scale(&c)),
                 estimate: c.estimate,
+                rotation: c.rotation,
+                translation: c.translation,
             });
         }
         grids.push((h, grid));
@@ -130,13 +139,24 @@ pub(crate) fn cached<T: Send + Copy + Default>(
     (estimates, extras, counts)
 }
 
+/// The distance over which a record's translation gradient changes its estimate by all
+/// of it, E / |∇_t E| (channel means; infinite without a gradient): its reach is at most
+/// a times that, so no record is extrapolated by more than a of its value (Tabellion &
+/// Lamorlette 2004).
+fn gradient_scale<T>(c: &Computed<T>) -> f64 {
+    let e = c.estimate.irradiance.iter().sum::<f64>();
+    let g = c.translation.iter().map(|g| g.length()).sum::<f64>();
+    if g > 0.0 { e / g } else { f64::INFINITY }
+}
+
 /// The grid cell of cell size `h` holding `x`.
 fn cell(x: DVec3, h: f64) -> [i64; 3] {
     (x / h).floor().to_array().map(|v| v as i64)
 }
 
-/// Σ w_i E_i / Σ w_i over the records with w_i > 1/a, the standard error combined with
-/// the same weights; None when no record is near enough.
+/// Σ w_i (E_i + (n − n_i)·g_rot,i + (x − x_i)·g_trans,i) / Σ w_i over the records with
+/// w_i > 1/a (clamped at 0), the standard error combined with the same weights; None when
+/// no record is near enough.
 fn interpolate(
     p: &CachePoint,
     a: f64,
@@ -178,15 +198,18 @@ fn interpolate(
         return None;
     }
     for (w, id) in weights {
-        let r = &records[id as usize].estimate;
+        let rec = &records[id as usize];
+        let r = &rec.estimate;
         let f = w / wsum;
+        let (turn, shift) = (n - rec.n, x - rec.x);
         for c in 0..3 {
-            e[c] += f * r.irradiance[c];
+            let g = turn.dot(rec.rotation[c]) + shift.dot(rec.translation[c]);
+            e[c] += f * (r.irradiance[c] + g);
             var[c] += f * f * r.std_error[c] * r.std_error[c];
         }
     }
     Some(PointEstimate {
-        irradiance: e,
+        irradiance: e.map(|v| v.max(0.0)),
         std_error: var.map(f64::sqrt),
     })
 }

@@ -37,16 +37,18 @@ pub(crate) struct Bounce<'a> {
 
 impl Bounce<'_> {
     /// Sample `k` of a round of `count` stratified samples of the indirect irradiance at
-    /// `s` (W/m² per channel), and the distance its ray went (infinite for a miss).
+    /// `s` (W/m² per channel), the distance its ray went (infinite for a miss) and its
+    /// direction.
     pub(crate) fn sample(
         &self,
         s: &Start,
         (k, count): (u64, u64),
         rng: &mut SplitMix64,
         rc: &mut RayCounters,
-    ) -> ([f64; 3], f64) {
+    ) -> ([f64; 3], f64, Vec3) {
         let dir = stratified_cosine_direction(s.receiver_normal, k, count, rng);
-        self.along(s, dir, 0, rng, rc)
+        let (x, t) = self.along(s, dir, 0, rng, rc);
+        (x, t, dir)
     }
 
     /// The radiosity seen along one cosine-distributed ray from `s`: at depth 0 the

@@ -1,0 +1,133 @@
+//! Irradiance gradients of a gathered estimate (Ward & Heckbert 1992), for the cache to
+//! interpolate with: E(x, n) ≈ E_i + (n − n_i)·g_rot + (x − x_i)·g_trans. Both come from the
+//! rays the estimate took, at no extra ray (`docs/MATH.md` "Final gather").
+
+use crate::sampling::tangent_frame;
+use glam::{DVec3, Vec3};
+use std::f64::consts::PI;
+
+/// The smallest cos θ of a gather ray in the rotation gradient: tan θ has no finite
+/// variance under cosine sampling. The floor touches 0.04% of the rays, but grazing light
+/// is what a tilted normal gains: it costs a radiance field linear in ω about 2% of its
+/// gradient (0.1 cost 6%).
+const ROTATION_COS_FLOOR: f64 = 0.02;
+
+/// The shortest ray length the translation gradient divides by (m): a ray that starts on
+/// a touching surface would make it infinite.
+const MIN_DISTANCE: f64 = 1e-6;
+
+/// One sample's share of Σ x tan θ t̂ (t̂ its azimuth in the tangent plane of the unit
+/// normal `n`, `dir` its direction, `x` its value per channel); over N samples,
+/// ∂E/∂n ≈ (1/N) Σ x tan θ t̂.
+pub(crate) fn rotation_share(n: Vec3, dir: Vec3, x: [f64; 3]) -> [DVec3; 3] {
+    let cos = f64::from(n.dot(dir)).max(ROTATION_COS_FLOOR);
+    let tangent = (dir - n * n.dot(dir)).as_dvec3() / cos;
+    x.map(|v| tangent * v)
+}
+
+/// The translation gradient ∇_t E of one stratified round of `side`² cosine samples about
+/// the unit normal `n` (sample k in cell θ-index k mod side, φ-index k / side, as
+/// `sampling::stratum` lays them out; each its value x = π L per channel and its ray's
+/// length r, infinite for a miss), by Ward & Heckbert's formula for a stratified hemisphere
+/// of M = N = side cells:
+///
+/// ∇_t E = Σ_k [ û_k (2π/N) Σ_{j≥1} sin θ_j− cos² θ_j− (L_jk − L_j−1,k) / min(r_jk, r_j−1,k)
+///          + v̂_k− Σ_j (sin θ_j+ − sin θ_j−) (L_jk − L_j,k−1) / min(r_jk, r_j,k−1) ],
+///
+/// sin² θ_j− = j/M, û_k at φ = 2π(k + ½)/N, v̂_k− at φ = 2πk/N + π/2.
+pub(crate) fn translation(n: Vec3, side: usize, round: &[([f64; 3], f64)]) -> [DVec3; 3] {
+    let (t, b) = tangent_frame(n);
+    let (t, b) = (t.as_dvec3(), b.as_dvec3());
+    let at = |phi: f64| t * phi.cos() + b * phi.sin();
+    let cell = |j: usize, k: usize| round[(k % side) * side + j];
+    let m = side as f64;
+    let sin_lo = |j: usize| (j as f64 / m).sqrt();
+    let mut g = [DVec3::ZERO; 3];
+    for k in 0..side {
+        let u = at(2.0 * PI * (k as f64 + 0.5) / m);
+        let v = at(2.0 * PI * k as f64 / m + PI / 2.0);
+        for j in 0..side {
+            let (x, r) = cell(j, k);
+            if j >= 1 {
+                let (x0, r0) = cell(j - 1, k);
+                let s = sin_lo(j);
+                let w = 2.0 * PI / m * s * (1.0 - s * s) / r.min(r0).max(MIN_DISTANCE);
+                for c in 0..3 {
+                    g[c] += u * (w * (x[c] - x0[c]) / PI);
+                }
+            }
+            let (x1, r1) = cell(j, k + side - 1);
+            let w = (sin_lo(j + 1) - sin_lo(j)) / r.min(r1).max(MIN_DISTANCE);
+            for c in 0..3 {
+                g[c] += v * (w * (x[c] - x1[c]) / PI);
+            }
+        }
+    }
+    g
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::{SplitMix64, cosine_direction, stratified_cosine_direction};
+
+    #[test]
+    fn rotation_gradient_of_a_linear_radiance_field() {
+        // L(ω) = 1 + ½ ω·t about n = z: ∂E/∂n along t is ∫ L ω_t dω = ½ · 2π/3 = π/3,
+        // and 0 along b (the floor on cos θ costs about 2% of it).
+        let n = Vec3::Z;
+        let (t, b) = tangent_frame(n);
+        let mut rng = SplitMix64::for_point(1, 2, 3);
+        let count = 400_000;
+        let mut g = DVec3::ZERO;
+        for _ in 0..count {
+            let dir = cosine_direction(n, &mut rng);
+            let x = PI * (1.0 + 0.5 * f64::from(dir.dot(t)));
+            g += rotation_share(n, dir, [x; 3])[0];
+        }
+        g /= f64::from(count);
+        let want = PI / 3.0;
+        assert!(
+            (g.dot(t.as_dvec3()) - want).abs() < 0.03 * want,
+            "{g} against {want}"
+        );
+        assert!(g.dot(b.as_dvec3()).abs() < 0.03 * want, "{g}");
+    }
+
+    #[test]
+    fn translation_gradient_points_towards_the_light_and_vanishes_when_uniform() {
+        let n = Vec3::Z;
+        let (t, _) = tangent_frame(n);
+        let side = 4;
+        let mut rng = SplitMix64::for_point(4, 5, 6);
+        let dirs: Vec<Vec3> = (0..16)
+            .map(|k| stratified_cosine_direction(n, k, 16, &mut rng))
+            .collect();
+        // Uniform radiance at any distances: no gradient.
+        let uniform: Vec<([f64; 3], f64)> = dirs
+            .iter()
+            .enumerate()
+            .map(|(k, _)| ([2.0; 3], 0.5 + k as f64 * 0.1))
+            .collect();
+        for g in translation(n, side, &uniform) {
+            assert!(g.length() < 1e-12, "{g}");
+        }
+        // Surfaces at 1 m on the +t side, bright; nothing on the −t side: moving along +t
+        // brings the bright half nearer, so E grows along t.
+        let half: Vec<([f64; 3], f64)> = dirs
+            .iter()
+            .map(|d| {
+                if d.dot(t) > 0.0 {
+                    ([PI; 3], 1.0)
+                } else {
+                    ([0.0; 3], f64::INFINITY)
+                }
+            })
+            .collect();
+        let g = translation(n, side, &half)[0];
+        assert!(
+            g.dot(t.as_dvec3()) > 0.5 * g.length() && g.length() > 0.1,
+            "{g}"
+        );
+    }
+}
