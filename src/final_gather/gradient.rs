@@ -16,6 +16,45 @@ const ROTATION_COS_FLOOR: f64 = 0.02;
 /// a touching surface would make it infinite.
 const MIN_DISTANCE: f64 = 1e-6;
 
+/// A gradient's estimates round by round, per channel: their mean, shrunk towards zero by
+/// its own noise, ḡ |ḡ|² / (|ḡ|² + var ḡ) with var ḡ = Σ |g_r − ḡ|² / (R (R − 1)) over
+/// R rounds, so a record does not extrapolate a gradient its rays cannot tell from zero.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct GradientMean {
+    sum: [DVec3; 3],
+    sum_sq: [f64; 3],
+    rounds: u64,
+}
+
+impl GradientMean {
+    /// One round's estimate.
+    pub(crate) fn add(&mut self, g: [DVec3; 3]) {
+        for c in 0..3 {
+            self.sum[c] += g[c];
+            self.sum_sq[c] += g[c].length_squared();
+        }
+        self.rounds += 1;
+    }
+
+    /// The shrunk mean (zero before two rounds).
+    pub(crate) fn shrunk(&self) -> [DVec3; 3] {
+        if self.rounds < 2 {
+            return [DVec3::ZERO; 3];
+        }
+        let r = self.rounds as f64;
+        [0, 1, 2].map(|c| {
+            let mean = self.sum[c] / r;
+            let m2 = mean.length_squared();
+            let var = ((self.sum_sq[c] - r * m2) / (r * (r - 1.0))).max(0.0);
+            if m2 + var > 0.0 {
+                mean * (m2 / (m2 + var))
+            } else {
+                DVec3::ZERO
+            }
+        })
+    }
+}
+
 /// One sample's share of Σ x tan θ t̂ (t̂ its azimuth in the tangent plane of the unit
 /// normal `n`, `dir` its direction, `x` its value per channel); over N samples,
 /// ∂E/∂n ≈ (1/N) Σ x tan θ t̂.
@@ -129,5 +168,26 @@ mod tests {
             g.dot(t.as_dvec3()) > 0.5 * g.length() && g.length() > 0.1,
             "{g}"
         );
+    }
+
+    #[test]
+    fn a_gradient_the_rounds_agree_on_is_kept_and_one_they_do_not_is_shrunk() {
+        let g = DVec3::new(1.0, -2.0, 0.5);
+        let mut steady = GradientMean::default();
+        let mut noisy = GradientMean::default();
+        for r in 0..8 {
+            steady.add([g * (1.0 + 0.01 * f64::from(r % 2)); 3]);
+            // The same mean, but rounds that swing by ten times it.
+            let swing = if r % 2 == 0 { 10.0 } else { -10.0 };
+            noisy.add([g * (1.0 + swing); 3]);
+        }
+        let kept = steady.shrunk()[0];
+        assert!((kept - g * 1.005).length() < 0.01 * g.length(), "{kept}");
+        let shrunk = noisy.shrunk()[0];
+        assert!(shrunk.length() < 0.2 * g.length(), "{shrunk}");
+        // One round says nothing of its own noise.
+        let mut one = GradientMean::default();
+        one.add([g; 3]);
+        assert_eq!(one.shrunk()[0], DVec3::ZERO);
     }
 }

@@ -29,7 +29,7 @@ use crate::visibility::{ExactVisibility, RayCounters};
 use cache::{CachePoint, Computed, cached};
 use direct::{Direct, EmitterTriangle, direct};
 use glam::Vec3;
-use gradient::{rotation_share, translation};
+use gradient::{GradientMean, rotation_share, translation};
 use indirect::Bounce;
 use rayon::prelude::*;
 use start::{Start, pick, probe_starts, surface_starts, vertex_starts};
@@ -351,9 +351,8 @@ impl<'a> FinalGather<'a> {
             acc: StratifiedMean::default(),
             rc: RayCounters::default(),
             inverse_distance: 0.0,
-            rotation: [glam::DVec3::ZERO; 3],
-            translation: [glam::DVec3::ZERO; 3],
-            rounds: 0,
+            rotation: GradientMean::default(),
+            translation: GradientMean::default(),
         };
         self.indirect_rounds(starts, &mut state, 2, opts);
         state
@@ -383,31 +382,24 @@ impl<'a> FinalGather<'a> {
         let mut round = Vec::with_capacity(GATHER_ROUND as usize);
         for _ in 0..rounds {
             round.clear();
+            let mut rotation = [glam::DVec3::ZERO; 3];
             for k in 0..GATHER_ROUND {
                 let s = pick(starts, &mut state.rng);
                 let (x, t, dir) =
                     bounce.sample(s, (k, GATHER_ROUND), &mut state.rng, &mut state.rc);
                 state.acc.add(x);
                 state.inverse_distance += 1.0 / t;
-                for (g, r) in
-                    state
-                        .rotation
-                        .iter_mut()
-                        .zip(rotation_share(s.receiver_normal, dir, x))
+                for (g, r) in rotation
+                    .iter_mut()
+                    .zip(rotation_share(s.receiver_normal, dir, x))
                 {
-                    *g += r;
+                    *g += r / GATHER_ROUND as f64;
                 }
                 round.push((x, t));
             }
+            state.rotation.add(rotation);
             let n = starts[0].0.receiver_normal;
-            for (g, t) in state
-                .translation
-                .iter_mut()
-                .zip(translation(n, side, &round))
-            {
-                *g += t;
-            }
-            state.rounds += 1;
+            state.translation.add(translation(n, side, &round));
         }
     }
 
@@ -439,8 +431,8 @@ impl<'a> FinalGather<'a> {
         Computed {
             estimate: state.acc.estimate(),
             harmonic_distance: state.harmonic_distance(),
-            rotation: state.rotation_gradient(),
-            translation: state.translation_gradient(),
+            rotation: state.rotation.shrunk(),
+            translation: state.translation.shrunk(),
             extra: Extra {
                 rays: state.rc.rays,
                 at_cap,
@@ -456,29 +448,13 @@ struct Indirect {
     acc: StratifiedMean,
     rc: RayCounters,
     inverse_distance: f64,
-    /// Σ x tan θ t̂ over its samples, per channel.
-    rotation: [glam::DVec3; 3],
-    /// Σ of its rounds' translation gradients, per channel.
-    translation: [glam::DVec3; 3],
-    /// Its rounds.
-    rounds: u64,
+    /// Its rounds' rotation gradients ∂E/∂n (`gradient::rotation_share`).
+    rotation: GradientMean,
+    /// Its rounds' translation gradients ∇_t E (`gradient::translation`).
+    translation: GradientMean,
 }
 
 impl Indirect {
-    /// The rotation gradient of its estimate per channel: ∂E/∂n ≈ (1/N) Σ x_k tan θ_k t̂_k
-    /// (t̂ the sample's azimuth in the tangent plane; Ward & Heckbert 1992), so that
-    /// E(n) ≈ E + (n − n₀)·g for a normal n near the point's n₀.
-    fn rotation_gradient(&self) -> [glam::DVec3; 3] {
-        let n = self.acc.count.max(1) as f64;
-        self.rotation.map(|g| g / n)
-    }
-
-    /// The translation gradient of its estimate per channel, ∇_t E: its rounds' mean.
-    fn translation_gradient(&self) -> [glam::DVec3; 3] {
-        let n = self.rounds.max(1) as f64;
-        self.translation.map(|g| g / n)
-    }
-
     /// The harmonic mean distance of its rays so far (infinite when none hit).
     fn harmonic_distance(&self) -> f64 {
         self.acc.count as f64 / self.inverse_distance
