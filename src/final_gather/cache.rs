@@ -1,7 +1,8 @@
 //! An irradiance cache for the indirect part (after Ward, Rubinstein & Clear 1988, with
 //! Ward & Heckbert's 1992 gradients): records computed at some output points, the rest
 //! interpolated as Σ w_i (E_i + (n − n_i)·g_rot,i + (x − x_i)·g_trans,i) / Σ w_i over the
-//! records whose weight w_i(x) = 1 / (‖x − x_i‖ / R_i + √(1 − n·n_i)) passes 1/a, R_i the
+//! records whose weight w_i(x) = 1 / (‖x − x_i‖ / R_i + √(1 − n·n_i)) passes 1/a, where
+//! those weights sum to at least [`CACHE_OVERLAP`] / a, R_i the
 //! harmonic mean distance of the record's rays (its surroundings' scale: small near
 //! contacts and corners, where the indirect light varies), at most E_i / |g_trans,i|.
 //! Deterministic and parallel: each point's own first rays bound the reach of the records
@@ -14,6 +15,12 @@ use crate::sampling::PointEstimate;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::collections::HashMap;
+
+/// A point is covered when its records' weights sum to at least this over a: two records
+/// at the edge of their reach, or one well inside it. With 1 (Ward's rule) a point near a
+/// lone record's edge takes that record's value alone, and each record's noise shows as a
+/// disc in a gathered image.
+pub const CACHE_OVERLAP: f64 = 2.0;
 
 /// Waves before the last (each halves the cell, from a scene diagonal / 8).
 pub const CACHE_WAVES: u32 = 10;
@@ -156,7 +163,7 @@ fn cell(x: DVec3, h: f64) -> [i64; 3] {
 
 /// Σ w_i (E_i + (n − n_i)·g_rot,i + (x − x_i)·g_trans,i) / Σ w_i over the records with
 /// w_i > 1/a (clamped at 0), the standard error combined with the same weights; None when
-/// no record is near enough.
+/// the weights sum to less than [`CACHE_OVERLAP`] / a.
 fn interpolate(
     p: &CachePoint,
     a: f64,
@@ -194,7 +201,7 @@ fn interpolate(
             wsum += w;
         }
     }
-    if weights.is_empty() {
+    if weights.is_empty() || wsum < CACHE_OVERLAP / a {
         return None;
     }
     for (w, id) in weights {
