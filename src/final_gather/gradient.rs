@@ -29,9 +29,9 @@ pub(crate) struct GradientMean {
 impl GradientMean {
     /// One round's estimate.
     pub(crate) fn add(&mut self, g: [DVec3; 3]) {
-        for c in 0..3 {
-            self.sum[c] += g[c];
-            self.sum_sq[c] += g[c].length_squared();
+        for ((sum, sum_sq), g) in self.sum.iter_mut().zip(&mut self.sum_sq).zip(g) {
+            *sum += g;
+            *sum_sq += g.length_squared();
         }
         self.rounds += 1;
     }
