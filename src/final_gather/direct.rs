@@ -102,7 +102,8 @@ impl Ratio {
     /// R_c and its variance per channel by the delta method with collapsed strata:
     /// z = w c (v − R) per sample, var(R) ≈ Σ_pairs (z_a − z_b)² / (Σ w c)² over
     /// neighbouring strata pairs of each round (each round is a stratified sample, so the
-    /// i.i.d. formula would overstate it).
+    /// i.i.d. formula would overstate it), but never below [`shadow_edge`]'s bound: a
+    /// shadow's edge that runs between the pairs leaves every pair agreeing.
     fn visible(&self) -> ([f64; 3], [f64; 3]) {
         let mut r = [0.0; 3];
         let mut var = [0.0; 3];
@@ -115,16 +116,46 @@ impl Ratio {
                 w * col[c] * (f64::from(u8::from(vis)) - r[c])
             };
             let mut s = 0.0;
+            let mut edge = 0.0;
             for round in &self.rounds {
                 for pair in round.chunks_exact(2) {
                     let d = z(pair[0]) - z(pair[1]);
                     s += d * d;
                 }
+                edge += shadow_edge(round, c);
             }
-            var[c] = s / (self.wc[c] * self.wc[c]);
+            var[c] = s.max(edge) / (self.wc[c] * self.wc[c]);
         }
         (r, var)
     }
+}
+
+/// The variance a shadow's edge leaves in one round (in units of (w c)², channel `c`):
+/// where a stratum's visibility differs from its neighbour's in u or in v (the round's
+/// square grid, sample k at (k mod side, k / side)), the edge runs through one of the two,
+/// at a place that is as likely anywhere in it, so that stratum's v is a Bernoulli draw
+/// with p uniform: E[p (1 − p)] = 1/6, for the mean (w c)² of the two. Samples of no weight
+/// (below a horizon the unoccluded factor already clips) are left out.
+fn shadow_edge(round: &[(f64, [f64; 3], bool)], c: usize) -> f64 {
+    let n = round.len();
+    let side = (n as f64).sqrt().round() as usize;
+    if side * side != n || side < 2 {
+        return 0.0;
+    }
+    let wc = |k: usize| (round[k].0 * round[k].1[c]).powi(2);
+    let mut edge = 0.0;
+    for k in 0..n {
+        let (i, j) = (k % side, k / side);
+        let right = (i + 1 < side).then_some(k + 1);
+        let up = (j + 1 < side).then_some(k + side);
+        for m in [right, up].into_iter().flatten() {
+            let (a, b) = (round[k], round[m]);
+            if a.0 > 0.0 && b.0 > 0.0 && a.2 != b.2 {
+                edge += (wc(k) + wc(m)) / 2.0 / 6.0;
+            }
+        }
+    }
+    edge
 }
 
 /// An emitting triangle that reaches a point.
@@ -273,5 +304,29 @@ mod tests {
             }
             assert_eq!(r.visible(), ([if vis { 1.0 } else { 0.0 }; 3], [0.0; 3]));
         }
+    }
+
+    #[test]
+    fn a_shadow_edge_between_the_pairs_still_states_an_error() {
+        // A 4 × 4 round, the strata of u < ½ hidden: every collapsed pair (k, k + 1) agrees,
+        // so the pairs alone would state no error for a half-hidden light.
+        let mut r = Ratio::default();
+        r.begin_round(16);
+        for k in 0..16 {
+            r.add(1.0, [1.0; 3], k % 4 >= 2);
+        }
+        let (v, var) = r.visible();
+        assert_eq!(v, [0.5; 3]);
+        // The edge between two columns: 4 neighbours differ, 1/6 each, over (Σ w c)² = 256.
+        for var in var {
+            assert!((var - 4.0 / 6.0 / 256.0).abs() < 1e-12, "{var}");
+        }
+        // No edge, no error: a round that agrees everywhere but for weight.
+        let mut r = Ratio::default();
+        r.begin_round(16);
+        for k in 0..16 {
+            r.add(1.0 + f64::from(k), [1.0; 3], true);
+        }
+        assert_eq!(r.visible().1, [0.0; 3]);
     }
 }
