@@ -23,6 +23,7 @@ pub use start::SurfacePoint;
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
 use crate::rgb::Rgb;
+use crate::sampling::tangent_frame;
 use crate::sampling::{PointEstimate, SplitMix64, StratifiedMean};
 use crate::solution::{IrradianceMap, Probe, VertexTable};
 use crate::visibility::{ExactVisibility, RayCounters};
@@ -383,8 +384,13 @@ impl<'a> FinalGather<'a> {
         for _ in 0..rounds {
             round.clear();
             let mut rotation = [glam::DVec3::ZERO; 3];
+            // The round's cells are one hemisphere's when its samples' starts share a frame
+            // (a vertex's faces about one normal); the translation gradient compares them.
+            let frame = tangent_frame(starts[0].0.receiver_normal);
+            let mut one_frame = true;
             for k in 0..GATHER_ROUND {
                 let s = pick(starts, &mut state.rng);
+                one_frame &= same_frame(frame, tangent_frame(s.receiver_normal));
                 let (x, t, dir) =
                     bounce.sample(s, (k, GATHER_ROUND), &mut state.rng, &mut state.rc);
                 state.acc.add(x);
@@ -398,8 +404,10 @@ impl<'a> FinalGather<'a> {
                 round.push((x, t));
             }
             state.rotation.add(rotation);
-            let n = starts[0].0.receiver_normal;
-            state.translation.add(translation(n, side, &round));
+            if one_frame {
+                let n = starts[0].0.receiver_normal;
+                state.translation.add(translation(n, side, &round));
+            }
         }
     }
 
@@ -459,6 +467,11 @@ impl Indirect {
     fn harmonic_distance(&self) -> f64 {
         self.acc.count as f64 / self.inverse_distance
     }
+}
+
+/// Two tangent frames within about 2.5° of each other, axis by axis.
+fn same_frame(a: (Vec3, Vec3), b: (Vec3, Vec3)) -> bool {
+    a.0.dot(b.0) > 0.999 && a.1.dot(b.1) > 0.999
 }
 
 /// The random streams of vertices and probes (direct; indirect is the next).
