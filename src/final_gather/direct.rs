@@ -221,7 +221,7 @@ pub(crate) fn direct(
         .position(|&n| form_factor <= n as f64 * SHADOW_STRATUM_FACTOR)
         .unwrap_or(SHADOW_ROUNDS.len() - 1)
         .min(2);
-    loop {
+    let (v, var) = loop {
         let round = SHADOW_ROUNDS[r];
         ratio.begin_round(round);
         for j in 0..round {
@@ -258,15 +258,14 @@ pub(crate) fn direct(
             / 3.0;
         let vm = mean(&v);
         if var_e <= allowed || vm <= 0.0 || vm >= 1.0 {
-            break;
+            break (v, var);
         }
         if r + 1 == SHADOW_ROUNDS.len() {
             out.at_cap = true;
-            break;
+            break (v, var);
         }
         r += 1;
-    }
-    let (v, var) = ratio.visible();
+    };
     for c in 0..3 {
         out.irradiance[c] = unoccluded_rgb[c] * v[c];
         out.variance[c] = unoccluded_rgb[c] * unoccluded_rgb[c] * var[c];

@@ -381,16 +381,20 @@ impl<'a> FinalGather<'a> {
         };
         let side = (GATHER_ROUND as f64).sqrt() as usize;
         let mut round = Vec::with_capacity(GATHER_ROUND as usize);
+        // A round's cells are one hemisphere's when its samples' starts share a frame (a
+        // vertex's faces about one normal); the translation gradient compares them. Where
+        // every start shares the first's frame, every round does.
+        let n = starts[0].0.receiver_normal;
+        let frame = tangent_frame(n);
+        let shares_frame = |s: &Start| same_frame(frame, tangent_frame(s.receiver_normal));
+        let all_share = starts.iter().all(|(s, _)| shares_frame(s));
         for _ in 0..rounds {
             round.clear();
             let mut rotation = [glam::DVec3::ZERO; 3];
-            // The round's cells are one hemisphere's when its samples' starts share a frame
-            // (a vertex's faces about one normal); the translation gradient compares them.
-            let frame = tangent_frame(starts[0].0.receiver_normal);
             let mut one_frame = true;
             for k in 0..GATHER_ROUND {
                 let s = pick(starts, &mut state.rng);
-                one_frame &= same_frame(frame, tangent_frame(s.receiver_normal));
+                one_frame &= all_share || shares_frame(s);
                 let (x, t, dir) =
                     bounce.sample(s, (k, GATHER_ROUND), &mut state.rng, &mut state.rc);
                 state.acc.add(x);
@@ -405,7 +409,6 @@ impl<'a> FinalGather<'a> {
             }
             state.rotation.add(rotation);
             if one_frame {
-                let n = starts[0].0.receiver_normal;
                 state.translation.add(translation(n, side, &round));
             }
         }
