@@ -358,9 +358,9 @@ mod tests {
     fn control_points_bracket_the_point_kernel() {
         // Two parallel unit squares 1 apart; one control point under the emitter's centre.
         let mut samples = LinkSamples::default();
-        samples.receiver_node(DVec3::ZERO, &[1.0]);
-        samples.emitter_node(DVec3::new(0.0, 0.0, 1.0), 1.0, true);
-        samples.emitter_node(DVec3::new(0.5, 0.5, 1.0), 1.0, true);
+        samples.receiver_node(DVec3::ZERO, 1.0, &[1.0]);
+        samples.emitter_node(DVec3::new(0.0, 0.0, 1.0), 1.0, 1.0, 1.0, true);
+        samples.emitter_node(DVec3::new(0.5, 0.5, 1.0), 1.0, 1.0, 1.0, true);
         let k = [DVec3::new(0.0, 0.0, 0.2)];
         let l = link(&samples, &k, 1.0);
         let (node, s) = samples.receivers().next().unwrap();
@@ -382,8 +382,8 @@ mod tests {
     #[test]
     fn the_emitter_variation_refines_the_emitter() {
         let mut samples = LinkSamples::default();
-        samples.receiver_node(DVec3::ZERO, &[1.0]);
-        samples.emitter_node(DVec3::new(0.0, 0.0, 1.0), 1.0, true);
+        samples.receiver_node(DVec3::ZERO, 1.0, &[1.0]);
+        samples.emitter_node(DVec3::new(0.0, 0.0, 1.0), 1.0, 1.0, 1.0, true);
         let k = [DVec3::new(0.0, 0.0, 4.0 / PI)];
         let mut l = link(&samples, &k, 4.0);
         l.emitter_radiosity_spread = Rgb([1.0; 3]);
@@ -414,8 +414,8 @@ mod tests {
             emitter_variation: true,
         };
         let mut samples = LinkSamples::default();
-        samples.receiver_node(DVec3::ZERO, &[1.0]);
-        samples.emitter_node(DVec3::new(0.0, 0.0, 1.0), 1.0, true);
+        samples.receiver_node(DVec3::ZERO, 1.0, &[1.0]);
+        samples.emitter_node(DVec3::new(0.0, 0.0, 1.0), 1.0, 1.0, 1.0, true);
         let k = [DVec3::ZERO];
         let mut link = link(&samples, &k, 4.0);
         assert_eq!(o.link(&link).decision, Decision::RefineEmitter);

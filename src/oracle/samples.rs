@@ -9,6 +9,8 @@ use glam::DVec3;
 pub struct ReceiverNode {
     /// The point x (world).
     pub x: DVec3,
+    /// Its cubature weight (a share of the receiver's area).
+    pub w: f64,
     /// Φ_α(x) for the first [`ReceiverNode::count`] irradiance basis functions.
     pub phi: [f64; 10],
     /// How many of `phi` are set (N_e).
@@ -23,8 +25,12 @@ pub struct ReceiverNode {
 pub struct EmitterSample {
     /// The point y (world).
     pub y: DVec3,
+    /// Its cubature weight w_q on the emitter.
+    pub w: f64,
     /// The visibility τ(x, y) ∈ [0, 1] the coupling used.
     pub visibility: f64,
+    /// The solid angle w_q Â_j(−ω) τ / r² the node stood for at x (0 when not traced).
+    pub solid_angle: f64,
     /// True when a visibility query was made (false for a pair the facing test skipped).
     pub traced: bool,
 }
@@ -53,13 +59,14 @@ impl LinkSamples {
 }
 
 impl PairObserver for LinkSamples {
-    fn receiver_node(&mut self, x: DVec3, phi: &[f64]) {
+    fn receiver_node(&mut self, x: DVec3, w: f64, phi: &[f64]) {
         let mut values = [0.0; 10];
         let count = phi.len().min(10);
         values[..count].copy_from_slice(&phi[..count]);
         let at = self.samples.len();
         self.receivers.push(ReceiverNode {
             x,
+            w,
             phi: values,
             count,
             start: at,
@@ -67,13 +74,15 @@ impl PairObserver for LinkSamples {
         });
     }
 
-    fn emitter_node(&mut self, y: DVec3, visibility: f64, traced: bool) {
+    fn emitter_node(&mut self, y: DVec3, w: f64, visibility: f64, solid_angle: f64, traced: bool) {
         let Some(r) = self.receivers.last_mut() else {
             return;
         };
         self.samples.push(EmitterSample {
             y,
+            w,
             visibility,
+            solid_angle,
             traced,
         });
         r.end = self.samples.len();

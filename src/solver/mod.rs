@@ -17,6 +17,7 @@ mod element;
 mod gather;
 mod leaf_table;
 mod linker;
+mod node_radiosity;
 mod options;
 mod prepared;
 mod received;
@@ -37,8 +38,8 @@ pub(crate) use leaf_table::DirectPart;
 pub use leaf_table::{LeafData, LeafTable, MapElement};
 pub use linker::{MIN_LINK_ORDER, SHOOTING_NEAR_FIELD};
 pub use options::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, SelfTransfer, SolveOptions,
-    SolverKind, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkRadiosity, SelfTransfer,
+    SolveOptions, SolverKind, VisibilityKind,
 };
 pub use prepared::{FaceKeys, PreparedScene, Solved, face_keys};
 pub use stats::SolveStats;

@@ -136,6 +136,18 @@ switch_enum! {
     }
 }
 
+switch_enum! {
+    /// Which radiosity an accepted link reads from an emitter that has children
+    /// (`docs/MATH.md` "The emitter's radiosity at the nodes"; shooting).
+    LinkRadiosity {
+        /// The snapshot's finest ΔB under the coupling's emitter nodes, weighed as the node
+        /// pairs weigh them: the link's transfer scaled by that over the element's own.
+        Leaves = "leaves",
+        /// The report's: the element's own ΔB (its leaves' mean).
+        Element = "element",
+    }
+}
+
 /// Everything a solve takes besides the scene and the basis pair (`docs/CLI.md` defaults).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolveOptions {
@@ -171,6 +183,8 @@ pub struct SolveOptions {
     pub directional: Directional,
     /// Whether the oracle bounds the emitter's radiosity variation.
     pub emitter_variation: EmitterVariation,
+    /// Which radiosity an accepted link reads from an emitter with children (shooting).
+    pub link_radiosity: LinkRadiosity,
     /// Whether the solution records, per leaf, the irradiance that came straight from the
     /// emitters beside the total (`docs/MATH.md` "Final gather"): shooting's first
     /// iteration, gathering's links applied to the emitters' emittance. It doubles the
@@ -203,13 +217,15 @@ impl SolveOptions {
         half_space_push: HalfSpaceRule::On,
         directional: Directional::Hybrid,
         emitter_variation: EmitterVariation::On,
+        link_radiosity: LinkRadiosity::Leaves,
         direct_part: false,
     };
 
     /// Sets the error-decomposition switches to the report's literal choices
     /// (`--paper-literal`): the mean emitter estimate, the unit cluster normal, the upper
-    /// self-transfer bound, the half-space push, the vector irradiance and the oracle
-    /// without the emitter's radiosity variation.
+    /// self-transfer bound, the half-space push, the vector irradiance, the oracle
+    /// without the emitter's radiosity variation and links that read the emitter's own
+    /// radiosity.
     pub fn paper_literal(mut self) -> Self {
         self.emitter_estimate = EmitterEstimate::Mean;
         self.cluster_normal = ClusterNormal::Unit;
@@ -217,6 +233,7 @@ impl SolveOptions {
         self.half_space_push = HalfSpaceRule::On;
         self.directional = Directional::Vector;
         self.emitter_variation = EmitterVariation::Off;
+        self.link_radiosity = LinkRadiosity::Element;
         self
     }
 

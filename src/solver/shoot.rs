@@ -23,7 +23,8 @@ use super::element::{
     ElementData, ElementGeometry, ElementNode, NONE, Snapshot, TreeContext, census, swap_unshot,
 };
 use super::linker::{Linker, Scratch, mutually_facing};
-use super::options::{Directional, SolveOptions};
+use super::node_radiosity::node_radiosity_ratio;
+use super::options::{Directional, LinkRadiosity, SolveOptions};
 use super::received::Received;
 use super::tally::Tally;
 use crate::basis::{Basis, SubBasis};
@@ -298,31 +299,34 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         let mut child_lists: Vec<Vec<Emitter<'a, R, E>>> = Vec::new();
         while let Some(j) = queue.pop() {
             match self.link(node, gi, &j, &mut scratch, *budget, &mut tally) {
-                Decision::Accept => match &mut de.sh {
-                    Some(sh) if !direct_to_vector => {
-                        for (alpha, d) in sh.as_mut().iter_mut().enumerate() {
-                            for (beta, bj) in j.unshot.as_ref().iter().enumerate() {
-                                let k = &scratch.k_sh[alpha * R::N + beta];
-                                for ch in 0..3 {
-                                    let b = f64::from(bj.0[ch]);
-                                    for (d, k) in d.0[ch].iter_mut().zip(k) {
-                                        *d += (k * b) as f32;
+                Decision::Accept => {
+                    let shot = self.link_radiosity(gi, &j, &scratch);
+                    match &mut de.sh {
+                        Some(sh) if !direct_to_vector => {
+                            for (alpha, d) in sh.as_mut().iter_mut().enumerate() {
+                                for (beta, bj) in shot.as_ref().iter().enumerate() {
+                                    let k = &scratch.k_sh[alpha * R::N + beta];
+                                    for ch in 0..3 {
+                                        let b = f64::from(bj.0[ch]);
+                                        for (d, k) in d.0[ch].iter_mut().zip(k) {
+                                            *d += (k * b) as f32;
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                        _ => {
+                            for (alpha, d) in de.vector.as_mut().iter_mut().enumerate() {
+                                for (beta, bj) in shot.as_ref().iter().enumerate() {
+                                    let k = scratch.k[alpha * R::N + beta];
+                                    for ch in 0..3 {
+                                        d.0[ch] += (k * f64::from(bj.0[ch])).as_vec3();
                                     }
                                 }
                             }
                         }
                     }
-                    _ => {
-                        for (alpha, d) in de.vector.as_mut().iter_mut().enumerate() {
-                            for (beta, bj) in j.unshot.as_ref().iter().enumerate() {
-                                let k = scratch.k[alpha * R::N + beta];
-                                for ch in 0..3 {
-                                    d.0[ch] += (k * f64::from(bj.0[ch])).as_vec3();
-                                }
-                            }
-                        }
-                    }
-                },
+                }
                 Decision::RefineReceiver => {
                     self.split(node, budget);
                     let kids = view.data.children(self.ctx);
@@ -433,6 +437,42 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         node.add_irradiance(&de);
     }
 
+    /// The ΔB an accepted link from shooter j sends: j's own, scaled per channel by the
+    /// finest ΔB the link's node pairs saw over j's own there ([`node_radiosity_ratio`],
+    /// `--link-radiosity leaves`) for a snapshot element with children.
+    fn link_radiosity(
+        &self,
+        gi: &ElementGeometry,
+        j: &Emitter<'a, R, E>,
+        scratch: &Scratch,
+    ) -> R::Array<Rgb> {
+        let internal = j.snap != NONE && self.snapshot.entry(j.snap).children > 0;
+        if !internal || self.options.link_radiosity == LinkRadiosity::Element {
+            return j.unshot;
+        }
+        let normal = if gi.planar {
+            Some(gi.frame_normal)
+        } else {
+            gi.area_normal.try_normalize()
+        };
+        let ratio = node_radiosity_ratio(
+            self.snapshot,
+            self.ctx,
+            j.snap,
+            &j.geo.shape,
+            &j.unshot,
+            normal,
+            &scratch.samples,
+        );
+        let mut shot = j.unshot;
+        for b in shot.as_mut() {
+            for (v, r) in b.0.iter_mut().zip(ratio) {
+                *v = (f64::from(*v) * r) as f32;
+            }
+        }
+        shot
+    }
+
     /// Computes the coupling of receiver `node` and shooter j into `scratch.k` and asks the
     /// oracle.
     fn link(
@@ -449,12 +489,19 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
             .couple::<R>(gi, &j.geo, internal, scratch, tally);
         let receiver_refinable = self.receiver_refinable(node, budget, tally);
         let emitter_refinable = self.linker.floors_allow(j.data);
+        // While ΔB still holds the emittance, the snapshot's leaves are the top-level
+        // elements (their spread 0): a cluster's mean then hides a light among its faces.
+        let spread = if self.first {
+            Rgb([0, 1, 2].map(|c| j.spread.0[c].max(j.geo.emittance_spread.0[c])))
+        } else {
+            j.spread
+        };
         self.linker
             .decide::<R>(
                 gi,
                 &j.geo,
                 j.unshot.as_ref()[0],
-                j.spread,
+                spread,
                 receiver_refinable,
                 emitter_refinable,
                 scratch,

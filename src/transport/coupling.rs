@@ -321,21 +321,23 @@ impl<R: Basis> EmitterNodes<R> {
 /// transfer at the receiver's nodes with the coupling's own rays (`docs/MATH.md` "Oracle":
 /// "reusing the coupling rays").
 pub trait PairObserver {
-    /// A receiver node x (world point) with the irradiance basis values Φ_α(x) there; the
-    /// emitter nodes seen from it follow.
-    fn receiver_node(&mut self, x: DVec3, phi: &[f64]);
-    /// An emitter node y seen from the last receiver node, with the visibility
-    /// τ(x, y) ∈ [0, 1]; `traced` is false (and τ = 0) when y lies behind the receiver's
+    /// A receiver node x (world point) with its cubature weight w (a share of the receiver's
+    /// area) and the irradiance basis values Φ_α(x) there; the emitter nodes seen from it
+    /// follow.
+    fn receiver_node(&mut self, x: DVec3, w: f64, phi: &[f64]);
+    /// An emitter node y with its cubature weight w_q, seen from the last receiver node
+    /// with the visibility τ(x, y) ∈ [0, 1] and the solid angle w_q Â_j(−ω) τ / r² it
+    /// stands for there; `traced` is false (and τ = 0) when y lies behind the receiver's
     /// front and no ray was cast.
-    fn emitter_node(&mut self, y: DVec3, visibility: f64, traced: bool);
+    fn emitter_node(&mut self, y: DVec3, w: f64, visibility: f64, solid_angle: f64, traced: bool);
 }
 
 /// An observer that ignores everything.
 pub struct NoObserver;
 
 impl PairObserver for NoObserver {
-    fn receiver_node(&mut self, _: DVec3, _: &[f64]) {}
-    fn emitter_node(&mut self, _: DVec3, _: f64, _: bool) {}
+    fn receiver_node(&mut self, _: DVec3, _: f64, _: &[f64]) {}
+    fn emitter_node(&mut self, _: DVec3, _: f64, _: f64, _: f64, _: bool) {}
 }
 
 /// The context of one coupling computation: the emitter's nodes (plain and near), the
@@ -481,7 +483,7 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
         for EmitterNode { w, y, phi } in &nodes.nodes {
             let r = *y - x;
             if n_x.is_some_and(|n| r.dot(n) <= 0.0) {
-                observer.emitter_node(*y, 0.0, false);
+                observer.emitter_node(*y, *w, 0.0, 0.0, false);
                 continue;
             }
             let len = r.length();
@@ -490,7 +492,7 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
             }
             let p = self.emitter.projected_area(-r / len);
             let vis = self.transmittance(x, *y, xf, receiver_shell, counters);
-            observer.emitter_node(*y, vis, true);
+            observer.emitter_node(*y, *w, vis, w * p.max(0.0) * vis / (len * len), true);
             vis_sum += w * vis;
             w_sum += w;
             if p <= 0.0 || vis <= 0.0 {
@@ -610,7 +612,7 @@ pub fn coupling_observed<R: SubBasis<E>, E: Basis>(
             let w = n.w * ratio;
             let x = receiver.shape.world(p);
             let phi = E::eval(domain, p);
-            observer.receiver_node(x, phi.as_ref());
+            observer.receiver_node(x, w, phi.as_ref());
             let want_sh = out_sh.is_some();
             if want_sh {
                 inner_sh = R::Array::<[f64; SH_COUNT]>::default();

@@ -24,7 +24,7 @@ use hofcr::visibility::ExactVisibility;
 /// strips along the box's edges, where the power-based oracle accepts many small links
 /// whose pushed averages (of grazing emitters) pile up on the same small leaves.
 #[test]
-#[ignore = "measured 6.66% (constant/constant), 2.15% (constant/linear) to 0.33% (bilinear/cubic); bound 1%"]
+#[ignore = "measured 6.79% (constant/constant), 2.23% (constant/linear) to 0.40% (quadratic/cubic); bound 1%"]
 fn furnace_is_two_for_every_pair() {
     let scene = load_scene("builtin:furnace").unwrap();
     let mut worst = Vec::new();
@@ -46,7 +46,7 @@ fn furnace_is_two_for_every_pair() {
 /// The furnace at link error 1e-4 (where the energy balance holds): the 1% bound of the
 /// issue for the default pair and linear/quadratic.
 #[test]
-#[ignore = "measured 1.51% (constant/linear) at link error 1e-4; bound 1%"]
+#[ignore = "measured 1.54% (constant/linear) at link error 1e-4; bound 1%"]
 fn furnace_is_two_at_a_fine_link_error() {
     let scene = load_scene("builtin:furnace").unwrap();
     for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
@@ -129,7 +129,7 @@ fn uneven_sphere(dir: &std::path::Path) -> (Scene, Vec<f32>) {
 /// The closed sphere with uneven emission, every pair within 2%, and the error falling with
 /// the irradiance order (constant → linear → quadratic → cubic, constant radiosity).
 #[test]
-#[ignore = "measured 5.58% (linear/linear) to 8.83% (constant/cubic), not falling with the order; bound 2%"]
+#[ignore = "measured 5.50% (linear/linear) to 8.52% (constant/cubic), not falling with the order; bound 2%"]
 fn closed_sphere_with_uneven_emission() {
     let dir = tempfile::tempdir().unwrap();
     let (scene, _) = uneven_sphere(dir.path());
@@ -202,9 +202,9 @@ fn closed_box_absorbs_what_it_emits() {
     closed_box_balance(&[BasisPair::ConstantLinear, BasisPair::LinearQuadratic]);
 }
 
-/// The same with a constant irradiance basis, which creates energy there.
+/// The same with a constant irradiance basis (it created 1.4% before links read their
+/// emitters' leaves; measured +0.28%).
 #[test]
-#[ignore = "measured: constant/constant absorbs 6.082 W of 6 W (+1.4%); bound 1%"]
 fn closed_box_absorbs_what_it_emits_constant_irradiance() {
     closed_box_balance(&[BasisPair::ConstantConstant]);
 }
@@ -287,7 +287,7 @@ fn no_emitter_gives_zero() {
 /// The Cornell box against the cached Monte Carlo probes, linear/quadratic at link error
 /// 1e-4: bound 5%.
 #[test]
-#[ignore = "measured 5.83% (linear/quadratic, 1e-4); bound 5%"]
+#[ignore = "measured 5.78% (linear/quadratic, 1e-4); bound 5%"]
 fn cornell_linear_quadratic_within_5_percent() {
     let scene = load_scene("builtin:cornell").unwrap();
     let options = SolveOptions {
@@ -302,7 +302,7 @@ fn cornell_linear_quadratic_within_5_percent() {
 
 /// The Cornell box against the cached Monte Carlo probes, constant/linear at 1e-4: 5%.
 #[test]
-#[ignore = "measured 10.49% (constant/linear, 1e-4); bound 5%"]
+#[ignore = "measured 9.84% (constant/linear, 1e-4); bound 5%"]
 fn cornell_constant_linear_within_5_percent() {
     let scene = load_scene("builtin:cornell").unwrap();
     let options = SolveOptions {
@@ -566,4 +566,173 @@ fn the_element_budget_holds_for_any_thread_count() {
     assert!(a.stats.element_budget_reached);
     assert!(a.stats.elements <= 600, "{} elements", a.stats.elements);
     assert!(a.map == b.map);
+}
+
+/// A closed box, 0.55 m, of six separate 16 × 16-grid walls (ρ 0.7) with a 0.1375 m square
+/// light in the ceiling's plane, the ceiling around it four more rectangles: TOML text.
+fn lit_box_toml() -> String {
+    let s = 0.55;
+    let (a, b) = (0.20625, 0.34375);
+    let rect = |name: &str, c: [f64; 3], u: [f64; 3], v: [f64; 3], n: u32, light: bool| {
+        let material = if light {
+            "{ reflectance = [0.0, 0.0, 0.0], emittance = [40.0, 40.0, 40.0] }"
+        } else {
+            "{ reflectance = [0.7, 0.7, 0.7] }"
+        };
+        format!(
+            "[[object]]\nname = \"{name}\"\nrectangle = {{ corner = {c:?}, edge_u = {u:?}, edge_v = {v:?}, subdivisions = {n} }}\nmaterial = {material}\n"
+        )
+    };
+    [
+        rect(
+            "floor",
+            [0.0, 0.0, 0.0],
+            [s, 0.0, 0.0],
+            [0.0, s, 0.0],
+            16,
+            false,
+        ),
+        rect(
+            "x0",
+            [0.0, 0.0, 0.0],
+            [0.0, s, 0.0],
+            [0.0, 0.0, s],
+            16,
+            false,
+        ),
+        rect("x1", [s, 0.0, 0.0], [0.0, 0.0, s], [0.0, s, 0.0], 16, false),
+        rect(
+            "y0",
+            [0.0, 0.0, 0.0],
+            [0.0, 0.0, s],
+            [s, 0.0, 0.0],
+            16,
+            false,
+        ),
+        rect("y1", [0.0, s, 0.0], [s, 0.0, 0.0], [0.0, 0.0, s], 16, false),
+        rect(
+            "light",
+            [a, a, s],
+            [0.0, b - a, 0.0],
+            [b - a, 0.0, 0.0],
+            4,
+            true,
+        ),
+        rect(
+            "ceiling_x0",
+            [0.0, 0.0, s],
+            [0.0, s, 0.0],
+            [a, 0.0, 0.0],
+            8,
+            false,
+        ),
+        rect(
+            "ceiling_x1",
+            [b, 0.0, s],
+            [0.0, s, 0.0],
+            [s - b, 0.0, 0.0],
+            8,
+            false,
+        ),
+        rect(
+            "ceiling_y0",
+            [a, 0.0, s],
+            [0.0, a, 0.0],
+            [b - a, 0.0, 0.0],
+            4,
+            false,
+        ),
+        rect(
+            "ceiling_y1",
+            [a, b, s],
+            [0.0, s - b, 0.0],
+            [b - a, 0.0, 0.0],
+            4,
+            false,
+        ),
+    ]
+    .concat()
+}
+
+/// The same box with its ceiling one 16 × 16-grid OBJ mesh whose middle 4 × 4 quads are the
+/// light (a lamp among a mesh's faces): TOML text, the mesh written to `dir`.
+fn lit_box_with_light_in_a_mesh(dir: &std::path::Path) -> String {
+    let (s, n) = (0.55f64, 16usize);
+    let mut obj = String::from("mtllib ceiling.mtl\n");
+    for j in 0..=n {
+        for i in 0..=n {
+            let (y, x) = (s * i as f64 / n as f64, s * j as f64 / n as f64);
+            obj += &format!("v {x} {y} {s}\n");
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i + 1;
+            let (b, c, d) = (a + 1, a + n + 2, a + n + 1);
+            let m = if (6..10).contains(&i) && (6..10).contains(&j) {
+                "light"
+            } else {
+                "white"
+            };
+            obj += &format!("usemtl {m}\nf {a} {b} {c}\nf {a} {c} {d}\n");
+        }
+    }
+    common::write(dir, "ceiling.obj", &obj);
+    common::write(
+        dir,
+        "ceiling.mtl",
+        "newmtl white\nKd 0.7 0.7 0.7\nnewmtl light\nKd 0 0 0\nKe 40 40 40\n",
+    );
+    let walls: String = lit_box_toml()
+        .split("[[object]]")
+        .filter(|o| !o.is_empty() && !o.contains("ceiling") && !o.contains("light"))
+        .map(|o| format!("[[object]]{o}"))
+        .collect();
+    walls + "[[object]]\nname = \"ceiling\"\nmesh = \"ceiling.obj\"\n"
+}
+
+/// A lit closed box absorbs what its light emits, at the default link error and a coarser
+/// one, for both solvers' default pair and linear/quadratic: links from an element with
+/// children read its leaves' radiosity where the coupling samples it (`--link-radiosity
+/// leaves`), and a light among a mesh's faces is refined out of its mesh's mean from the
+/// first shot. Measured (shooting): −0.15% / +0.26% (constant/linear, 3e-3 / 1e-3), −0.31% /
+/// −0.15% (linear/quadratic); the light in a mesh −0.52% / +0.11% at 1e-3; with `element`
+/// −3.5% / −3.4% and −1.4% / −0.6%, the light in a mesh −8.7% at constant/linear.
+#[test]
+fn a_lit_closed_box_absorbs_what_it_emits() {
+    let dir = tempfile::tempdir().unwrap();
+    let separate = common::write(dir.path(), "box.toml", &lit_box_toml());
+    let in_mesh = common::write(
+        dir.path(),
+        "box-mesh.toml",
+        &lit_box_with_light_in_a_mesh(dir.path()),
+    );
+    let cases = [
+        (&separate, 3e-3, 0.005),
+        (&separate, 1e-3, 0.005),
+        (&in_mesh, 1e-3, 0.01),
+    ];
+    for (path, link_error, bound) in cases {
+        let scene = load_scene(path.to_str().unwrap()).unwrap();
+        let emitted = scene.emitted_power()[0];
+        for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
+            let options = SolveOptions {
+                link_error,
+                ..SolveOptions::default()
+            };
+            let r = shoot(&scene, pair, &options);
+            let absorbed = r.map.absorbed_power()[0];
+            let off = absorbed / emitted - 1.0;
+            println!(
+                "{} {pair} {link_error:e}: absorbed {:+.3}% of the emitted",
+                path.file_name().unwrap().to_string_lossy(),
+                100.0 * off
+            );
+            assert!(
+                off.abs() <= bound,
+                "{}: {pair} {link_error:e}: {off:+e}",
+                path.display()
+            );
+        }
+    }
 }

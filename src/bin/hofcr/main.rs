@@ -13,8 +13,8 @@ use clap::{Args, Parser, Subcommand};
 use hofcr::basis::{BasisKind, HalfSpaceRule};
 use hofcr::final_gather::{FinalGatherMode, GatherOptions};
 use hofcr::solver::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, SelfTransfer, SolveOptions,
-    SolverKind, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkRadiosity, SelfTransfer,
+    SolveOptions, SolverKind, VisibilityKind,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -143,6 +143,10 @@ pub struct BakeArgs {
     /// report's).
     #[arg(long, default_value_t = DEFAULTS.emitter_variation, value_parser = parse_switch::<EmitterVariation>)]
     pub emitter_variation: EmitterVariation,
+    /// Which radiosity a link reads from an emitter with children (shooting): leaves (the
+    /// finest under the coupling's nodes) or element (the report's).
+    #[arg(long, default_value_t = DEFAULTS.link_radiosity, value_parser = parse_switch::<LinkRadiosity>)]
+    pub link_radiosity: LinkRadiosity,
     /// Set the switches above to the report's choices.
     #[arg(long)]
     pub paper_literal: bool,
@@ -183,6 +187,7 @@ impl BakeArgs {
             half_space_push: self.half_space_push,
             directional: self.directional,
             emitter_variation: self.emitter_variation,
+            link_radiosity: self.link_radiosity,
             // A `.irrmap` keeps it too, so that a later gather can read it.
             direct_part: self.gather.final_gather == FinalGatherMode::Direct
                 || self.out.iter().any(|o| {

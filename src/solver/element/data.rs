@@ -78,6 +78,12 @@ impl<R: SubBasis<E>, E: Basis> ElementData<R, E> {
         ctx.geometry(self.instance, &self.domain)
     }
 
+    /// The element's basis domain in world space (what [`ElementData::geometry`] gives as
+    /// `shape`, for less).
+    pub fn shape(&self, ctx: &TreeContext<'_, E>) -> ElementShape {
+        ctx.shape(self.instance, &self.domain)
+    }
+
     /// Surface area A (m²).
     pub fn area(&self) -> f64 {
         self.area

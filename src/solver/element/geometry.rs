@@ -47,6 +47,9 @@ pub struct ElementGeometry {
     pub reflectance: Rgb,
     /// ⌈ρ_i⌉ per channel.
     pub reflectance_max: Rgb,
+    /// Half the range of the emittance over the element's faces, per channel (0 for a
+    /// sub-face element): what the mean emittance of a cluster hides.
+    pub emittance_spread: Rgb,
     /// The box's surface area (0 for a sub-face element).
     pub box_surface_area: f64,
     /// Σ_k (D⁺_k + D⁻_k) (A for a sub-face element).
@@ -166,6 +169,20 @@ impl ElementGeometry {
 }
 
 impl<E: Basis> TreeContext<'_, E> {
+    /// An element's basis domain in world space alone ([`ElementGeometry::shape`], without
+    /// the bounds and materials).
+    pub(crate) fn shape(&self, instance: u32, domain: &Domain) -> ElementShape {
+        match *domain {
+            Domain::SubFace(sf) => ElementShape::Triangle(sf.corners),
+            Domain::Cluster(cid) => {
+                let sim = self.instance(instance).transform;
+                ElementShape::Rectangle(cluster_frame(
+                    &self.hierarchy(instance).obb(cid).transformed(&sim),
+                ))
+            }
+        }
+    }
+
     /// An element's geometry and materials in world space.
     pub(crate) fn geometry(&self, instance: u32, domain: &Domain) -> ElementGeometry {
         let inst = self.instance(instance);
@@ -199,6 +216,7 @@ impl<E: Basis> TreeContext<'_, E> {
                     planar: true,
                     reflectance: rho_at(centre),
                     reflectance_max: rho_max,
+                    emittance_spread: Rgb([0.0; 3]),
                     box_surface_area: 0.0,
                     sample_sum: area,
                     exclusion: ExclusionItem {
@@ -241,6 +259,9 @@ impl<E: Basis> TreeContext<'_, E> {
             planar,
             reflectance: mats.reflectance_mean,
             reflectance_max: mats.reflectance_max,
+            emittance_spread: Rgb(
+                [0, 1, 2].map(|c| 0.5 * (mats.emittance_max.0[c] - mats.emittance_min.0[c]))
+            ),
             box_surface_area: obb.surface_area(),
             sample_sum: projected.sample_sum(),
             exclusion: ExclusionItem {

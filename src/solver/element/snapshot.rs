@@ -2,13 +2,14 @@
 //! of that iteration reads (the determinism of `docs/ARCHITECTURE.md` "Parallel and
 //! deterministic").
 
-use super::data::ElementData;
+use super::data::{ElementData, TreeContext};
 use super::node::ElementNode;
 use super::spread::leaf_spreads;
 use crate::basis::{Basis, SubBasis};
 use crate::error::{Error, Result};
 use crate::rgb::Rgb;
-use std::sync::Arc;
+use crate::transport::ElementShape;
+use std::sync::{Arc, OnceLock};
 
 /// Marks "none" in the u32 snapshot references.
 pub(crate) const NONE: u32 = u32::MAX;
@@ -25,6 +26,8 @@ pub struct SnapshotEntry<R: SubBasis<E>, E: Basis> {
     pub children: u8,
     /// Half the range of its leaves' constant ΔB coefficient, per channel.
     pub spread: Rgb,
+    /// Its basis domain in world space, made when first asked for ([`Snapshot::shape`]).
+    shape: OnceLock<ElementShape>,
 }
 
 /// The tree as it stood when an iteration began: what every shooter reads (`docs/MATH.md`
@@ -39,6 +42,22 @@ impl<R: SubBasis<E>, E: Basis> Snapshot<R, E> {
     /// The entry of `id`.
     pub fn entry(&self, id: u32) -> &SnapshotEntry<R, E> {
         &self.entries[id as usize]
+    }
+
+    /// The basis domain of `id` in world space (made once per snapshot, on first use).
+    pub fn shape(&self, id: u32, ctx: &TreeContext<'_, E>) -> &ElementShape {
+        let e = &self.entries[id as usize];
+        e.shape.get_or_init(|| e.data.shape(ctx))
+    }
+
+    /// The ids of `id`'s children (empty for a leaf).
+    pub fn children(&self, id: u32) -> std::ops::Range<u32> {
+        let e = &self.entries[id as usize];
+        if e.children == 0 {
+            0..0
+        } else {
+            e.first_child..e.first_child + u32::from(e.children)
+        }
     }
 
     /// The ids of the top-level elements.
@@ -79,6 +98,7 @@ impl<R: SubBasis<E>, E: Basis> Snapshot<R, E> {
                 },
                 children: node.children.len() as u8,
                 spread: Rgb([0.0; 3]),
+                shape: OnceLock::new(),
             });
             next += 1;
         }

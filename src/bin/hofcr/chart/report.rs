@@ -10,8 +10,8 @@ use hofcr::display::table::{Table, write_text};
 use hofcr::display::{automatic_camera, automatic_exposure, render, write_image};
 use hofcr::reference::TILT_BINS;
 use hofcr::solver::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, PreparedScene, SelfTransfer,
-    SolveOptions, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkRadiosity, PreparedScene,
+    SelfTransfer, SolveOptions, VisibilityKind,
 };
 use std::time::Instant;
 
@@ -202,7 +202,7 @@ struct Config {
     apply: fn(SolveOptions) -> SolveOptions,
 }
 
-const CONFIGS: [Config; 12] = [
+const CONFIGS: [Config; 13] = [
     Config {
         name: "hofcr defaults",
         apply: |o| o,
@@ -260,6 +260,13 @@ const CONFIGS: [Config; 12] = [
         name: "--emitter-variation off",
         apply: |o| SolveOptions {
             emitter_variation: EmitterVariation::Off,
+            ..o
+        },
+    },
+    Config {
+        name: "--link-radiosity element",
+        apply: |o| SolveOptions {
+            link_radiosity: LinkRadiosity::Element,
             ..o
         },
     },
