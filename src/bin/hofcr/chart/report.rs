@@ -472,9 +472,11 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
         "# Error decomposition (`docs/VALIDATION.md`)\n\n\
          Each of the report's approximations (and each alternative of hofcr's own \
          switches) alone over hofcr's defaults (link error 1e-3, shooting, `--directional \
-         hybrid`, `--self-transfer rays`), then `--paper-literal` (the emitter estimate, \
-         the cluster normal, the self-transfer bound and the irradiance vector all the \
-         report's; the half-space push rule is on in both). \"change\" is the surface error \
+         hybrid`, `--self-transfer rays`, `--emitter-variation on`, `--link-radiosity \
+         leaves`), then `--paper-literal` (the emitter estimate, the cluster normal, the \
+         self-transfer bound, the irradiance vector, the oracle without the emitter's \
+         variation and links reading the emitter's own radiosity, all the report's; the \
+         half-space push rule is on in both). \"change\" is the surface error \
          minus the defaults'; \"time ratio\" the solve time over the defaults'; \
          \"vertex error\" the same measure at every {stride}th vertex of the scene's own \
          meshes (the vertex irradiance the CSV holds, against a per-vertex Monte Carlo \
