@@ -1,11 +1,8 @@
-//! The emitter's radiosity where a link samples it (`docs/MATH.md` "The emitter's radiosity
-//! at the nodes"). An element with children shoots the mean of its leaves; where the
-//! receivers it keeps see its bright part more or less than its dark part, that mean moves
-//! light, always the same way in a lit room (receivers beside an emitter's dim edges take
-//! its children, the rest its mean), and the sum loses energy. [`node_radiosity_ratio`]
-//! weighs the snapshot's finest ΔB under each emitter node by what the coupling gave that
-//! node pair (solid angle × the receiver's cosine × its cubature weight), against the
-//! element's own ΔB there; the link's transfer is scaled by that ratio, per channel.
+//! The emitter's radiosity where a link samples it (`--link-radiosity leaves`; the why and
+//! the measurements in `docs/MATH.md` "The emitter's radiosity at the nodes"). After a
+//! link's coupling, [`node_radiosity_ratio`] reads the snapshot's finest ΔB under each of
+//! the coupling's emitter nodes and gives the factor, per channel, by which the shooting
+//! sweep scales the ΔB of an emitter that has children on that link.
 
 use super::element::{Snapshot, TreeContext};
 use crate::basis::{Basis, SubBasis};
@@ -61,11 +58,14 @@ fn finest<R: SubBasis<E>, E: Basis>(
     }
 }
 
-/// The ratio, per channel, of the finest ΔB the link's node pairs saw to the emitter's own
-/// ΔB there: Σ_pq s_pq b_leaf(y_q) / Σ_pq s_pq b_j(y_q) with s_pq = w_p Ω_pq max(0, n·ω)
-/// (`receiver_normal` n, or no cosine), over the pairs `samples` holds for emitter `id`
-/// (a snapshot element with children) whose ΔB on `shape` is `unshot`. 1 where the
-/// emitter's own ΔB weighs nothing there or the finest is negative.
+/// The factor, per channel, on the ΔB `unshot` of emitter `id` (a snapshot element with
+/// children, domain `shape`) for the link whose node pairs `samples` holds:
+/// r = [Σ_pq s_pq b_f(y_q) / Σ_pq s_pq b_j(y_q)] · [Σ_q w_q b_j(y_q) / Σ_q w_q b_f(y_q)],
+/// s_pq = w_p Ω_pq max(0, n·ω_pq) (`receiver_normal` n, or no cosine), b_j the emitter's ΔB
+/// at node y_q, b_f that of the snapshot leaf under it ([`finest`]). The second factor makes
+/// the leaves' node quadrature the emitter's own, so r measures how the pairs weigh the bright
+/// and dark parts, not how well a few nodes sample the mean. 1 where a denominator is not
+/// positive or the leaves' weighed sum is negative.
 pub(crate) fn node_radiosity_ratio<R: SubBasis<E>, E: Basis>(
     snapshot: &Snapshot<R, E>,
     ctx: &TreeContext<'_, E>,
@@ -109,9 +109,6 @@ pub(crate) fn node_radiosity_ratio<R: SubBasis<E>, E: Basis>(
             }
         }
     }
-    // The leaves' values at the nodes, scaled so that their node quadrature is the
-    // emitter's own: the ratio then measures how the pairs weigh the bright and dark
-    // parts, not how well a few nodes sample the mean.
     [0, 1, 2].map(|c| {
         if den[c] > 0.0 && num[c] >= 0.0 && quad_leaf[c] > 0.0 && quad_own[c] > 0.0 {
             num[c] / den[c] * quad_own[c] / quad_leaf[c]

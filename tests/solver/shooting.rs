@@ -573,85 +573,34 @@ fn the_element_budget_holds_for_any_thread_count() {
 fn lit_box_toml() -> String {
     let s = 0.55;
     let (a, b) = (0.20625, 0.34375);
-    let rect = |name: &str, c: [f64; 3], u: [f64; 3], v: [f64; 3], n: u32, light: bool| {
-        let material = if light {
-            "{ reflectance = [0.0, 0.0, 0.0], emittance = [40.0, 40.0, 40.0] }"
-        } else {
-            "{ reflectance = [0.7, 0.7, 0.7] }"
-        };
-        format!(
-            "[[object]]\nname = \"{name}\"\nrectangle = {{ corner = {c:?}, edge_u = {u:?}, edge_v = {v:?}, subdivisions = {n} }}\nmaterial = {material}\n"
-        )
-    };
-    [
-        rect(
-            "floor",
-            [0.0, 0.0, 0.0],
-            [s, 0.0, 0.0],
-            [0.0, s, 0.0],
-            16,
-            false,
-        ),
-        rect(
-            "x0",
-            [0.0, 0.0, 0.0],
-            [0.0, s, 0.0],
-            [0.0, 0.0, s],
-            16,
-            false,
-        ),
-        rect("x1", [s, 0.0, 0.0], [0.0, 0.0, s], [0.0, s, 0.0], 16, false),
-        rect(
-            "y0",
-            [0.0, 0.0, 0.0],
-            [0.0, 0.0, s],
-            [s, 0.0, 0.0],
-            16,
-            false,
-        ),
-        rect("y1", [0.0, s, 0.0], [s, 0.0, 0.0], [0.0, 0.0, s], 16, false),
-        rect(
-            "light",
-            [a, a, s],
-            [0.0, b - a, 0.0],
-            [b - a, 0.0, 0.0],
-            4,
-            true,
-        ),
-        rect(
-            "ceiling_x0",
-            [0.0, 0.0, s],
-            [0.0, s, 0.0],
-            [a, 0.0, 0.0],
-            8,
-            false,
-        ),
-        rect(
-            "ceiling_x1",
-            [b, 0.0, s],
-            [0.0, s, 0.0],
-            [s - b, 0.0, 0.0],
-            8,
-            false,
-        ),
-        rect(
-            "ceiling_y0",
-            [a, 0.0, s],
-            [0.0, a, 0.0],
-            [b - a, 0.0, 0.0],
-            4,
-            false,
-        ),
-        rect(
-            "ceiling_y1",
-            [a, b, s],
-            [0.0, s - b, 0.0],
-            [b - a, 0.0, 0.0],
-            4,
-            false,
-        ),
-    ]
-    .concat()
+    let z = 0.0;
+    // (name, corner, edge u, edge v (u × v faces inwards), subdivisions)
+    let walls: [(&str, [f64; 3], [f64; 3], [f64; 3], u32); 10] = [
+        ("floor", [z, z, z], [s, z, z], [z, s, z], 16),
+        ("x0", [z, z, z], [z, s, z], [z, z, s], 16),
+        ("x1", [s, z, z], [z, z, s], [z, s, z], 16),
+        ("y0", [z, z, z], [z, z, s], [s, z, z], 16),
+        ("y1", [z, s, z], [s, z, z], [z, z, s], 16),
+        ("light", [a, a, s], [z, b - a, z], [b - a, z, z], 4),
+        ("ceiling_x0", [z, z, s], [z, s, z], [a, z, z], 8),
+        ("ceiling_x1", [b, z, s], [z, s, z], [s - b, z, z], 8),
+        ("ceiling_y0", [a, z, s], [z, a, z], [b - a, z, z], 4),
+        ("ceiling_y1", [a, b, s], [z, s - b, z], [b - a, z, z], 4),
+    ];
+    walls
+        .iter()
+        .map(|(name, c, u, v, n)| {
+            let material = if *name == "light" {
+                "{ reflectance = [0.0, 0.0, 0.0], emittance = [40.0, 40.0, 40.0] }"
+            } else {
+                "{ reflectance = [0.7, 0.7, 0.7] }"
+            };
+            format!(
+                "[[object]]\nname = \"{name}\"\nrectangle = {{ corner = {c:?}, edge_u = {u:?}, \
+                 edge_v = {v:?}, subdivisions = {n} }}\nmaterial = {material}\n"
+            )
+        })
+        .collect()
 }
 
 /// The same box with its ceiling one 16 × 16-grid OBJ mesh whose middle 4 × 4 quads are the
