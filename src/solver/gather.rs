@@ -15,8 +15,9 @@
 
 use super::driver::{Held, Sweep, SweepEnd};
 use super::element::{ElementData, ElementGeometry, ElementNode, NONE, leaf_spreads};
-use super::linker::{Linker, Scratch, mutually_facing};
-use super::options::Directional;
+use super::linker::{Linker, MIN_LINK_ORDER, Scratch, mutually_facing};
+use super::node_radiosity::{LinkNode, finest, link_nodes, radiosity_at, ratio};
+use super::options::{Directional, LinkRadiosity};
 use super::received::Received;
 use super::reflector::Reflector;
 use super::tally::Tally;
@@ -25,15 +26,25 @@ use crate::basis::{Basis, RgbSh, RgbVector, SubBasis, pull};
 use crate::error::Result;
 use crate::oracle::{Decision, Recheck};
 use crate::rgb::Rgb;
+use crate::transport::ElementShape;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::sync::Arc;
 
 /// Bytes one stored link takes for N_b radiosity and N_e irradiance coefficients:
 /// 4 (emitter id) + 4 (ΔFA) + 4 (the reach max ⌈FA⌉) + 12 N_e N_b (the coupling's f32
-/// 3-vectors).
+/// 3-vectors) + 4 (its first emitter node) + 20 q² (the emitter's q × q cubature nodes with
+/// their weights, `--link-radiosity leaves`; q = max(E's degree + 1, [`MIN_LINK_ORDER`]); a
+/// triangle's rule or a near receiver's nodes differ in number).
 pub fn stored_link_bytes(radiosity_count: usize, irradiance_count: usize) -> usize {
-    12 + 12 * radiosity_count * irradiance_count
+    let degree = match irradiance_count {
+        0 | 1 => 0,
+        2 | 3 => 1,
+        4..=6 => 2,
+        _ => 3,
+    };
+    let q = (degree + 1).max(MIN_LINK_ORDER);
+    12 + 12 * radiosity_count * irradiance_count + 4 + 20 * q * q
 }
 
 /// Recursion levels of one refinement that still split their children into tasks.
@@ -59,6 +70,10 @@ struct Links {
     sh_start: Vec<u32>,
     /// The harmonic coupling K^sh_{iα;jβ,lm} of those links.
     k_sh: Vec<[f32; SH_COUNT]>,
+    /// Per link, the index of its first emitter node in `nodes`; one more entry at the end.
+    node_start: Vec<u32>,
+    /// The links' emitter nodes with their weights (`--link-radiosity leaves`).
+    nodes: Vec<LinkNode>,
 }
 
 impl Links {
@@ -84,6 +99,14 @@ impl Links {
         self.k_sh.get(at..at + block)
     }
 
+    /// The emitter nodes of link `l`.
+    fn nodes_of(&self, l: usize) -> &[LinkNode] {
+        match (self.node_start.get(l), self.node_start.get(l + 1)) {
+            (Some(&a), Some(&b)) => &self.nodes[a as usize..b as usize],
+            _ => &[],
+        }
+    }
+
     /// The bytes held, headers and capacities included.
     fn bytes(&self) -> usize {
         use std::mem::size_of;
@@ -95,6 +118,8 @@ impl Links {
             + self.k.capacity() * size_of::<Vec3>()
             + self.sh_start.capacity() * size_of::<u32>()
             + self.k_sh.capacity() * size_of::<[f32; SH_COUNT]>()
+            + self.node_start.capacity() * size_of::<u32>()
+            + self.nodes.capacity() * size_of::<LinkNode>()
     }
 }
 
@@ -114,6 +139,8 @@ struct Node<R: SubBasis<E>, E: Basis> {
     frame_normal: Vec3,
     /// ⌈ρ⌉, for the link re-checks.
     reflectance_max: Rgb,
+    /// Its basis domain in world space, for finding the leaf under a link's emitter node.
+    shape: ElementShape,
 }
 
 impl<R: SubBasis<E>, E: Basis> Node<R, E> {
@@ -149,6 +176,8 @@ struct NewLink {
     k: Vec<Vec3>,
     /// The harmonic coupling, for a receiver that keeps harmonics.
     k_sh: Option<Vec<[f32; SH_COUNT]>>,
+    /// The emitter's nodes with their weights.
+    nodes: Vec<LinkNode>,
 }
 
 /// A new link between arena elements, ready to store.
@@ -159,6 +188,7 @@ struct Resolved {
     reach: f32,
     k: Vec<Vec3>,
     k_sh: Option<Vec<[f32; SH_COUNT]>>,
+    nodes: Vec<LinkNode>,
 }
 
 /// What one refinement work item produced.
@@ -283,6 +313,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             reflector,
             frame_normal: geo.frame_normal.as_vec3(),
             reflectance_max: geo.reflectance_max,
+            shape: geo.shape,
         });
         self.b.push(b);
         (self.nodes.len() - 1) as u32
@@ -455,6 +486,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                     reach: l.reach,
                     k: l.k,
                     k_sh: l.k_sh,
+                    nodes: l.nodes,
                 });
             }
             if self.nodes.len() as u64 > max_elements {
@@ -500,6 +532,8 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             k: Vec::with_capacity(total * block),
             sh_start: Vec::with_capacity(self.nodes.len() + 1),
             k_sh: Vec::new(),
+            node_start: Vec::with_capacity(total + 1),
+            nodes: Vec::new(),
         };
         let mut next_added = added.into_iter().peekable();
         for id in 0..self.nodes.len() as u32 {
@@ -516,6 +550,8 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                     if harmonics && let Some(sh) = old.sh_of(id as usize, l, block) {
                         new.k_sh.extend_from_slice(sh);
                     }
+                    new.node_start.push(new.nodes.len() as u32);
+                    new.nodes.extend_from_slice(old.nodes_of(l));
                 }
             }
             while let Some(a) = next_added.next_if(|a| a.receiver == id) {
@@ -523,6 +559,8 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                 new.gaps.push(a.gap);
                 new.reaches.push(a.reach);
                 new.k.extend_from_slice(&a.k);
+                new.node_start.push(new.nodes.len() as u32);
+                new.nodes.extend_from_slice(&a.nodes);
                 if harmonics {
                     new.k_sh
                         .extend_from_slice(&a.k_sh.unwrap_or_else(|| vec![[0.0; SH_COUNT]; block]));
@@ -531,6 +569,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         }
         new.start.push(new.emitters.len() as u32);
         new.sh_start.push(new.k_sh.len() as u32);
+        new.node_start.push(new.nodes.len() as u32);
         self.links = new;
     }
 
@@ -628,11 +667,13 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         );
         let rr = refinable && self.linker.floors_allow(r.data);
         let er = refinable && self.linker.floors_allow(s.data);
+        // B holds the emittance every sweep: a cluster's mean hides a light among its faces.
+        let spread = Rgb([0, 1, 2].map(|c| s.spread.0[c].max(s.geo.emittance_spread.0[c])));
         let verdict = self.linker.decide::<R>(
             &r.geo,
             &s.geo,
             s.b.as_ref()[0],
-            s.spread,
+            spread,
             rr,
             er,
             scratch,
@@ -665,6 +706,11 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                         .linker
                         .keeps_harmonics(&r.geo)
                         .then(|| scratch.k_sh.iter().map(|k| k.map(|v| v as f32)).collect()),
+                    nodes: if self.linker.options.link_radiosity == LinkRadiosity::Leaves {
+                        link_nodes(&scratch.samples, r.geo.link_normal())
+                    } else {
+                        Vec::new()
+                    },
                 });
                 return;
             }
@@ -753,12 +799,24 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             // in the vector, the rest in the harmonics.
             let emission = self.nodes[j].data.emission();
             let bj = if emitted { &emission } else { &self.b[j] };
+            let emission_of = |id: u32| self.nodes[id as usize].data.emission();
+            let scale_b = if emitted {
+                self.link_ratio(l, j, &emission_of)
+            } else {
+                self.link_ratio(l, j, &|id: u32| self.b[id as usize])
+            };
+            let scale_e = if hybrid && k_sh.is_some() {
+                self.link_ratio(l, j, &emission_of)
+            } else {
+                [1.0; 3]
+            };
             for beta in 0..R::N {
-                let b = bj.as_ref()[beta].0;
+                let b = [0, 1, 2].map(|c| (f64::from(bj.as_ref()[beta].0[c]) * scale_b[c]) as f32);
                 let (to_vector, to_sh) = match k_sh {
                     None => (b, [0.0; 3]),
                     Some(_) if hybrid => {
-                        let e = emission.as_ref()[beta].0;
+                        let e = [0, 1, 2]
+                            .map(|c| (f64::from(emission.as_ref()[beta].0[c]) * scale_e[c]) as f32);
                         (e, [0, 1, 2].map(|c| b[c] - e[c]))
                     }
                     Some(_) => ([0.0; 3], b),
@@ -789,6 +847,29 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             }
         }
         e
+    }
+
+    /// The factor per channel on the field `b` (B or the emittance, per element) that link
+    /// `l` reads from emitter `j`: the arena leaves' under the link's emitter nodes over j's
+    /// own ([`ratio`], `--link-radiosity leaves`) when j has children, else 1.
+    fn link_ratio(&self, l: usize, j: usize, b: &dyn Fn(u32) -> R::Array<Rgb>) -> [f64; 3] {
+        let node = &self.nodes[j];
+        if node.children == 0 || self.linker.options.link_radiosity == LinkRadiosity::Element {
+            return [1.0; 3];
+        }
+        ratio(
+            self.links.nodes_of(l),
+            |y| radiosity_at::<R>(&b(j as u32), &node.shape, y),
+            |y| {
+                let f = finest(
+                    j as u32,
+                    y,
+                    |c| self.nodes[c as usize].child_ids(),
+                    |c| &self.nodes[c as usize].shape,
+                );
+                radiosity_at::<R>(&b(f), &self.nodes[f as usize].shape, y)
+            },
+        )
     }
 
     /// (max |B′ − B| over the coefficients of `leaves`, Σ_leaves A |B′_0 − B_0| of the

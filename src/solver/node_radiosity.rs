@@ -2,7 +2,8 @@
 //! the measurements in `docs/MATH.md` "The emitter's radiosity at the nodes"). After a
 //! link's coupling, [`node_radiosity_ratio`] reads the snapshot's finest ΔB under each of
 //! the coupling's emitter nodes and gives the factor, per channel, by which the shooting
-//! sweep scales the ΔB of an emitter that has children on that link.
+//! sweep scales the ΔB of an emitter that has children on that link; gathering keeps a
+//! link's nodes ([`link_nodes`]) and takes [`ratio`] from its arena every sweep.
 
 use super::element::{Snapshot, TreeContext};
 use crate::basis::{Basis, SubBasis};
@@ -12,7 +13,11 @@ use crate::transport::ElementShape;
 use glam::DVec3;
 
 /// Σ_β ΔB_β Φ_β(y) at world point `y` of the ΔB `unshot` on `shape`, per channel.
-fn radiosity_at<R: Basis>(unshot: &R::Array<Rgb>, shape: &ElementShape, y: DVec3) -> [f64; 3] {
+pub(crate) fn radiosity_at<R: Basis>(
+    unshot: &R::Array<Rgb>,
+    shape: &ElementShape,
+    y: DVec3,
+) -> [f64; 3] {
     let phi = R::eval(shape.domain(), shape.local(y));
     let mut b = [0.0; 3];
     for (c, f) in unshot.as_ref().iter().zip(phi.as_ref()) {
@@ -34,19 +39,20 @@ fn margin(shape: &ElementShape, y: DVec3) -> f64 {
     }
 }
 
-/// The snapshot leaf under `id` that holds `y`: at each level the child over whose domain
-/// y lies furthest inside ([`margin`]; a cluster's node lies on its box's mid-rectangle,
-/// not on its faces). Scale-free, so a scaled scene takes the same leaves.
-fn finest<R: SubBasis<E>, E: Basis>(
-    snapshot: &Snapshot<R, E>,
-    ctx: &TreeContext<'_, E>,
+/// The leaf under `id` that holds `y`, in a tree given by `children` and each element's
+/// domain `shape`: at each level the child over whose domain y lies furthest inside
+/// ([`margin`]; a cluster's node lies on its box's mid-rectangle, not on its faces).
+/// Scale-free, so a scaled scene takes the same leaves.
+pub(crate) fn finest<S: std::ops::Deref<Target = ElementShape>>(
     mut id: u32,
     y: DVec3,
+    children: impl Fn(u32) -> std::ops::Range<u32>,
+    shape: impl Fn(u32) -> S,
 ) -> u32 {
     loop {
         let mut best: Option<(f64, u32)> = None;
-        for c in snapshot.children(id) {
-            let m = margin(snapshot.shape(c, ctx), y);
+        for c in children(id) {
+            let m = margin(&shape(c), y);
             if best.is_none_or(|(b, _)| m > b) {
                 best = Some((m, c));
             }
@@ -58,55 +64,70 @@ fn finest<R: SubBasis<E>, E: Basis>(
     }
 }
 
-/// The factor, per channel, on the ΔB `unshot` of emitter `id` (a snapshot element with
-/// children, domain `shape`) for the link whose node pairs `samples` holds:
-/// r = [Σ_pq s_pq b_f(y_q) / Σ_pq s_pq b_j(y_q)] · [Σ_q w_q b_j(y_q) / Σ_q w_q b_f(y_q)],
-/// s_pq = w_p Ω_pq max(0, n·ω_pq) (`receiver_normal` n, or no cosine), b_j the emitter's ΔB
-/// at node y_q, b_f that of the snapshot leaf under it ([`finest`]). The second factor makes
-/// the leaves' node quadrature the emitter's own, so r measures how the pairs weigh the bright
-/// and dark parts, not how well a few nodes sample the mean. 1 where a denominator is not
-/// positive or the leaves' weighed sum is negative.
-pub(crate) fn node_radiosity_ratio<R: SubBasis<E>, E: Basis>(
-    snapshot: &Snapshot<R, E>,
-    ctx: &TreeContext<'_, E>,
-    id: u32,
-    shape: &ElementShape,
-    unshot: &R::Array<Rgb>,
-    receiver_normal: Option<DVec3>,
-    samples: &LinkSamples,
-) -> [f64; 3] {
-    // The emitter's nodes repeat for every receiver node: each is located once, and the
-    // first receiver node's list has them all (with their weights).
-    let mut seen: Vec<(DVec3, [f64; 3], [f64; 3])> = Vec::new();
-    let (mut num, mut den) = ([0.0f64; 3], [0.0f64; 3]);
-    let (mut quad_own, mut quad_leaf) = ([0.0f64; 3], [0.0f64; 3]);
+/// An emitter node of a link as the ratio needs it: the point, its cubature weight w_q and
+/// the weight W_q = Σ_p w_p Ω_pq max(0, n·ω_pq) the link's receiver nodes gave it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct LinkNode {
+    /// The node y_q (world).
+    pub(crate) y: glam::Vec3,
+    /// Its cubature weight on the emitter.
+    pub(crate) w: f32,
+    /// What the link's receiver nodes gave it.
+    pub(crate) weight: f32,
+}
+
+/// The distinct emitter nodes of the link whose node pairs `samples` holds, with their
+/// weights ([`LinkNode`]; `receiver_normal` n, or no cosine).
+pub(crate) fn link_nodes(samples: &LinkSamples, receiver_normal: Option<DVec3>) -> Vec<LinkNode> {
+    let mut nodes: Vec<(DVec3, f64, f64)> = Vec::new();
     for (x, pairs) in samples.receivers() {
         for s in pairs {
-            let (own, leaf) = match seen.iter().find(|(y, ..)| *y == s.y) {
-                Some(&(_, own, leaf)) => (own, leaf),
+            let at = match nodes.iter().position(|(y, ..)| *y == s.y) {
+                Some(at) => at,
                 None => {
-                    let f = finest(snapshot, ctx, id, s.y);
-                    let own = radiosity_at::<R>(unshot, shape, s.y);
-                    let leaf =
-                        radiosity_at::<R>(&snapshot.entry(f).unshot, snapshot.shape(f, ctx), s.y);
-                    seen.push((s.y, own, leaf));
-                    for c in 0..3 {
-                        quad_own[c] += s.w * own[c];
-                        quad_leaf[c] += s.w * leaf[c];
-                    }
-                    (own, leaf)
+                    nodes.push((s.y, s.w, 0.0));
+                    nodes.len() - 1
                 }
             };
             let cos =
                 receiver_normal.map_or(1.0, |n| n.dot((s.y - x.x).normalize_or_zero()).max(0.0));
-            let weight = x.w * s.solid_angle * cos;
-            if !(s.traced && weight > 0.0) {
-                continue;
+            if s.traced {
+                nodes[at].2 += x.w * s.solid_angle * cos;
             }
-            for c in 0..3 {
-                num[c] += weight * leaf[c];
-                den[c] += weight * own[c];
-            }
+        }
+    }
+    nodes
+        .into_iter()
+        .map(|(y, w, weight)| LinkNode {
+            y: y.as_vec3(),
+            w: w as f32,
+            weight: weight as f32,
+        })
+        .collect()
+}
+
+/// The factor, per channel, on an emitter's ΔB over a link whose emitter nodes are
+/// `nodes`, with `own(y)` the emitter's ΔB and `leaf(y)` its finest element's at y:
+/// r = [Σ_q W_q b_f(y_q) / Σ_q W_q b_j(y_q)] · [Σ_q w_q b_j(y_q) / Σ_q w_q b_f(y_q)].
+/// The second factor makes the leaves' node quadrature the emitter's own, so r measures how
+/// the link weighs the bright and dark parts, not how well a few nodes sample the mean. 1
+/// where a denominator is not positive or the leaves' weighed sum is negative.
+pub(crate) fn ratio(
+    nodes: &[LinkNode],
+    own: impl Fn(DVec3) -> [f64; 3],
+    leaf: impl Fn(DVec3) -> [f64; 3],
+) -> [f64; 3] {
+    let (mut num, mut den) = ([0.0f64; 3], [0.0f64; 3]);
+    let (mut quad_own, mut quad_leaf) = ([0.0f64; 3], [0.0f64; 3]);
+    for n in nodes {
+        let y = n.y.as_dvec3();
+        let (o, f) = (own(y), leaf(y));
+        let (w, weight) = (f64::from(n.w), f64::from(n.weight));
+        for c in 0..3 {
+            num[c] += weight * f[c];
+            den[c] += weight * o[c];
+            quad_own[c] += w * o[c];
+            quad_leaf[c] += w * f[c];
         }
     }
     [0, 1, 2].map(|c| {
@@ -116,4 +137,26 @@ pub(crate) fn node_radiosity_ratio<R: SubBasis<E>, E: Basis>(
             1.0
         }
     })
+}
+
+/// [`ratio`] for shooter `id`, a snapshot element with children whose ΔB on `shape` is
+/// `unshot`, over the link whose node pairs `samples` holds: the leaves are the snapshot's.
+pub(crate) fn node_radiosity_ratio<R: SubBasis<E>, E: Basis>(
+    snapshot: &Snapshot<R, E>,
+    ctx: &TreeContext<'_, E>,
+    id: u32,
+    shape: &ElementShape,
+    unshot: &R::Array<Rgb>,
+    receiver_normal: Option<DVec3>,
+    samples: &LinkSamples,
+) -> [f64; 3] {
+    let nodes = link_nodes(samples, receiver_normal);
+    ratio(
+        &nodes,
+        |y| radiosity_at::<R>(unshot, shape, y),
+        |y| {
+            let f = finest(id, y, |c| snapshot.children(c), |c| snapshot.shape(c, ctx));
+            radiosity_at::<R>(&snapshot.entry(f).unshot, snapshot.shape(f, ctx), y)
+        },
+    )
 }

@@ -138,10 +138,11 @@ switch_enum! {
 
 switch_enum! {
     /// Which radiosity an accepted link reads from an emitter that has children
-    /// (`docs/MATH.md` "The emitter's radiosity at the nodes"; shooting).
+    /// (`docs/MATH.md` "The emitter's radiosity at the nodes"; both hierarchical solvers).
     LinkRadiosity {
-        /// The snapshot's finest ΔB under the coupling's emitter nodes, weighed as the node
-        /// pairs weigh them: the link's transfer scaled by that over the element's own.
+        /// The finest elements' radiosity under the coupling's emitter nodes (shooting's
+        /// snapshot, gathering's arena), weighed as the node pairs weigh them: the link's
+        /// transfer scaled by that over the element's own.
         Leaves = "leaves",
         /// The report's: the element's own ΔB (its leaves' mean).
         Element = "element",
@@ -183,7 +184,7 @@ pub struct SolveOptions {
     pub directional: Directional,
     /// Whether the oracle bounds the emitter's radiosity variation.
     pub emitter_variation: EmitterVariation,
-    /// Which radiosity an accepted link reads from an emitter with children (shooting).
+    /// Which radiosity an accepted link reads from an emitter with children.
     pub link_radiosity: LinkRadiosity,
     /// Whether the solution records, per leaf, the irradiance that came straight from the
     /// emitters beside the total (`docs/MATH.md` "Final gather"): shooting's first

@@ -450,18 +450,13 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         if !internal || self.options.link_radiosity == LinkRadiosity::Element {
             return j.unshot;
         }
-        let normal = if gi.planar {
-            Some(gi.frame_normal)
-        } else {
-            gi.area_normal.try_normalize()
-        };
         let ratio = node_radiosity_ratio(
             self.snapshot,
             self.ctx,
             j.snap,
             &j.geo.shape,
             &j.unshot,
-            normal,
+            gi.link_normal(),
             &scratch.samples,
         );
         let mut shot = j.unshot;

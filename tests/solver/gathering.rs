@@ -98,7 +98,7 @@ fn furnace_and_energy_balance_within_1_percent() {
 /// −0.03%; linear/bilinear 1.98%, +0.20%; bilinear/bilinear 1.99%, +0.21% (before issue 20's
 /// second stop: 7.52%, +3.00% for constant/constant and +1.41% for constant/linear).
 #[test]
-#[ignore = "measured furnace 6.92% (constant/constant), 1.90–2.06% (constant/linear, */bilinear, linear/linear), balance up to +1.22% (constant/constant); bound 1%"]
+#[ignore = "measured furnace 6.95% (constant/constant), 1.93–2.08% (constant/linear, */bilinear, linear/linear); balance −0.12% to +0.26% (constant/constant +1.22% before links read their emitters' leaves); bound 1%"]
 fn furnace_and_energy_balance_within_1_percent_for_the_other_pairs() {
     furnace_and_balance(&[
         BasisPair::ConstantCubic,
@@ -281,8 +281,10 @@ fn the_same_map_for_any_thread_count() {
     }
 }
 
-/// The stored links are counted: `links_stored` links of 8 + 12 N_e N_b bytes each at least
-/// in `link_bytes`, which is part of `solution_bytes`; shooting stores none.
+/// The stored links are counted: `links_stored` links of [`stored_link_bytes`] each (the
+/// coupling and the emitter's nodes; within 3× with the arrays' capacities and the near
+/// receivers' extra nodes) in `link_bytes`, which is part of `solution_bytes`; shooting
+/// stores none.
 #[test]
 fn link_memory_is_counted() {
     let scene = load_scene("builtin:cornell").unwrap();

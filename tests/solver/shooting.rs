@@ -14,7 +14,7 @@ use hofcr::basis::{BasisKind, BasisPair};
 use hofcr::mesh::{Scene, load_scene};
 use hofcr::reference::{relative_surface_error, surface_probes};
 use hofcr::solution::{Probe, probe_irradiance};
-use hofcr::solver::{IterationReport, SolveOptions, VisibilityKind};
+use hofcr::solver::{IterationReport, SolveOptions, SolverKind, VisibilityKind};
 use hofcr::visibility::ExactVisibility;
 
 /// Furnace: b = e/(1 − ρ) = 2 everywhere, at the default settings, for all 15 pairs.
@@ -575,7 +575,8 @@ fn lit_box_toml() -> String {
     let (a, b) = (0.20625, 0.34375);
     let z = 0.0;
     // (name, corner, edge u, edge v (u × v faces inwards), subdivisions)
-    let walls: [(&str, [f64; 3], [f64; 3], [f64; 3], u32); 10] = [
+    type Wall = (&'static str, [f64; 3], [f64; 3], [f64; 3], u32);
+    let walls: [Wall; 10] = [
         ("floor", [z, z, z], [s, z, z], [z, s, z], 16),
         ("x0", [z, z, z], [z, s, z], [z, z, s], 16),
         ("x1", [s, z, z], [z, z, s], [z, s, z], 16),
@@ -640,13 +641,14 @@ fn lit_box_with_light_in_a_mesh(dir: &std::path::Path) -> String {
     walls + "[[object]]\nname = \"ceiling\"\nmesh = \"ceiling.obj\"\n"
 }
 
-/// A lit closed box absorbs what its light emits, at the default link error and a coarser
-/// one, for both solvers' default pair and linear/quadratic: links from an element with
-/// children read its leaves' radiosity where the coupling samples it (`--link-radiosity
-/// leaves`), and a light among a mesh's faces is refined out of its mesh's mean from the
-/// first shot. Measured (shooting): −0.15% / +0.26% (constant/linear, 3e-3 / 1e-3), −0.31% /
-/// −0.15% (linear/quadratic); the light in a mesh −0.52% / +0.11% at 1e-3; with `element`
-/// −3.5% / −3.4% and −1.4% / −0.6%, the light in a mesh −8.7% at constant/linear.
+/// A lit closed box absorbs what its light emits (constant/linear and linear/quadratic;
+/// shooting at the default link error and a coarser one, gathering at the default): links
+/// from an element with children read its leaves' radiosity where the coupling samples it
+/// (`--link-radiosity leaves`), and a light among a mesh's faces is refined out of its
+/// mesh's mean. Measured, shooting: −0.15% / +0.26% (constant/linear, 3e-3 / 1e-3), −0.31% /
+/// −0.15% (linear/quadratic), the light in a mesh −0.52% / +0.11% at 1e-3 (with `element`
+/// −3.5% / −3.4%, −1.4% / −0.6%, the light in a mesh −8.7% at constant/linear); gathering at
+/// 1e-3: +0.29% / −0.03%, the light in a mesh +0.61% / −0.33% (before: −3.0% / −0.35%).
 #[test]
 fn a_lit_closed_box_absorbs_what_it_emits() {
     let dir = tempfile::tempdir().unwrap();
@@ -657,23 +659,26 @@ fn a_lit_closed_box_absorbs_what_it_emits() {
         &lit_box_with_light_in_a_mesh(dir.path()),
     );
     let cases = [
-        (&separate, 3e-3, 0.005),
-        (&separate, 1e-3, 0.005),
-        (&in_mesh, 1e-3, 0.01),
+        (&separate, SolverKind::Shoot, 3e-3, 0.005),
+        (&separate, SolverKind::Shoot, 1e-3, 0.005),
+        (&in_mesh, SolverKind::Shoot, 1e-3, 0.01),
+        (&separate, SolverKind::Gather, 1e-3, 0.005),
+        (&in_mesh, SolverKind::Gather, 1e-3, 0.01),
     ];
-    for (path, link_error, bound) in cases {
+    for (path, solver, link_error, bound) in cases {
         let scene = load_scene(path.to_str().unwrap()).unwrap();
         let emitted = scene.emitted_power()[0];
         for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
             let options = SolveOptions {
                 link_error,
+                solver,
                 ..SolveOptions::default()
             };
-            let r = shoot(&scene, pair, &options);
+            let r = common::solve(&scene, pair, &options);
             let absorbed = r.map.absorbed_power()[0];
             let off = absorbed / emitted - 1.0;
             println!(
-                "{} {pair} {link_error:e}: absorbed {:+.3}% of the emitted",
+                "{} {solver:?} {pair} {link_error:e}: absorbed {:+.3}% of the emitted",
                 path.file_name().unwrap().to_string_lossy(),
                 100.0 * off
             );

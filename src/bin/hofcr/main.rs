@@ -143,8 +143,8 @@ pub struct BakeArgs {
     /// report's).
     #[arg(long, default_value_t = DEFAULTS.emitter_variation, value_parser = parse_switch::<EmitterVariation>)]
     pub emitter_variation: EmitterVariation,
-    /// Which radiosity a link reads from an emitter with children (shooting): leaves (the
-    /// finest under the coupling's nodes) or element (the report's).
+    /// Which radiosity a link reads from an emitter with children: leaves (the finest under
+    /// the coupling's nodes) or element (the report's).
     #[arg(long, default_value_t = DEFAULTS.link_radiosity, value_parser = parse_switch::<LinkRadiosity>)]
     pub link_radiosity: LinkRadiosity,
     /// Set the switches above to the report's choices.

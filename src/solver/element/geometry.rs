@@ -114,6 +114,17 @@ impl ElementGeometry {
         (p - self.centre).dot(self.frame_normal)
     }
 
+    /// The normal whose cosine weighs a receiver's emitter nodes (`docs/MATH.md` "The
+    /// emitter's radiosity at the nodes"): a planar element's, else the direction of
+    /// Σ A n (None where it vanishes: no cosine).
+    pub fn link_normal(&self) -> Option<DVec3> {
+        if self.planar {
+            Some(self.frame_normal)
+        } else {
+            self.area_normal.try_normalize()
+        }
+    }
+
     /// True when light leaving this element's front can reach some point of `other`:
     /// conservative (`docs/MATH.md` "Facing test"), exact only for a planar element, for which
     /// some corner of `other` must lie strictly in front of its plane.
