@@ -799,16 +799,22 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             // in the vector, the rest in the harmonics.
             let emission = self.nodes[j].data.emission();
             let bj = if emitted { &emission } else { &self.b[j] };
-            let emission_of = |id: u32| self.nodes[id as usize].data.emission();
-            let scale_b = if emitted {
-                self.link_ratio(l, j, &emission_of)
-            } else {
-                self.link_ratio(l, j, &|id: u32| self.b[id as usize])
+            // The leaves under the link's emitter nodes, found once for both fields.
+            let leaves = self.link_leaves(l, j);
+            let ratio_of = |b: &dyn Fn(u32) -> R::Array<Rgb>| {
+                leaves
+                    .as_deref()
+                    .map_or([1.0; 3], |f| self.field_ratio(l, j, f, b))
             };
-            let scale_e = if hybrid && k_sh.is_some() {
-                self.link_ratio(l, j, &emission_of)
+            let scale_e = if emitted || hybrid && k_sh.is_some() {
+                ratio_of(&|id: u32| self.nodes[id as usize].data.emission())
             } else {
                 [1.0; 3]
+            };
+            let scale_b = if emitted {
+                scale_e
+            } else {
+                ratio_of(&|id: u32| self.b[id as usize])
             };
             for beta in 0..R::N {
                 let b = [0, 1, 2].map(|c| (f64::from(bj.as_ref()[beta].0[c]) * scale_b[c]) as f32);
@@ -849,24 +855,46 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         e
     }
 
-    /// The factor per channel on the field `b` (B or the emittance, per element) that link
-    /// `l` reads from emitter `j`: the arena leaves' under the link's emitter nodes over j's
-    /// own ([`ratio`], `--link-radiosity leaves`) when j has children, else 1.
-    fn link_ratio(&self, l: usize, j: usize, b: &dyn Fn(u32) -> R::Array<Rgb>) -> [f64; 3] {
-        let node = &self.nodes[j];
-        if node.children == 0 || self.linker.options.link_radiosity == LinkRadiosity::Element {
-            return [1.0; 3];
+    /// The arena leaves under link `l`'s emitter nodes when its emitter `j` has children
+    /// (`--link-radiosity leaves`), in node order; None where the link reads j's own.
+    fn link_leaves(&self, l: usize, j: usize) -> Option<Vec<u32>> {
+        if self.nodes[j].children == 0
+            || self.linker.options.link_radiosity == LinkRadiosity::Element
+        {
+            return None;
         }
+        let nodes = self.links.nodes_of(l);
+        Some(
+            nodes
+                .iter()
+                .map(|n| {
+                    finest(
+                        j as u32,
+                        n.y.as_dvec3(),
+                        |c| self.nodes[c as usize].child_ids(),
+                        |c| &self.nodes[c as usize].shape,
+                    )
+                })
+                .collect(),
+        )
+    }
+
+    /// The factor per channel on the field `b` (B or the emittance, per element) that link
+    /// `l` reads from emitter `j`, with `leaves` its nodes' ([`Gathering::link_leaves`]):
+    /// [`ratio`].
+    fn field_ratio(
+        &self,
+        l: usize,
+        j: usize,
+        leaves: &[u32],
+        b: &dyn Fn(u32) -> R::Array<Rgb>,
+    ) -> [f64; 3] {
+        let own = b(j as u32);
         ratio(
             self.links.nodes_of(l),
-            |y| radiosity_at::<R>(&b(j as u32), &node.shape, y),
-            |y| {
-                let f = finest(
-                    j as u32,
-                    y,
-                    |c| self.nodes[c as usize].child_ids(),
-                    |c| &self.nodes[c as usize].shape,
-                );
+            |y| radiosity_at::<R>(&own, &self.nodes[j].shape, y),
+            |q, y| {
+                let f = leaves[q];
                 radiosity_at::<R>(&b(f), &self.nodes[f as usize].shape, y)
             },
         )

@@ -107,7 +107,7 @@ pub(crate) fn link_nodes(samples: &LinkSamples, receiver_normal: Option<DVec3>) 
 }
 
 /// The factor, per channel, on an emitter's ΔB over a link whose emitter nodes are
-/// `nodes`, with `own(y)` the emitter's ΔB and `leaf(y)` its finest element's at y:
+/// `nodes`, with `own(y)` the emitter's ΔB and `leaf(q, y)` its finest element's at node q, y:
 /// r = [Σ_q W_q b_f(y_q) / Σ_q W_q b_j(y_q)] · [Σ_q w_q b_j(y_q) / Σ_q w_q b_f(y_q)].
 /// The second factor makes the leaves' node quadrature the emitter's own, so r measures how
 /// the link weighs the bright and dark parts, not how well a few nodes sample the mean. 1
@@ -115,13 +115,13 @@ pub(crate) fn link_nodes(samples: &LinkSamples, receiver_normal: Option<DVec3>) 
 pub(crate) fn ratio(
     nodes: &[LinkNode],
     own: impl Fn(DVec3) -> [f64; 3],
-    leaf: impl Fn(DVec3) -> [f64; 3],
+    leaf: impl Fn(usize, DVec3) -> [f64; 3],
 ) -> [f64; 3] {
     let (mut num, mut den) = ([0.0f64; 3], [0.0f64; 3]);
     let (mut quad_own, mut quad_leaf) = ([0.0f64; 3], [0.0f64; 3]);
-    for n in nodes {
+    for (q, n) in nodes.iter().enumerate() {
         let y = n.y.as_dvec3();
-        let (o, f) = (own(y), leaf(y));
+        let (o, f) = (own(y), leaf(q, y));
         let (w, weight) = (f64::from(n.w), f64::from(n.weight));
         for c in 0..3 {
             num[c] += weight * f[c];
@@ -154,7 +154,7 @@ pub(crate) fn node_radiosity_ratio<R: SubBasis<E>, E: Basis>(
     ratio(
         &nodes,
         |y| radiosity_at::<R>(unshot, shape, y),
-        |y| {
+        |_, y| {
             let f = finest(id, y, |c| snapshot.children(c), |c| snapshot.shape(c, ctx));
             radiosity_at::<R>(&snapshot.entry(f).unshot, snapshot.shape(f, ctx), y)
         },
