@@ -16,36 +16,40 @@ const ROTATION_COS_FLOOR: f64 = 0.02;
 /// a touching surface would make it infinite.
 const MIN_DISTANCE: f64 = 1e-6;
 
-/// A gradient's estimates round by round, per channel: their mean, shrunk towards zero by
-/// its own noise, ḡ |ḡ|² / (|ḡ|² + var ḡ) with var ḡ = Σ |g_r − ḡ|² / (R (R − 1)) over
-/// R rounds, so a record does not extrapolate a gradient its rays cannot tell from zero.
+/// A gradient's estimates round by round, per channel, each weighed by its round's rays
+/// w_r: their mean ḡ = Σ w_r g_r / W, shrunk towards zero by its own noise,
+/// ḡ |ḡ|² / (|ḡ|² + var ḡ) with var ḡ = Σ w_r |g_r − ḡ|² / ((R − 1) W) over R rounds (a
+/// round's variance taken as inversely proportional to its rays), so a record does not
+/// extrapolate a gradient its rays cannot tell from zero.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct GradientMean {
     sum: [DVec3; 3],
     sum_sq: [f64; 3],
+    weight: f64,
     rounds: u64,
 }
 
 impl GradientMean {
-    /// One round's estimate.
-    pub(crate) fn add(&mut self, g: [DVec3; 3]) {
+    /// One round's estimate, of `weight` rays.
+    pub(crate) fn add(&mut self, g: [DVec3; 3], weight: f64) {
         for ((sum, sum_sq), g) in self.sum.iter_mut().zip(&mut self.sum_sq).zip(g) {
-            *sum += g;
-            *sum_sq += g.length_squared();
+            *sum += weight * g;
+            *sum_sq += weight * g.length_squared();
         }
+        self.weight += weight;
         self.rounds += 1;
     }
 
     /// The shrunk mean (zero before two rounds).
     pub(crate) fn shrunk(&self) -> [DVec3; 3] {
-        if self.rounds < 2 {
+        if self.rounds < 2 || self.weight <= 0.0 {
             return [DVec3::ZERO; 3];
         }
-        let r = self.rounds as f64;
+        let (r, w) = (self.rounds as f64, self.weight);
         [0, 1, 2].map(|c| {
-            let mean = self.sum[c] / r;
+            let mean = self.sum[c] / w;
             let m2 = mean.length_squared();
-            let var = ((self.sum_sq[c] - r * m2) / (r * (r - 1.0))).max(0.0);
+            let var = ((self.sum_sq[c] - w * m2) / ((r - 1.0) * w)).max(0.0);
             if m2 + var > 0.0 {
                 mean * (m2 / (m2 + var))
             } else {
@@ -176,10 +180,10 @@ mod tests {
         let mut steady = GradientMean::default();
         let mut noisy = GradientMean::default();
         for r in 0..8 {
-            steady.add([g * (1.0 + 0.01 * f64::from(r % 2)); 3]);
+            steady.add([g * (1.0 + 0.01 * f64::from(r % 2)); 3], 16.0);
             // The same mean, but rounds that swing by ten times it.
             let swing = if r % 2 == 0 { 10.0 } else { -10.0 };
-            noisy.add([g * (1.0 + swing); 3]);
+            noisy.add([g * (1.0 + swing); 3], 16.0);
         }
         let kept = steady.shrunk()[0];
         assert!((kept - g * 1.005).length() < 0.01 * g.length(), "{kept}");
@@ -187,7 +191,19 @@ mod tests {
         assert!(shrunk.length() < 0.2 * g.length(), "{shrunk}");
         // One round says nothing of its own noise.
         let mut one = GradientMean::default();
-        one.add([g; 3]);
+        one.add([g; 3], 16.0);
         assert_eq!(one.shrunk()[0], DVec3::ZERO);
+    }
+
+    #[test]
+    fn a_round_of_more_rays_weighs_more() {
+        let g = DVec3::new(1.0, 0.0, 0.0);
+        let mut m = GradientMean::default();
+        m.add([g; 3], 16.0);
+        m.add([g * 3.0; 3], 256.0);
+        // (16 · 1 + 256 · 3) / 272 before shrinking; the two rounds disagree a little.
+        let mean = (16.0 + 256.0 * 3.0) / 272.0;
+        let kept = m.shrunk()[0];
+        assert!(kept.x < mean && kept.x > 0.9 * mean, "{kept}");
     }
 }

@@ -16,7 +16,8 @@ mod start;
 pub use cache::CACHE_WAVES;
 pub use indirect::MAX_SHORT_BOUNCES;
 pub use options::{
-    FinalGatherMode, GATHER_ROUND, GatherOptions, GatherStats, SHADOW_ROUNDS, SHADOW_STRATUM_FACTOR,
+    FinalGatherMode, GATHER_ROUND, GATHER_ROUNDS, GatherOptions, GatherStats, SHADOW_ROUNDS,
+    SHADOW_STRATUM_FACTOR, next_gather_round,
 };
 pub use start::SurfacePoint;
 
@@ -355,7 +356,7 @@ impl<'a> FinalGather<'a> {
             rotation: GradientMean::default(),
             translation: GradientMean::default(),
         };
-        self.indirect_rounds(starts, &mut state, 2, opts);
+        self.indirect_rounds(starts, &mut state, 2, GATHER_ROUND, opts);
         state
     }
 
@@ -365,6 +366,7 @@ impl<'a> FinalGather<'a> {
         starts: &[(Start, f64)],
         state: &mut Indirect,
         rounds: u32,
+        size: u64,
         opts: &GatherOptions,
     ) {
         if starts.is_empty() {
@@ -379,8 +381,8 @@ impl<'a> FinalGather<'a> {
             emitter_cdf: &self.emitter_cdf,
             bounces: opts.bounces,
         };
-        let side = (GATHER_ROUND as f64).sqrt() as usize;
-        let mut round = Vec::with_capacity(GATHER_ROUND as usize);
+        let side = (size as f64).sqrt() as usize;
+        let mut round = Vec::with_capacity(size as usize);
         // A round's cells are one hemisphere's when its samples' starts share a frame (a
         // vertex's faces about one normal); the translation gradient compares them. Where
         // every start shares the first's frame, every round does.
@@ -392,24 +394,25 @@ impl<'a> FinalGather<'a> {
             round.clear();
             let mut rotation = [glam::DVec3::ZERO; 3];
             let mut one_frame = true;
-            for k in 0..GATHER_ROUND {
+            for k in 0..size {
                 let s = pick(starts, &mut state.rng);
                 one_frame &= all_share || shares_frame(s);
-                let (x, t, dir) =
-                    bounce.sample(s, (k, GATHER_ROUND), &mut state.rng, &mut state.rc);
+                let (x, t, dir) = bounce.sample(s, (k, size), &mut state.rng, &mut state.rc);
                 state.acc.add(x);
                 state.inverse_distance += 1.0 / t;
                 for (g, r) in rotation
                     .iter_mut()
                     .zip(rotation_share(s.receiver_normal, dir, x))
                 {
-                    *g += r / GATHER_ROUND as f64;
+                    *g += r / size as f64;
                 }
                 round.push((x, t));
             }
-            state.rotation.add(rotation);
+            state.rotation.add(rotation, size as f64);
             if one_frame {
-                state.translation.add(translation(n, side, &round));
+                state
+                    .translation
+                    .add(translation(n, side, &round), size as f64);
             }
         }
     }
@@ -432,11 +435,11 @@ impl<'a> FinalGather<'a> {
                 if var <= (opts.target_error * total).powi(2) {
                     break;
                 }
-                if state.acc.count + GATHER_ROUND > opts.max_gather_rays {
+                let Some(size) = next_gather_round(state.acc.count, opts.max_gather_rays) else {
                     at_cap = true;
                     break;
-                }
-                self.indirect_rounds(starts, &mut state, 1, opts);
+                };
+                self.indirect_rounds(starts, &mut state, 1, size, opts);
             }
         }
         Computed {

@@ -51,6 +51,21 @@ pub const SHADOW_STRATUM_FACTOR: f64 = 0.05 / 16.0;
 /// Rays of one stratified round of the indirect gather (4 × 4 strata of the cosine
 /// distribution; a point starts with two rounds).
 pub const GATHER_ROUND: u64 = 16;
+/// The sizes of the indirect gather's later rounds (4 × 4, 8 × 8, 16 × 16 strata): each round
+/// the largest of them no bigger than the rays taken so far ([`next_gather_round`]), so that
+/// a point which needs many rays gets them in finer strata.
+pub const GATHER_ROUNDS: [u64; 3] = [16, 64, 256];
+
+/// The next indirect round after `taken` rays under the cap `max` (the most rays): the
+/// largest of [`GATHER_ROUNDS`] no bigger than `taken` that fits under `max`, if any.
+/// From two rounds of 16 it goes 16, 16 (64 rays), 64, 64, 64 (256), 256, 256, 256 (1 024).
+pub fn next_gather_round(taken: u64, max: u64) -> Option<u64> {
+    GATHER_ROUNDS
+        .iter()
+        .rev()
+        .copied()
+        .find(|&size| size <= taken.max(GATHER_ROUND) && taken + size <= max)
+}
 
 /// How the final gather spends its rays.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -142,4 +157,27 @@ pub struct GatherStats {
     pub max_relative_std_error: f64,
     /// Points that reached a ray cap before their target error.
     pub points_at_cap: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounds_grow_with_the_rays_taken_and_fill_the_cap() {
+        let mut taken = 2 * GATHER_ROUND;
+        let mut sizes = Vec::new();
+        while let Some(size) = next_gather_round(taken, 1024) {
+            sizes.push(size);
+            taken += size;
+        }
+        assert_eq!(sizes, [16, 16, 64, 64, 64, 256, 256, 256]);
+        assert_eq!(taken, 1024);
+        // Under a cap that is no sum of them, the smaller rounds fill what is left.
+        let mut taken = 2 * GATHER_ROUND;
+        while let Some(size) = next_gather_round(taken, 500) {
+            taken += size;
+        }
+        assert_eq!(taken, 496);
+    }
 }
