@@ -16,7 +16,9 @@
 use super::driver::{Held, Sweep, SweepEnd};
 use super::element::{ElementData, ElementGeometry, ElementNode, NONE, leaf_spreads};
 use super::linker::{Linker, MIN_LINK_ORDER, Scratch, mutually_facing};
-use super::node_radiosity::{LinkNode, finest, link_nodes, radiosity_at, ratio};
+use super::node_radiosity::{
+    LinkNode, cut, directional_ratio, finest, link_nodes, radiosity_at, ratio,
+};
 use super::options::{Directional, LinkRadiosity};
 use super::received::Received;
 use super::reflector::Reflector;
@@ -24,7 +26,7 @@ use super::tally::Tally;
 use crate::basis::harmonics::SH_COUNT;
 use crate::basis::{Basis, RgbSh, RgbVector, SubBasis, pull};
 use crate::error::Result;
-use crate::oracle::{Decision, Recheck};
+use crate::oracle::{AreaBounds, Decision, Recheck};
 use crate::rgb::Rgb;
 use crate::transport::ElementShape;
 use glam::{DVec3, Vec3};
@@ -74,6 +76,9 @@ struct Links {
     node_start: Vec<u32>,
     /// The links' emitter nodes with their weights (`--link-radiosity leaves`).
     nodes: Vec<LinkNode>,
+    /// Per link, the unit direction from a curved emitter's centre to the receiver's (zero
+    /// for a planar emitter; `--link-radiosity leaves`, else empty).
+    directions: Vec<Vec3>,
 }
 
 impl Links {
@@ -107,6 +112,14 @@ impl Links {
         }
     }
 
+    /// The direction link `l` weighs its curved emitter's parts towards, if any.
+    fn direction_of(&self, l: usize) -> Option<DVec3> {
+        self.directions
+            .get(l)
+            .filter(|d| **d != Vec3::ZERO)
+            .map(|d| d.as_dvec3())
+    }
+
     /// The bytes held, headers and capacities included.
     fn bytes(&self) -> usize {
         use std::mem::size_of;
@@ -120,6 +133,7 @@ impl Links {
             + self.k_sh.capacity() * size_of::<[f32; SH_COUNT]>()
             + self.node_start.capacity() * size_of::<u32>()
             + self.nodes.capacity() * size_of::<LinkNode>()
+            + self.directions.capacity() * size_of::<Vec3>()
     }
 }
 
@@ -141,6 +155,10 @@ struct Node<R: SubBasis<E>, E: Basis> {
     reflectance_max: Rgb,
     /// Its basis domain in world space, for finding the leaf under a link's emitter node.
     shape: ElementShape,
+    /// Whether its faces are coplanar.
+    planar: bool,
+    /// Its projected-area bounds, for weighing a curved emitter's parts.
+    bounds: AreaBounds,
 }
 
 impl<R: SubBasis<E>, E: Basis> Node<R, E> {
@@ -178,6 +196,8 @@ struct NewLink {
     k_sh: Option<Vec<[f32; SH_COUNT]>>,
     /// The emitter's nodes with their weights.
     nodes: Vec<LinkNode>,
+    /// The direction a curved emitter's parts are weighed towards (zero otherwise).
+    direction: Vec3,
 }
 
 /// A new link between arena elements, ready to store.
@@ -189,6 +209,7 @@ struct Resolved {
     k: Vec<Vec3>,
     k_sh: Option<Vec<[f32; SH_COUNT]>>,
     nodes: Vec<LinkNode>,
+    direction: Vec3,
 }
 
 /// What one refinement work item produced.
@@ -314,6 +335,8 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             frame_normal: geo.frame_normal.as_vec3(),
             reflectance_max: geo.reflectance_max,
             shape: geo.shape,
+            planar: geo.planar,
+            bounds: geo.bounds,
         });
         self.b.push(b);
         (self.nodes.len() - 1) as u32
@@ -487,6 +510,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                     k: l.k,
                     k_sh: l.k_sh,
                     nodes: l.nodes,
+                    direction: l.direction,
                 });
             }
             if self.nodes.len() as u64 > max_elements {
@@ -534,7 +558,9 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             k_sh: Vec::new(),
             node_start: Vec::with_capacity(total + 1),
             nodes: Vec::new(),
+            directions: Vec::new(),
         };
+        let leaves = self.linker.options.link_radiosity == LinkRadiosity::Leaves;
         let mut next_added = added.into_iter().peekable();
         for id in 0..self.nodes.len() as u32 {
             new.start.push(new.emitters.len() as u32);
@@ -552,6 +578,10 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                     }
                     new.node_start.push(new.nodes.len() as u32);
                     new.nodes.extend_from_slice(old.nodes_of(l));
+                    if leaves {
+                        new.directions
+                            .push(old.directions.get(l).copied().unwrap_or(Vec3::ZERO));
+                    }
                 }
             }
             while let Some(a) = next_added.next_if(|a| a.receiver == id) {
@@ -561,6 +591,9 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                 new.k.extend_from_slice(&a.k);
                 new.node_start.push(new.nodes.len() as u32);
                 new.nodes.extend_from_slice(&a.nodes);
+                if leaves {
+                    new.directions.push(a.direction);
+                }
                 if harmonics {
                     new.k_sh
                         .extend_from_slice(&a.k_sh.unwrap_or_else(|| vec![[0.0; SH_COUNT]; block]));
@@ -696,6 +729,7 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                 } else {
                     (round_down(verdict.gap), round_down(verdict.reach))
                 };
+                let leaves = self.linker.options.link_radiosity == LinkRadiosity::Leaves;
                 out.links.push(NewLink {
                     receiver: (r.base, r.path.clone()),
                     emitter: (s.base, s.path.clone()),
@@ -706,10 +740,15 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                         .linker
                         .keeps_harmonics(&r.geo)
                         .then(|| scratch.k_sh.iter().map(|k| k.map(|v| v as f32)).collect()),
-                    nodes: if self.linker.options.link_radiosity == LinkRadiosity::Leaves {
+                    nodes: if leaves && s.geo.planar {
                         link_nodes(&scratch.samples, r.geo.link_normal())
                     } else {
                         Vec::new()
+                    },
+                    direction: if leaves && !s.geo.planar {
+                        (r.geo.centre - s.geo.centre).normalize_or_zero().as_vec3()
+                    } else {
+                        Vec3::ZERO
                     },
                 });
                 return;
@@ -801,10 +840,11 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             let bj = if emitted { &emission } else { &self.b[j] };
             // The leaves under the link's emitter nodes, found once for both fields.
             let leaves = self.link_leaves(l, j);
-            let ratio_of = |b: &dyn Fn(u32) -> R::Array<Rgb>| {
-                leaves
-                    .as_deref()
-                    .map_or([1.0; 3], |f| self.field_ratio(l, j, f, b))
+            let direction = self.curved_direction(l, j);
+            let ratio_of = |b: &dyn Fn(u32) -> R::Array<Rgb>| match (direction, leaves.as_deref()) {
+                (Some(w), _) => self.directional_field_ratio(j, w, b),
+                (None, Some(f)) => self.field_ratio(l, j, f, b),
+                (None, None) => [1.0; 3],
             };
             let scale_e = if emitted || hybrid && k_sh.is_some() {
                 ratio_of(&|id: u32| self.nodes[id as usize].data.emission())
@@ -876,6 +916,32 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
                     )
                 })
                 .collect(),
+        )
+    }
+
+    /// The direction link `l` weighs the parts of its emitter `j` towards, when j is curved
+    /// and has children (`--link-radiosity leaves`).
+    fn curved_direction(&self, l: usize, j: usize) -> Option<DVec3> {
+        if self.nodes[j].children == 0 || self.nodes[j].planar {
+            return None;
+        }
+        self.links.direction_of(l)
+    }
+
+    /// The factor per channel on the field `b` of curved emitter `j` over a link towards
+    /// `w`: [`directional_ratio`] over j's [`cut`] in the arena.
+    fn directional_field_ratio(
+        &self,
+        j: usize,
+        w: DVec3,
+        b: &dyn Fn(u32) -> R::Array<Rgb>,
+    ) -> [f64; 3] {
+        let parts = cut(j as u32, |c| self.nodes[c as usize].child_ids());
+        directional_ratio(
+            b(j as u32).as_ref()[0],
+            parts
+                .iter()
+                .map(|&c| (b(c).as_ref()[0], self.nodes[c as usize].bounds.estimate(w))),
         )
     }
 

@@ -3,7 +3,9 @@
 //! link's coupling, [`node_radiosity_ratio`] reads the snapshot's finest ΔB under each of
 //! the coupling's emitter nodes and gives the factor, per channel, by which the shooting
 //! sweep scales the ΔB of an emitter that has children on that link; gathering keeps a
-//! link's nodes ([`link_nodes`]) and takes [`ratio`] from its arena every sweep.
+//! link's nodes ([`link_nodes`]) and takes [`ratio`] from its arena every sweep. A curved
+//! emitter's factor weighs its [`cut`] by projected area towards the receiver instead
+//! ([`directional_ratio`]), in both solvers.
 
 use super::element::{Snapshot, TreeContext};
 use crate::basis::{Basis, SubBasis};
@@ -159,4 +161,99 @@ pub(crate) fn node_radiosity_ratio<R: SubBasis<E>, E: Basis>(
             radiosity_at::<R>(&snapshot.entry(f).unshot, snapshot.shape(f, ctx), y)
         },
     )
+}
+
+/// Most elements of a curved emitter's cut ([`cut`]).
+pub(crate) const CUT_SIZE: usize = 16;
+
+/// The descendants of `id` a curved emitter's link weighs ([`directional_ratio`]): whole
+/// levels of its tree, each element replaced by its children, while the next level holds
+/// at most [`CUT_SIZE`] (its leaves, for an emitter of few faces).
+pub(crate) fn cut(id: u32, children: impl Fn(u32) -> std::ops::Range<u32>) -> Vec<u32> {
+    let mut frontier = vec![id];
+    loop {
+        let mut next = Vec::with_capacity(2 * frontier.len());
+        for &e in &frontier {
+            let kids = children(e);
+            if kids.is_empty() {
+                next.push(e);
+            } else {
+                next.extend(kids);
+            }
+        }
+        if next.len() > CUT_SIZE || next.len() == frontier.len() {
+            return frontier;
+        }
+        frontier = next;
+    }
+}
+
+/// The factor, per channel, on the B_0 (or ΔB_0) `own` of a curved emitter with children
+/// (its faces not coplanar) over a link towards the unit direction ω, from the elements
+/// `parts` of its [`cut`] with their B_0 and projected-area estimates Â(ω):
+/// r = Σ_c B_c,0 Â_c(ω) / (B_j,0 Σ_c Â_c(ω)). A folded cluster then sends each way the
+/// radiosity of the faces that look that way; its coupling's nodes lie on its box's
+/// mid-rectangle, not on its faces, so [`ratio`] cannot tell them apart. 1 where a
+/// denominator is not positive.
+pub(crate) fn directional_ratio(own: Rgb, parts: impl Iterator<Item = (Rgb, f64)>) -> [f64; 3] {
+    let (mut num, mut den) = ([0.0f64; 3], 0.0f64);
+    for (b, a) in parts {
+        for (n, b) in num.iter_mut().zip(b.0) {
+            *n += a * f64::from(b);
+        }
+        den += a;
+    }
+    [0, 1, 2].map(|c| {
+        let d = den * f64::from(own.0[c]);
+        if d > 0.0 && num[c] >= 0.0 {
+            num[c] / d
+        } else {
+            1.0
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A complete binary tree of `depth` levels below element 0, ids breadth first.
+    fn binary(depth: u32) -> impl Fn(u32) -> std::ops::Range<u32> {
+        let inner = (1u32 << depth) - 1;
+        move |id| {
+            if id < inner {
+                2 * id + 1..2 * id + 3
+            } else {
+                0..0
+            }
+        }
+    }
+
+    #[test]
+    fn a_cut_takes_whole_levels_up_to_its_size() {
+        // 32 leaves: the level of 16.
+        assert_eq!(cut(0, binary(5)), (15..31).collect::<Vec<u32>>());
+        // 4 leaves: all of them.
+        assert_eq!(cut(0, binary(2)), vec![3, 4, 5, 6]);
+        // A leaf is its own cut.
+        assert_eq!(cut(0, binary(0)), vec![0]);
+    }
+
+    #[test]
+    fn a_folded_emitter_sends_each_way_its_faces_radiosity() {
+        // Two faces of 1 m², one facing +z with B = 3, one facing −z with B = 1: the mean
+        // is 2, the light sent up is the first's, down the second's, sideways their mean.
+        let up = (Rgb([3.0; 3]), 1.0);
+        let down = (Rgb([1.0; 3]), 0.0);
+        let mean = Rgb([2.0; 3]);
+        assert_eq!(directional_ratio(mean, [up, down].into_iter()), [1.5; 3]);
+        let (up, down) = ((up.0, 0.0), (down.0, 1.0));
+        assert_eq!(directional_ratio(mean, [up, down].into_iter()), [0.5; 3]);
+        let (up, down) = ((up.0, 0.5), (down.0, 0.5));
+        assert_eq!(directional_ratio(mean, [up, down].into_iter()), [1.0; 3]);
+        // Nothing towards ω, or no radiosity: the emitter's own.
+        let none = [(Rgb([3.0; 3]), 0.0)];
+        assert_eq!(directional_ratio(mean, none.into_iter()), [1.0; 3]);
+        assert_eq!(directional_ratio(Rgb([0.0; 3]), [up].into_iter()), [1.0; 3]);
+    }
 }

@@ -142,7 +142,8 @@ switch_enum! {
     LinkRadiosity {
         /// The finest elements' radiosity under the coupling's emitter nodes (shooting's
         /// snapshot, gathering's arena), weighed as the node pairs weigh them: the link's
-        /// transfer scaled by that over the element's own.
+        /// transfer scaled by that over the element's own; from a curved emitter, its parts'
+        /// radiosity weighed by their projected areas towards the receiver.
         Leaves = "leaves",
         /// The report's: the element's own ΔB (its leaves' mean).
         Element = "element",

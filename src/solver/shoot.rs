@@ -23,7 +23,7 @@ use super::element::{
     ElementData, ElementGeometry, ElementNode, NONE, Snapshot, TreeContext, census, swap_unshot,
 };
 use super::linker::{Linker, Scratch, mutually_facing};
-use super::node_radiosity::node_radiosity_ratio;
+use super::node_radiosity::{cut, directional_ratio, node_radiosity_ratio};
 use super::options::{Directional, LinkRadiosity, SolveOptions};
 use super::received::Received;
 use super::tally::Tally;
@@ -439,7 +439,8 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
 
     /// The ΔB an accepted link from shooter j sends: j's own, scaled per channel by the
     /// finest ΔB the link's node pairs saw over j's own there ([`node_radiosity_ratio`],
-    /// `--link-radiosity leaves`) for a snapshot element with children.
+    /// `--link-radiosity leaves`) for a snapshot element with children, or for a curved one
+    /// by its cut's ΔB weighed by projected area towards the receiver ([`directional_ratio`]).
     fn link_radiosity(
         &self,
         gi: &ElementGeometry,
@@ -450,15 +451,29 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         if !internal || self.options.link_radiosity == LinkRadiosity::Element {
             return j.unshot;
         }
-        let ratio = node_radiosity_ratio(
-            self.snapshot,
-            self.ctx,
-            j.snap,
-            &j.geo.shape,
-            &j.unshot,
-            gi.link_normal(),
-            &scratch.samples,
-        );
+        let ratio = if !j.geo.planar {
+            let w = (gi.centre - j.geo.centre).normalize_or_zero();
+            let parts = cut(j.snap, |c| self.snapshot.children(c));
+            directional_ratio(
+                j.unshot.as_ref()[0],
+                parts.iter().map(|&c| {
+                    (
+                        self.snapshot.entry(c).unshot.as_ref()[0],
+                        self.snapshot.bounds(c, self.ctx).estimate(w),
+                    )
+                }),
+            )
+        } else {
+            node_radiosity_ratio(
+                self.snapshot,
+                self.ctx,
+                j.snap,
+                &j.geo.shape,
+                &j.unshot,
+                gi.link_normal(),
+                &scratch.samples,
+            )
+        };
         let mut shot = j.unshot;
         for b in shot.as_mut() {
             for (v, r) in b.0.iter_mut().zip(ratio) {

@@ -129,7 +129,7 @@ fn uneven_sphere(dir: &std::path::Path) -> (Scene, Vec<f32>) {
 /// The closed sphere with uneven emission, every pair within 2%, and the error falling with
 /// the irradiance order (constant → linear → quadratic → cubic, constant radiosity).
 #[test]
-#[ignore = "measured 5.50% (linear/linear) to 8.52% (constant/cubic), not falling with the order; bound 2%"]
+#[ignore = "measured 5.50% (linear/linear) to 8.61% (constant/cubic), not falling with the order; bound 2%"]
 fn closed_sphere_with_uneven_emission() {
     let dir = tempfile::tempdir().unwrap();
     let (scene, _) = uneven_sphere(dir.path());
@@ -342,11 +342,12 @@ fn cornell_error_falls_with_the_link_error() {
 
 /// The Venus room (the report's Fig. 4.1) at the default settings: bound 8%.
 #[test]
-#[ignore = "measured 17.88% (constant/constant), 9.36% (constant/linear) at the defaults; bound 8%"]
+#[ignore = "measured 17.76% (constant/constant), 9.06% (constant/linear) at the defaults; bound 8%"]
 fn venus_room_within_8_percent() {
     let Some((scene, reference)) = common::venus_room() else {
         return;
     };
+    let mut errors = Vec::new();
     for pair in [BasisPair::ConstantConstant, BasisPair::ConstantLinear] {
         let r = shoot(&scene, pair, &SolveOptions::default());
         let err = common::probes_error(&scene, &r.map, &reference);
@@ -356,6 +357,9 @@ fn venus_room_within_8_percent() {
             r.stats.leaf_elements,
             r.stats.solve_seconds
         );
+        errors.push((pair, err));
+    }
+    for (pair, err) in errors {
         assert!(err <= 0.08, "{pair}: {:.2}%", 100.0 * err);
     }
 }
@@ -687,6 +691,105 @@ fn a_lit_closed_box_absorbs_what_it_emits() {
                 "{}: {pair} {link_error:e}: {off:+e}",
                 path.display()
             );
+        }
+    }
+}
+
+/// The lit box of [`lit_box_toml`] with a 0.2 m cube floating in it, rotated 20° about z: as
+/// one OBJ mesh of six quads (`one_mesh`), or as six meshes of one quad each, whose clusters
+/// are all planar. TOML text, the meshes written to `dir`.
+fn lit_box_with_a_cube(dir: &std::path::Path, one_mesh: bool) -> String {
+    let corners = [
+        [-0.5, -0.5, -0.5],
+        [0.5, -0.5, -0.5],
+        [0.5, 0.5, -0.5],
+        [-0.5, 0.5, -0.5],
+        [-0.5, -0.5, 0.5],
+        [0.5, -0.5, 0.5],
+        [0.5, 0.5, 0.5],
+        [-0.5, 0.5, 0.5],
+    ];
+    // Wound outwards.
+    let quads = [
+        [1, 4, 3, 2],
+        [5, 6, 7, 8],
+        [1, 2, 6, 5],
+        [3, 4, 8, 7],
+        [2, 3, 7, 6],
+        [1, 5, 8, 4],
+    ];
+    let place = "translate = [0.2, 0.25, 0.2]\nrotate = [0.0, 0.0, 20.0]\nscale = 0.2\n\
+                 material = { reflectance = [0.7, 0.7, 0.7] }\n";
+    let vertices = |ids: &[usize]| -> String {
+        ids.iter()
+            .map(|&i| {
+                let [x, y, z] = corners[i - 1];
+                format!("v {x} {y} {z}\n")
+            })
+            .collect()
+    };
+    let mut toml = lit_box_toml();
+    if one_mesh {
+        let mut obj = vertices(&[1, 2, 3, 4, 5, 6, 7, 8]);
+        for [a, b, c, d] in quads {
+            obj += &format!("f {a} {b} {c} {d}\n");
+        }
+        common::write(dir, "cube.obj", &obj);
+        toml += &format!("[[object]]\nname = \"cube\"\nmesh = \"cube.obj\"\n{place}");
+    } else {
+        for (k, q) in quads.iter().enumerate() {
+            common::write(dir, &format!("face{k}.obj"), &(vertices(q) + "f 1 2 3 4\n"));
+            toml += &format!("[[object]]\nname = \"face{k}\"\nmesh = \"face{k}.obj\"\n{place}");
+        }
+    }
+    toml
+}
+
+/// A folded cluster sends each way the radiosity of the faces that look that way: a cube
+/// floating in the lit box absorbs as much as one mesh as it does as six planar meshes,
+/// within 0.25% of the emitted power (both pairs at 1e-3, both solvers; measured −0.11% /
+/// +0.05% and −0.60% / −0.62% shooting, +0.28% / +0.42% and −0.24% / −0.17% gathering,
+/// constant/linear and linear/quadratic). Before, a curved emitter sent its mean radiosity
+/// every way, the dark underside's as much as the lit top's: −0.45% / +0.05%, −1.18% /
+/// −0.62% shooting, −0.14% / +0.42%, −0.75% / −0.17% gathering.
+#[test]
+fn a_folded_emitter_sends_each_way_what_its_faces_send() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = common::write(
+        dir.path(),
+        "cube-mesh.toml",
+        &lit_box_with_a_cube(dir.path(), true),
+    );
+    let faces = common::write(
+        dir.path(),
+        "cube-faces.toml",
+        &lit_box_with_a_cube(dir.path(), false),
+    );
+    let (mesh, faces) = (
+        load_scene(mesh.to_str().unwrap()).unwrap(),
+        load_scene(faces.to_str().unwrap()).unwrap(),
+    );
+    let emitted = mesh.emitted_power()[0];
+    for solver in [SolverKind::Shoot, SolverKind::Gather] {
+        for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
+            let options = SolveOptions {
+                solver,
+                ..SolveOptions::default()
+            };
+            let off = |scene| {
+                common::solve(scene, pair, &options).map.absorbed_power()[0] / emitted - 1.0
+            };
+            let (a, b) = (off(&mesh), off(&faces));
+            println!(
+                "{solver:?} {pair}: one mesh {:+.3}%, six meshes {:+.3}% of the emitted",
+                100.0 * a,
+                100.0 * b
+            );
+            assert!(
+                (a - b).abs() <= 0.0025,
+                "{solver:?} {pair}: {a:+e} against {b:+e}"
+            );
+            assert!(a.abs() <= 0.01, "{solver:?} {pair}: {a:+e}");
         }
     }
 }

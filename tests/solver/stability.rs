@@ -452,8 +452,8 @@ fn point_to_polygon(y: [f64; 3], n: [f64; 3], poly: &[[f64; 3]]) -> f64 {
 /// grid) for the true sphere, Lambert's polygon formula for the tessellated one. Measured:
 /// incident 0.24848 W on the tessellation (0.24938 W on the true sphere), so 0.12424 W
 /// absorbed exactly; the shooting solver (constant/linear, 38 / 36 leaves) absorbs
-/// 0.12180 W with the push rule on (−1.96% multires, −1.94% exact visibility) and
-/// 0.11554 W with it off (−7.00% / −6.91%): the rule *saves* energy here — without it the
+/// 0.12197 W with the push rule on (−1.83% multires, −1.81% exact visibility) and
+/// 0.11554 W with it off (−7.00% / −6.84%): the rule *saves* energy here — without it the
 /// children facing away from the parent's E_0 get a pushed vector whose negative n·E is
 /// clamped, while the rule drops only those channels.
 fn lit_sphere(dir: &Path) -> (Scene, f64) {
@@ -525,7 +525,7 @@ fn half_space_push_absorbed() -> (Vec<f64>, f64) {
 }
 
 /// Both rules lose energy (never create it), and the rule loses less than pushing the
-/// whole vector: measured losses 1.96%, 1.94% (on: multires, exact), 7.00%, 6.91% (off).
+/// whole vector: measured losses 1.83%, 1.81% (on: multires, exact), 7.00%, 6.84% (off).
 #[test]
 fn half_space_push_on_a_sphere_loses_energy_and_less_than_without_it() {
     let (absorbed, exact) = half_space_push_absorbed();
@@ -542,9 +542,9 @@ fn half_space_push_on_a_sphere_loses_energy_and_less_than_without_it() {
 /// quantised merge keys (0.60%, 0.67%, 2.18%, 2.23%). The loss follows how the contraction
 /// breaks the ties of this regular UV sphere, not the push: with the ties left to rounding
 /// noise the rule on loses 0.60%, in slot order 2.21%, in a hashed order 4.0% (before the
-/// oracle bounded the emitter's radiosity variation; with it, 1.96% in slot order).
+/// oracle bounded the emitter's radiosity variation; with it, 1.83% in slot order).
 #[test]
-#[ignore = "measured 1.96%, 1.94%, 7.00%, 6.91%; bound 0.9%, 1.0%, 3.3%, 3.4%"]
+#[ignore = "measured 1.83%, 1.81%, 7.00%, 6.84%; bound 0.9%, 1.0%, 3.3%, 3.4%"]
 fn half_space_push_on_a_sphere_loses_a_measured_fraction() {
     let (absorbed, exact) = half_space_push_absorbed();
     for (k, (p, bound)) in absorbed
@@ -586,7 +586,7 @@ fn directional_losses(modes: &[Directional]) -> Vec<(Directional, f64)> {
 }
 
 /// The report's vector and the default hybrid create no energy on the convex sphere.
-/// Measured losses +1.96% and +1.79% with F_ii by rays; with the midpoint of the bounds,
+/// Measured losses +1.83% and +1.65% with F_ii by rays; with the midpoint of the bounds,
 /// hybrid created 0.33% (F_ii B kept on a cluster whose true F_ii is 0).
 #[test]
 fn vector_and_hybrid_create_no_energy_on_a_convex_sphere() {
@@ -596,10 +596,10 @@ fn vector_and_hybrid_create_no_energy_on_a_convex_sphere() {
 }
 
 /// … and lose at most 1% of it. Measured +0.68% and +0.52% on the hierarchy of before the
-/// quantised merge keys, +1.96% and +1.79% now: the loss follows the contraction's
+/// quantised merge keys, +1.83% and +1.65% now: the loss follows the contraction's
 /// tie-breaking on this regular sphere (see `half_space_push_on_a_sphere_loses_a_measured_fraction`).
 #[test]
-#[ignore = "measured loss vector +1.96%, hybrid +1.79%; bound 0–1%"]
+#[ignore = "measured loss vector +1.83%, hybrid +1.65%; bound 0–1%"]
 fn vector_and_hybrid_lose_at_most_1_percent_on_a_convex_sphere() {
     assert_losses_within_1_percent(&[Directional::Vector, Directional::Hybrid]);
 }
@@ -618,7 +618,7 @@ fn assert_losses_within_1_percent(modes: &[Directional]) {
 /// All the light in harmonics rings: order 2 gives 6–9% of a point light's peak on the faces
 /// that cannot see it, and the clamp at 0 keeps it.
 #[test]
-#[ignore = "measured loss: fluence −7.96%, harmonics −3.00% (created); bound 0–1%"]
+#[ignore = "measured loss: fluence −7.97%, harmonics −3.13% (created); bound 0–1%"]
 fn harmonics_and_fluence_create_no_energy_on_a_convex_sphere() {
     assert_losses_within_1_percent(&[Directional::Fluence, Directional::Harmonics]);
 }

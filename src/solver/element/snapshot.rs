@@ -7,6 +7,7 @@ use super::node::ElementNode;
 use super::spread::leaf_spreads;
 use crate::basis::{Basis, SubBasis};
 use crate::error::{Error, Result};
+use crate::oracle::AreaBounds;
 use crate::rgb::Rgb;
 use crate::transport::ElementShape;
 use std::sync::{Arc, OnceLock};
@@ -28,6 +29,8 @@ pub struct SnapshotEntry<R: SubBasis<E>, E: Basis> {
     pub spread: Rgb,
     /// Its basis domain in world space, made when first asked for ([`Snapshot::shape`]).
     shape: OnceLock<ElementShape>,
+    /// Its projected-area bounds, made when first asked for ([`Snapshot::bounds`]).
+    bounds: OnceLock<AreaBounds>,
 }
 
 /// The tree as it stood when an iteration began: what every shooter reads (`docs/MATH.md`
@@ -48,6 +51,12 @@ impl<R: SubBasis<E>, E: Basis> Snapshot<R, E> {
     pub fn shape(&self, id: u32, ctx: &TreeContext<'_, E>) -> &ElementShape {
         let e = &self.entries[id as usize];
         e.shape.get_or_init(|| e.data.shape(ctx))
+    }
+
+    /// The projected-area bounds of `id` (made once per snapshot, on first use).
+    pub fn bounds(&self, id: u32, ctx: &TreeContext<'_, E>) -> &AreaBounds {
+        let e = &self.entries[id as usize];
+        e.bounds.get_or_init(|| e.data.geometry(ctx).bounds)
     }
 
     /// The ids of `id`'s children (empty for a leaf).
@@ -99,6 +108,7 @@ impl<R: SubBasis<E>, E: Basis> Snapshot<R, E> {
                 children: node.children.len() as u8,
                 spread: Rgb([0.0; 3]),
                 shape: OnceLock::new(),
+                bounds: OnceLock::new(),
             });
             next += 1;
         }
