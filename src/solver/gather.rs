@@ -200,6 +200,16 @@ struct NewLink {
     direction: Vec3,
 }
 
+/// What a stored link reads below its emitter ([`Gathering::reading`]).
+enum Reading {
+    /// The emitter's own B (a leaf, or `--link-radiosity element`).
+    Own,
+    /// The arena leaves under the link's emitter nodes, in node order (a planar emitter).
+    Nodes(Vec<u32>),
+    /// A curved emitter's cut, each part with its projected area towards the receiver.
+    Parts(Vec<(u32, f64)>),
+}
+
 /// A new link between arena elements, ready to store.
 struct Resolved {
     receiver: u32,
@@ -838,13 +848,15 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
             // in the vector, the rest in the harmonics.
             let emission = self.nodes[j].data.emission();
             let bj = if emitted { &emission } else { &self.b[j] };
-            // The leaves under the link's emitter nodes, found once for both fields.
-            let leaves = self.link_leaves(l, j);
-            let direction = self.curved_direction(l, j);
-            let ratio_of = |b: &dyn Fn(u32) -> R::Array<Rgb>| match (direction, leaves.as_deref()) {
-                (Some(w), _) => self.directional_field_ratio(j, w, b),
-                (None, Some(f)) => self.field_ratio(l, j, f, b),
-                (None, None) => [1.0; 3],
+            // What the link reads below its emitter, found once for both fields.
+            let reading = self.reading(l, j);
+            let ratio_of = |b: &dyn Fn(u32) -> R::Array<Rgb>| match &reading {
+                Reading::Own => [1.0; 3],
+                Reading::Nodes(leaves) => self.field_ratio(l, j, leaves, b),
+                Reading::Parts(parts) => directional_ratio(
+                    b(j as u32).as_ref()[0],
+                    parts.iter().map(|&(c, a)| (b(c).as_ref()[0], a)),
+                ),
             };
             let scale_e = if emitted || hybrid && k_sh.is_some() {
                 ratio_of(&|id: u32| self.nodes[id as usize].data.emission())
@@ -895,17 +907,28 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         e
     }
 
-    /// The arena leaves under link `l`'s emitter nodes when its emitter `j` has children
-    /// (`--link-radiosity leaves`), in node order; None where the link reads j's own.
-    fn link_leaves(&self, l: usize, j: usize) -> Option<Vec<u32>> {
-        if self.nodes[j].children == 0
-            || self.linker.options.link_radiosity == LinkRadiosity::Element
-        {
-            return None;
+    /// What link `l` reads below its emitter `j` (`--link-radiosity leaves`, j with
+    /// children): the arena leaves under its emitter nodes for a planar j, the parts of a
+    /// curved j's [`cut`] with their projected areas towards the receiver.
+    fn reading(&self, l: usize, j: usize) -> Reading {
+        let node = &self.nodes[j];
+        if node.children == 0 || self.linker.options.link_radiosity == LinkRadiosity::Element {
+            return Reading::Own;
         }
-        let nodes = self.links.nodes_of(l);
-        Some(
-            nodes
+        if !node.planar {
+            return match self.links.direction_of(l) {
+                Some(w) => Reading::Parts(
+                    cut(j as u32, |c| self.nodes[c as usize].child_ids())
+                        .into_iter()
+                        .map(|c| (c, self.nodes[c as usize].bounds.estimate(w)))
+                        .collect(),
+                ),
+                None => Reading::Own,
+            };
+        }
+        Reading::Nodes(
+            self.links
+                .nodes_of(l)
                 .iter()
                 .map(|n| {
                     finest(
@@ -919,34 +942,8 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         )
     }
 
-    /// The direction link `l` weighs the parts of its emitter `j` towards, when j is curved
-    /// and has children (`--link-radiosity leaves`).
-    fn curved_direction(&self, l: usize, j: usize) -> Option<DVec3> {
-        if self.nodes[j].children == 0 || self.nodes[j].planar {
-            return None;
-        }
-        self.links.direction_of(l)
-    }
-
-    /// The factor per channel on the field `b` of curved emitter `j` over a link towards
-    /// `w`: [`directional_ratio`] over j's [`cut`] in the arena.
-    fn directional_field_ratio(
-        &self,
-        j: usize,
-        w: DVec3,
-        b: &dyn Fn(u32) -> R::Array<Rgb>,
-    ) -> [f64; 3] {
-        let parts = cut(j as u32, |c| self.nodes[c as usize].child_ids());
-        directional_ratio(
-            b(j as u32).as_ref()[0],
-            parts
-                .iter()
-                .map(|&c| (b(c).as_ref()[0], self.nodes[c as usize].bounds.estimate(w))),
-        )
-    }
-
     /// The factor per channel on the field `b` (B or the emittance, per element) that link
-    /// `l` reads from emitter `j`, with `leaves` its nodes' ([`Gathering::link_leaves`]):
+    /// `l` reads from emitter `j`, with `leaves` its nodes' ([`Gathering::reading`]):
     /// [`ratio`].
     fn field_ratio(
         &self,
