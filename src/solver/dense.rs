@@ -187,7 +187,8 @@ fn solve_typed<R: SubBasis<E>, E: Basis>(
                         keys: els[j].face..els[j].face + 1,
                     },
                 );
-                let inner = InnerIntegral::<R>::new(&patches[j], order, visibility, &exclude);
+                let inner = InnerIntegral::<R>::new(&patches[j], order, visibility, &exclude)
+                    .seen_from(&patches[i]);
                 coupling::<R, E>(&patches[i], &inner, order, &mut counters, &mut k);
                 for (dst, src) in row[j * block..(j + 1) * block].iter_mut().zip(&k) {
                     *dst = src.as_vec3();

@@ -116,7 +116,8 @@ impl<E: Basis> Linker<'_, '_, E> {
             self.visibility,
             &exclude,
             self.near_field,
-        );
+        )
+        .seen_from(&patch_i);
         scratch.samples.clear();
         coupling_observed::<R, E>(
             &patch_i,

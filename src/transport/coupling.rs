@@ -7,8 +7,8 @@
 //! for a planar emitter's constant term, emitter sub-cells). The derivation, and why the
 //! hierarchical solvers use no sub-cells, are in `docs/MATH.md` "Galerkin coupling".
 
-use super::cubature::{Node, RectangleRule, TriangleRule};
 use super::element::ElementShape;
+use super::front_part::{CellRules, DomainNode};
 use super::kernel::{cluster_kernel, newell_normal, polygon_irradiance_vector};
 use super::polygon_harmonics::polygon_harmonics;
 use crate::basis::harmonics::{SH_COUNT, sh9};
@@ -186,15 +186,6 @@ impl Patch<'_> {
     }
 }
 
-/// The cubature rule of a domain for a family of `order` points per axis (triangles: the
-/// matching degree 2·order − 1).
-fn rule(domain: Domain, order: usize) -> Vec<Node> {
-    match domain {
-        Domain::Rectangle => RectangleRule::new(order).nodes().to_vec(),
-        Domain::Triangle => TriangleRule::matching_order(order).nodes().to_vec(),
-    }
-}
-
 /// p ↦ outer(inner(p)).
 fn compose(outer: &Affine2, inner: &Affine2) -> Affine2 {
     let [[a, b], [c, d]] = outer.linear;
@@ -294,25 +285,34 @@ struct EmitterNodes<R: Basis> {
 }
 
 impl<R: Basis> EmitterNodes<R> {
-    fn new(emitter: &Patch, order: usize, splits: u32) -> Self {
+    /// The nodes over `emitter`'s domain split `splits` times; with `front` (a planar
+    /// receiver's plane), each cell the plane cuts takes its nodes from the part in front of
+    /// it, the only part the receiver sees.
+    fn new(
+        emitter: &Patch,
+        order: usize,
+        splits: u32,
+        front: Option<(DVec3, DVec3)>,
+        tolerance: f64,
+    ) -> Self {
         let domain = emitter.shape.domain();
-        let base = rule(domain, order);
+        let rules = CellRules::new(domain, order);
         let mut cells = vec![Affine2::IDENTITY];
         for _ in 0..splits {
             cells = cells.iter().flat_map(|c| split(domain, c)).collect();
         }
-        let mut nodes = Vec::with_capacity(cells.len() * base.len());
+        let mut at = Vec::new();
         for cell in &cells {
-            let ratio = cell.area_ratio();
-            for n in &base {
-                let p = cell.apply([n.a, n.b]);
-                nodes.push(EmitterNode {
-                    w: n.w * ratio,
-                    y: emitter.shape.world(p),
-                    phi: R::eval(domain, p),
-                });
-            }
+            rules.cell_nodes(&emitter.shape, cell, front, tolerance, &mut at);
         }
+        let nodes = at
+            .into_iter()
+            .map(|(p, w)| EmitterNode {
+                w,
+                y: emitter.shape.world(p),
+                phi: R::eval(domain, p),
+            })
+            .collect();
         EmitterNodes { nodes }
     }
 }
@@ -349,6 +349,9 @@ pub struct InnerIntegral<'a, R: Basis> {
     ball: (DVec3, f64),
     /// The outline of a planar emitter, wound counter-clockwise around its front normal.
     polygon: Option<Vec<DVec3>>,
+    /// A planar emitter's plane: a point of it and its unit front normal.
+    plane: Option<(DVec3, DVec3)>,
+    order: usize,
     visibility: &'a dyn Visibility,
     exclude: &'a Exclusion,
     near_field: NearField,
@@ -376,8 +379,9 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
     ) -> Self {
         InnerIntegral {
             emitter,
-            far: EmitterNodes::new(emitter, order, 0),
-            near: EmitterNodes::new(emitter, order, near_field.emitter_splits),
+            far: EmitterNodes::new(emitter, order, 0, None, 0.0),
+            near: EmitterNodes::new(emitter, order, near_field.emitter_splits, None, 0.0),
+            order,
             ball: emitter.bounding_ball(),
             polygon: emitter.planar_normal().map(|_| {
                 cell_corners(emitter.shape.domain())
@@ -385,10 +389,38 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
                     .map(|&p| emitter.shape.world(p))
                     .collect()
             }),
+            plane: emitter.planar_normal().map(|n| {
+                (
+                    emitter.shape.world(cell_corners(emitter.shape.domain())[0]),
+                    n,
+                )
+            }),
             visibility,
             exclude,
             near_field,
         }
+    }
+
+    /// The inner integral as `receiver` sees it: where a planar receiver's plane cuts the
+    /// emitter, the emitter's nodes come from the part in front of that plane, the only part
+    /// the receiver's points take light from (the cut of [`coupling_observed`]'s receiver
+    /// cells, from the other side).
+    pub fn seen_from(mut self, receiver: &Patch) -> Self {
+        if let Some(n) = receiver.front {
+            let plane = Some((receiver.shape.corners()[0], n));
+            let tolerance = self.tolerance(receiver);
+            let splits = self.near_field.emitter_splits;
+            self.far = EmitterNodes::new(self.emitter, self.order, 0, plane, tolerance);
+            self.near = EmitterNodes::new(self.emitter, self.order, splits, plane, tolerance);
+        }
+        self
+    }
+
+    /// How far a corner may lie behind a plane and still count as on it, for the cut cells:
+    /// cluster frames come from single-precision boxes, so an element touching the other's
+    /// plane (a wall under a ceiling light) reads a few 1e-8 of its size behind it.
+    fn tolerance(&self, receiver: &Patch) -> f64 {
+        1e-5 * (self.ball.1 + receiver.bounding_ball().1)
     }
 
     /// τ(x, y) over the part of the segment outside the receiver's and the emitter's boxes
@@ -603,13 +635,20 @@ pub fn coupling_observed<R: SubBasis<E>, E: Basis>(
     }
     let mut inner_sh = R::Array::<[f64; SH_COUNT]>::default();
     let domain = receiver.shape.domain();
-    let base = rule(domain, order);
+    let rules = CellRules::new(domain, order);
     let n_x = receiver.front;
+    let mut nodes: Vec<DomainNode> = Vec::new();
     for cell in receiver_cells(receiver, inner.ball, inner.near_field.receiver_splits) {
-        let ratio = cell.area_ratio();
-        for n in &base {
-            let p = cell.apply([n.a, n.b]);
-            let w = n.w * ratio;
+        // A cell cut by a planar emitter's plane takes its nodes from the part in front.
+        nodes.clear();
+        rules.cell_nodes(
+            &receiver.shape,
+            &cell,
+            inner.plane,
+            inner.tolerance(receiver),
+            &mut nodes,
+        );
+        for &(p, w) in &nodes {
             let x = receiver.shape.world(p);
             let phi = E::eval(domain, p);
             observer.receiver_node(x, w, phi.as_ref());

@@ -5,6 +5,7 @@
 mod coupling;
 mod cubature;
 mod element;
+mod front_part;
 mod kernel;
 mod polygon_harmonics;
 

@@ -287,7 +287,7 @@ fn no_emitter_gives_zero() {
 /// The Cornell box against the cached Monte Carlo probes, linear/quadratic at link error
 /// 1e-4: bound 5%.
 #[test]
-#[ignore = "measured 5.78% (linear/quadratic, 1e-4); bound 5%"]
+#[ignore = "measured 5.41% (linear/quadratic, 1e-4); bound 5%"]
 fn cornell_linear_quadratic_within_5_percent() {
     let scene = load_scene("builtin:cornell").unwrap();
     let options = SolveOptions {
@@ -302,7 +302,7 @@ fn cornell_linear_quadratic_within_5_percent() {
 
 /// The Cornell box against the cached Monte Carlo probes, constant/linear at 1e-4: 5%.
 #[test]
-#[ignore = "measured 9.84% (constant/linear, 1e-4); bound 5%"]
+#[ignore = "measured 9.18% (constant/linear, 1e-4); bound 5%"]
 fn cornell_constant_linear_within_5_percent() {
     let scene = load_scene("builtin:cornell").unwrap();
     let options = SolveOptions {
@@ -342,7 +342,7 @@ fn cornell_error_falls_with_the_link_error() {
 
 /// The Venus room (the report's Fig. 4.1) at the default settings: bound 8%.
 #[test]
-#[ignore = "measured 17.76% (constant/constant), 9.06% (constant/linear) at the defaults; bound 8%"]
+#[ignore = "measured 17.70% (constant/constant), 8.97% (constant/linear) at the defaults; bound 8%"]
 fn venus_room_within_8_percent() {
     let Some((scene, reference)) = common::venus_room() else {
         return;

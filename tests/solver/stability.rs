@@ -544,7 +544,7 @@ fn half_space_push_on_a_sphere_loses_energy_and_less_than_without_it() {
 /// noise the rule on loses 0.60%, in slot order 2.21%, in a hashed order 4.0% (before the
 /// oracle bounded the emitter's radiosity variation; with it, 1.83% in slot order).
 #[test]
-#[ignore = "measured 1.83%, 1.81%, 7.00%, 6.84%; bound 0.9%, 1.0%, 3.3%, 3.4%"]
+#[ignore = "measured 1.83%, 1.81%, 5.56%, 5.40%; bound 0.9%, 1.0%, 3.3%, 3.4%"]
 fn half_space_push_on_a_sphere_loses_a_measured_fraction() {
     let (absorbed, exact) = half_space_push_absorbed();
     for (k, (p, bound)) in absorbed
@@ -618,7 +618,7 @@ fn assert_losses_within_1_percent(modes: &[Directional]) {
 /// All the light in harmonics rings: order 2 gives 6–9% of a point light's peak on the faces
 /// that cannot see it, and the clamp at 0 keeps it.
 #[test]
-#[ignore = "measured loss: fluence −7.97%, harmonics −3.13% (created); bound 0–1%"]
+#[ignore = "measured loss: fluence −8.09%, harmonics −3.12% (created); bound 0–1%"]
 fn harmonics_and_fluence_create_no_energy_on_a_convex_sphere() {
     assert_losses_within_1_percent(&[Directional::Fluence, Directional::Harmonics]);
 }

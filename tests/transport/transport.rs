@@ -313,3 +313,65 @@ fn shell_towards_the_front_reaches_its_height_above_the_box() {
     };
     assert_eq!(flat.towards(up).half, flat.half);
 }
+
+/// A wall cut by the plane of a small emitter standing out from it (a block's top face beside
+/// a wall): only the part above the plane is lit. The hierarchical solvers' coupling (no
+/// sub-cells, 3 × 3 nodes) takes its nodes from that part; a 3 × 3 rule over the whole
+/// receiver integrated the kink at the cut, 1.9% high on the wall and 9.5% low on the
+/// triangle here, twice the transfer with the emitter 0.1–0.3 m out (`docs/MATH.md`
+/// "Receivers cut by the emitter's plane").
+#[test]
+fn a_receiver_cut_by_the_emitters_plane_gets_the_transfer_of_its_front_part() {
+    use hofcr::transport::NearField;
+    let none = NearField {
+        receiver_splits: 0,
+        emitter_splits: 0,
+    };
+    // The emitter: 0.2 m square at height y = 0.4, 0.5–0.7 m out from the wall, facing up
+    // (nearer, the 3 × 3 rule on the front part alone errs by more: 1.2% at 0.4–0.6 m).
+    let emitter = rect(DVec3::new(0.6, 0.4, 0.5), DVec3::Z, DVec3::X, [0.1, 0.1]);
+    let corners: Vec<DVec3> = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+        .iter()
+        .map(|&(s, t)| DVec3::new(0.6 + 0.1 * t, 0.4, 0.5 + 0.1 * s))
+        .collect();
+    // Exact mean irradiance factor over a receiver in the plane x = 0 facing +x: Lambert's
+    // formula at the points of a fine grid above the emitter's plane.
+    let exact = |inside: &dyn Fn(f64, f64) -> bool| {
+        let m = 400;
+        let (mut sum, mut count) = (0.0, 0usize);
+        for j in 0..m {
+            for i in 0..m {
+                let (y, z) = ((i as f64 + 0.5) / m as f64, (j as f64 + 0.5) / m as f64);
+                if !inside(y, z) {
+                    continue;
+                }
+                count += 1;
+                if y > 0.4 {
+                    let x = DVec3::new(0.0, y, z);
+                    sum += DVec3::X.dot(polygon_irradiance_vector(x, &corners));
+                }
+            }
+        }
+        sum / count as f64
+    };
+    let factor = |receiver: &Patch| {
+        let inner =
+            InnerIntegral::<Constant>::with_near_field(&emitter, 3, &Clear, &Exclusion::NONE, none);
+        let mut k = [DVec3::ZERO; 1];
+        coupling::<Constant, Constant>(receiver, &inner, 3, &mut RayCounters::default(), &mut k);
+        receiver.planar_normal().unwrap().dot(k[0])
+    };
+    let wall = rect(DVec3::new(0.0, 0.5, 0.5), DVec3::Y, DVec3::Z, [0.5, 0.5]);
+    let half = tri([DVec3::ZERO, DVec3::Y, DVec3::Z]);
+    for (name, receiver, inside) in [
+        (
+            "wall",
+            &wall,
+            &(|_: f64, _: f64| true) as &dyn Fn(f64, f64) -> bool,
+        ),
+        ("triangle", &half, &|y: f64, z: f64| y + z < 1.0),
+    ] {
+        let (f, e) = (factor(receiver), exact(inside));
+        assert!((f - e).abs() < 0.01 * e, "{name}: {f} vs exact {e}");
+    }
+}
