@@ -4,7 +4,7 @@
 
 use super::monte_carlo::{McOptions, MonteCarlo};
 use super::probe_data::{ReferenceProbe, read_reference_probes, write_reference_probes};
-use super::surface_error::surface_probes;
+use super::surface_error::{COVERED_FRACTION, surface_probes, uncovered_probes};
 use super::vertex_yardstick::{VertexYardstick, sampled_rows};
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
@@ -13,7 +13,8 @@ use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Probes of a cached reference, spread over the surface by area.
+/// Probes of a cached reference, spread over the surface by area (those under another
+/// surface then dropped: [`uncovered_probes`]).
 pub const CACHE_PROBES: usize = 2000;
 
 /// The seed that places them ([`surface_probes`]).
@@ -33,6 +34,8 @@ pub const CACHE_DIR: &str = "target/hofcr-cache";
 pub struct CachedReference {
     /// The probes with their estimates.
     pub probes: Vec<ReferenceProbe>,
+    /// How many of the [`CACHE_PROBES`] were dropped as under another surface.
+    pub dropped: usize,
     /// The cache file.
     pub path: PathBuf,
     /// Seconds the Monte Carlo run took when it was computed now; None when read back.
@@ -62,6 +65,7 @@ pub fn reference_key(scene: &Scene, samples: u64) -> u64 {
     scene_geometry_hash(scene).hash(&mut h);
     samples.hash(&mut h);
     (CACHE_PROBES, CACHE_PROBE_SEED, McOptions::default().seed).hash(&mut h);
+    COVERED_FRACTION.to_bits().hash(&mut h);
     for inst in &scene.instances {
         let mesh = &scene.model_of(inst).mesh;
         for t in 0..mesh.triangles().len() {
@@ -92,23 +96,30 @@ pub fn cached_reference(
     let key = reference_key(scene, samples);
     let path = dir.join(format!("{name}-{key:016x}-probes.csv"));
     if path.exists() {
+        let probes = read_reference_probes(&path)?;
         return Ok(CachedReference {
-            probes: read_reference_probes(&path)?,
+            dropped: CACHE_PROBES.saturating_sub(probes.len()),
+            probes,
             path,
             computed_seconds: None,
         });
     }
-    let probes = surface_probes(scene, CACHE_PROBES, CACHE_PROBE_SEED);
     let opts = McOptions {
         samples,
         ..McOptions::default()
     };
     let start = Instant::now();
     let mc = MonteCarlo::new(scene)?;
+    let (probes, _) = uncovered_probes(
+        surface_probes(scene, CACHE_PROBES, CACHE_PROBE_SEED),
+        mc.visibility(),
+        f64::from(scene.bounds().diagonal()),
+    );
     let (estimates, _) = mc.probes(&probes, &opts, progress)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
     write_reference_probes(&path, &probes, &estimates)?;
     Ok(CachedReference {
+        dropped: CACHE_PROBES - probes.len(),
         probes: read_reference_probes(&path)?,
         path,
         computed_seconds: Some(start.elapsed().as_secs_f64()),

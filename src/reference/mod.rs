@@ -24,7 +24,9 @@ pub use crate::sampling::{PointEstimate, SplitMix64};
 pub use monte_carlo::{McOptions, MonteCarlo};
 pub mod surface_error;
 
-pub use surface_error::{luminance, relative_surface_error, surface_probes};
+pub use surface_error::{
+    COVERED_FRACTION, luminance, relative_surface_error, surface_probes, uncovered_probes,
+};
 pub mod probe_data;
 
 pub use probe_data::{

@@ -6,6 +6,36 @@ use crate::error::{Error, Result};
 use crate::mesh::Scene;
 use crate::sampling::SplitMix64;
 use crate::solution::Probe;
+use crate::visibility::{ExactVisibility, Exclusion, RayCounters};
+
+/// How near another surface may lie in front of a probe, as a fraction of the scene's
+/// diagonal, before the probe counts as under it ([`uncovered_probes`]).
+pub const COVERED_FRACTION: f64 = 1e-4;
+
+/// The probes on a surface a display can show, in order, and how many were dropped: a probe
+/// whose ray along its normal meets another surface within [`COVERED_FRACTION`] of the
+/// scene's `diagonal` lies in a fold of a scan (on the Venus's cheek, a flipped triangle
+/// 20 µm over the surface: the reference there is black, while every element of a hierarchy
+/// spans the fold). Surfaces in contact or millimetres apart at room scale are kept.
+pub fn uncovered_probes(
+    probes: Vec<Probe>,
+    vis: &ExactVisibility,
+    diagonal: f64,
+) -> (Vec<Probe>, usize) {
+    let reach = (COVERED_FRACTION * diagonal) as f32;
+    let mut counters = RayCounters::default();
+    let before = probes.len();
+    let kept: Vec<Probe> = probes
+        .into_iter()
+        .filter(|p| {
+            let origin = vis.offset_origin(p.position, p.normal);
+            vis.closest_hit(origin, p.normal, reach, &Exclusion::NONE, &mut counters)
+                .is_none()
+        })
+        .collect();
+    let dropped = before - kept.len();
+    (kept, dropped)
+}
 
 /// Rec. 709 luminance Y = 0.2126 R + 0.7152 G + 0.0722 B.
 pub fn luminance(c: &[f64; 3]) -> f64 {
@@ -107,5 +137,40 @@ mod tests {
         let upper = a.iter().filter(|p| p.position.z > 0.5).count();
         assert!((upper as i64 - 2000).abs() < 160, "{upper}");
         assert!(a.iter().all(|p| (p.normal.z.abs() - 1.0).abs() < 1e-6));
+    }
+
+    /// A probe under a flipped triangle 10 µm over a 1 m floor is dropped; one under a
+    /// sheet 1 cm up, one beside the flap and one facing away from it are kept.
+    #[test]
+    fn probes_under_a_fold_are_dropped() {
+        use glam::Vec3;
+        let floor = [
+            [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0)],
+            [Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
+        ];
+        let flap = [
+            Vec3::new(0.1, 0.1, 1e-5),
+            Vec3::new(0.1, 0.3, 1e-5),
+            Vec3::new(0.3, 0.1, 1e-5),
+        ];
+        let sheet = [
+            Vec3::new(0.6, 0.6, 0.01),
+            Vec3::new(0.9, 0.6, 0.01),
+            Vec3::new(0.6, 0.9, 0.01),
+        ];
+        let vis = ExactVisibility::from_triangles(&[floor[0], floor[1], flap, sheet]).unwrap();
+        let probe = |x: f32, y: f32, nz: f32| Probe {
+            position: Vec3::new(x, y, 0.0),
+            normal: Vec3::new(0.0, 0.0, nz),
+        };
+        let probes = vec![
+            probe(0.15, 0.15, 1.0),
+            probe(0.7, 0.7, 1.0),
+            probe(0.5, 0.2, 1.0),
+            probe(0.15, 0.15, -1.0),
+        ];
+        let (kept, dropped) = uncovered_probes(probes.clone(), &vis, 2f64.sqrt());
+        assert_eq!(dropped, 1);
+        assert_eq!(kept, probes[1..].to_vec());
     }
 }

@@ -1,10 +1,13 @@
 //! The cached Monte Carlo reference probes of tests/data/ (see tests/data/README.md): each
 //! file must still match its scene (the probes are `surface_probes(scene, N, SEED)` of the
-//! current scene definition, bit for bit) and meet the precision the accuracy tests rely
+//! current scene definition, bit for bit, less those `uncovered_probes` drops) and meet the precision the accuracy tests rely
 //! on (RMS luminance standard error ≤ 0.5% of the mean luminance).
 
 use hofcr::mesh::{Scene, load_scene};
-use hofcr::reference::{ReferenceProbe, read_reference_probes, std_error_summary, surface_probes};
+use hofcr::reference::{
+    ReferenceProbe, read_reference_probes, std_error_summary, surface_probes, uncovered_probes,
+};
+use hofcr::visibility::ExactVisibility;
 use std::path::{Path, PathBuf};
 
 /// The probe count and seed every file of tests/data/ was generated with.
@@ -28,13 +31,19 @@ fn check(scene_spec: &str, file: &Path) -> Vec<ReferenceProbe> {
 
 /// The checks of [`check`] on probes `data` of `scene` (named `what` in messages).
 fn check_probes(scene: &Scene, what: &str, data: &[ReferenceProbe]) {
-    assert_eq!(data.len(), PROBES, "{what}");
-    let expected = surface_probes(scene, PROBES, SEED);
+    let vis = ExactVisibility::build(scene, None).unwrap();
+    let (expected, dropped) = uncovered_probes(
+        surface_probes(scene, PROBES, SEED),
+        &vis,
+        f64::from(scene.bounds().diagonal()),
+    );
+    println!("{what}: {dropped} of {PROBES} probes under another surface");
+    assert_eq!(data.len(), expected.len(), "{what}");
     for (i, (d, p)) in data.iter().zip(&expected).enumerate() {
         assert_eq!(
             d.probe, *p,
-            "{what}: probe {i} differs from surface_probes({}, {PROBES}, {SEED}): \
-             the scene changed, regenerate the file (tests/data/README.md)",
+            "{what}: probe {i} differs from surface_probes({}, {PROBES}, {SEED}) less those \
+             under another surface: the scene changed, regenerate the file (tests/data/README.md)",
             scene.name
         );
         assert!(

@@ -8,9 +8,9 @@ use crate::load_scene_reporting;
 use crate::progress::progress;
 use hofcr::mesh::Scene;
 use hofcr::reference::{
-    CACHE_PROBES, CACHE_VERTEX_SAMPLES, CACHE_VERTEX_STRIDE, ReferenceProbe, VertexYardstick,
-    Yardstick, cached_reference, cached_vertex_reference, read_reference_probes, sampled_rows,
-    short_name,
+    CACHE_PROBES, CACHE_VERTEX_SAMPLES, CACHE_VERTEX_STRIDE, COVERED_FRACTION, ReferenceProbe,
+    VertexYardstick, Yardstick, cached_reference, cached_vertex_reference, read_reference_probes,
+    sampled_rows, short_name,
 };
 use hofcr::solution::VertexTable;
 use std::path::{Path, PathBuf};
@@ -122,8 +122,16 @@ fn reference_for(
     )?;
     bar.finish_and_clear();
     let what = format!(
-        "Monte Carlo reference ({CACHE_PROBES} probes × {} samples)",
-        args.reference_samples
+        "Monte Carlo reference ({} probes × {} samples{})",
+        cached.probes.len(),
+        args.reference_samples,
+        match cached.dropped {
+            0 => String::new(),
+            n => format!(
+                "; {n} of {CACHE_PROBES} dropped, under another surface within \
+                 {COVERED_FRACTION:e} of the scene's diagonal"
+            ),
+        }
     );
     say_cached(spec, &what, cached.computed_seconds, &cached.path);
     Ok(cached.probes)
