@@ -406,13 +406,24 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
     /// the receiver's points take light from (the cut of [`coupling_observed`]'s receiver
     /// cells, from the other side).
     pub fn seen_from(mut self, receiver: &Patch) -> Self {
-        if let Some(n) = receiver.front {
-            let plane = Some((receiver.shape.corners()[0], n));
-            let tolerance = self.tolerance(receiver);
-            let splits = self.near_field.emitter_splits;
-            self.far = EmitterNodes::new(self.emitter, self.order, 0, plane, tolerance);
-            self.near = EmitterNodes::new(self.emitter, self.order, splits, plane, tolerance);
+        let Some(n) = receiver.front else {
+            return self;
+        };
+        let o = receiver.shape.corners()[0];
+        let tolerance = self.tolerance(receiver);
+        // Most pairs are not cut: keep the nodes made already.
+        let heights = self.emitter.shape.corners().map(|c| (c - o).dot(n));
+        let (lo, hi) = heights
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| {
+                (a.min(h), b.max(h))
+            });
+        if lo >= -tolerance || hi <= tolerance {
+            return self;
         }
+        let (plane, splits) = (Some((o, n)), self.near_field.emitter_splits);
+        self.far = EmitterNodes::new(self.emitter, self.order, 0, plane, tolerance);
+        self.near = EmitterNodes::new(self.emitter, self.order, splits, plane, tolerance);
         self
     }
 
@@ -637,17 +648,12 @@ pub fn coupling_observed<R: SubBasis<E>, E: Basis>(
     let domain = receiver.shape.domain();
     let rules = CellRules::new(domain, order);
     let n_x = receiver.front;
+    let tolerance = inner.tolerance(receiver);
     let mut nodes: Vec<DomainNode> = Vec::new();
     for cell in receiver_cells(receiver, inner.ball, inner.near_field.receiver_splits) {
         // A cell cut by a planar emitter's plane takes its nodes from the part in front.
         nodes.clear();
-        rules.cell_nodes(
-            &receiver.shape,
-            &cell,
-            inner.plane,
-            inner.tolerance(receiver),
-            &mut nodes,
-        );
+        rules.cell_nodes(&receiver.shape, &cell, inner.plane, tolerance, &mut nodes);
         for &(p, w) in &nodes {
             let x = receiver.shape.world(p);
             let phi = E::eval(domain, p);
