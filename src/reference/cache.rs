@@ -34,12 +34,18 @@ pub const CACHE_DIR: &str = "target/hofcr-cache";
 pub struct CachedReference {
     /// The probes with their estimates.
     pub probes: Vec<ReferenceProbe>,
-    /// How many of the [`CACHE_PROBES`] were dropped as under another surface.
-    pub dropped: usize,
     /// The cache file.
     pub path: PathBuf,
     /// Seconds the Monte Carlo run took when it was computed now; None when read back.
     pub computed_seconds: Option<f64>,
+}
+
+impl CachedReference {
+    /// How many of the [`CACHE_PROBES`] were dropped as under another surface
+    /// ([`uncovered_probes`]).
+    pub fn dropped(&self) -> usize {
+        CACHE_PROBES.saturating_sub(self.probes.len())
+    }
 }
 
 /// A short, file-safe name for a SCENE spec: the builtin name or the file stem, every
@@ -96,10 +102,8 @@ pub fn cached_reference(
     let key = reference_key(scene, samples);
     let path = dir.join(format!("{name}-{key:016x}-probes.csv"));
     if path.exists() {
-        let probes = read_reference_probes(&path)?;
         return Ok(CachedReference {
-            dropped: CACHE_PROBES.saturating_sub(probes.len()),
-            probes,
+            probes: read_reference_probes(&path)?,
             path,
             computed_seconds: None,
         });
@@ -119,7 +123,6 @@ pub fn cached_reference(
     std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
     write_reference_probes(&path, &probes, &estimates)?;
     Ok(CachedReference {
-        dropped: CACHE_PROBES - probes.len(),
         probes: read_reference_probes(&path)?,
         path,
         computed_seconds: Some(start.elapsed().as_secs_f64()),

@@ -8,7 +8,7 @@
 //! hierarchical solvers use no sub-cells, are in `docs/MATH.md` "Galerkin coupling".
 
 use super::element::ElementShape;
-use super::front_part::{CellRules, DomainNode};
+use super::front_part::{CellRules, DomainNode, crosses};
 use super::kernel::{cluster_kernel, newell_normal, polygon_irradiance_vector};
 use super::polygon_harmonics::polygon_harmonics;
 use crate::basis::harmonics::{SH_COUNT, sh9};
@@ -296,7 +296,7 @@ impl<R: Basis> EmitterNodes<R> {
         tolerance: f64,
     ) -> Self {
         let domain = emitter.shape.domain();
-        let rules = CellRules::new(domain, order);
+        let rules = CellRules::of(domain, order);
         let mut cells = vec![Affine2::IDENTITY];
         for _ in 0..splits {
             cells = cells.iter().flat_map(|c| split(domain, c)).collect();
@@ -412,13 +412,10 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
         let o = receiver.shape.corners()[0];
         let tolerance = self.tolerance(receiver);
         // Most pairs are not cut: keep the nodes made already.
-        let heights = self.emitter.shape.corners().map(|c| (c - o).dot(n));
-        let (lo, hi) = heights
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| {
-                (a.min(h), b.max(h))
-            });
-        if lo >= -tolerance || hi <= tolerance {
+        if !crosses(
+            &self.emitter.shape.corners().map(|c| (c - o).dot(n)),
+            tolerance,
+        ) {
             return self;
         }
         let (plane, splits) = (Some((o, n)), self.near_field.emitter_splits);
@@ -646,7 +643,7 @@ pub fn coupling_observed<R: SubBasis<E>, E: Basis>(
     }
     let mut inner_sh = R::Array::<[f64; SH_COUNT]>::default();
     let domain = receiver.shape.domain();
-    let rules = CellRules::new(domain, order);
+    let rules = CellRules::of(domain, order);
     let n_x = receiver.front;
     let tolerance = inner.tolerance(receiver);
     let mut nodes: Vec<DomainNode> = Vec::new();

@@ -4,10 +4,11 @@
 //! nothing and integrates a kink; the front part is cut into quadrilaterals, which take the
 //! rectangle rule through their bilinear map, and at most one triangle.
 
-use super::cubature::{Node, RectangleRule, TriangleRule};
+use super::cubature::{MAX_ORDER, Node, RectangleRule, TriangleRule};
 use super::element::ElementShape;
 use crate::basis::{Affine2, Domain};
 use glam::DVec3;
+use std::sync::OnceLock;
 
 /// A point of an element's domain and its share of the element's area.
 pub(crate) type DomainNode = ([f64; 2], f64);
@@ -24,8 +25,20 @@ pub(crate) struct CellRules {
 }
 
 impl CellRules {
-    /// The rules of `order` points per axis for elements on `domain`.
-    pub(crate) fn new(domain: Domain, order: usize) -> CellRules {
+    /// The rules of `order` points per axis (clamped to 1..=[`MAX_ORDER`]) for elements on
+    /// `domain`, made once per process: every coupling asks for them.
+    pub(crate) fn of(domain: Domain, order: usize) -> &'static CellRules {
+        static RULES: OnceLock<Vec<CellRules>> = OnceLock::new();
+        let all = RULES.get_or_init(|| {
+            (1..=MAX_ORDER)
+                .flat_map(|o| [Domain::Rectangle, Domain::Triangle].map(|d| CellRules::new(d, o)))
+                .collect()
+        });
+        let order = order.clamp(1, MAX_ORDER);
+        &all[2 * (order - 1) + usize::from(domain == Domain::Triangle)]
+    }
+
+    fn new(domain: Domain, order: usize) -> CellRules {
         let square = RectangleRule::new(order).nodes().to_vec();
         let triangle = TriangleRule::matching_order(order).nodes().to_vec();
         let base = match domain {
@@ -93,12 +106,7 @@ fn front_nodes(
     out: &mut Vec<DomainNode>,
 ) -> bool {
     let heights: Vec<f64> = corners.iter().map(|&p| height(p)).collect();
-    let (lo, hi) = heights
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| {
-            (a.min(h), b.max(h))
-        });
-    if lo >= -tolerance || hi <= tolerance {
+    if !crosses(&heights, tolerance) {
         return false;
     }
     // Sutherland–Hodgman against h > 0: h is affine, so the cut is a line of the domain.
@@ -143,6 +151,17 @@ fn front_nodes(
         }));
     }
     true
+}
+
+/// True when the corner `heights` above a plane lie on both sides of it by more than
+/// `tolerance`: the plane cuts the polygon.
+pub(crate) fn crosses(heights: &[f64], tolerance: f64) -> bool {
+    let (lo, hi) = heights
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| {
+            (a.min(h), b.max(h))
+        });
+    lo < -tolerance && hi > tolerance
 }
 
 fn cross(u: [f64; 2], v: [f64; 2]) -> f64 {

@@ -125,7 +125,7 @@ fn reference_for(
         "Monte Carlo reference ({} probes × {} samples{})",
         cached.probes.len(),
         args.reference_samples,
-        match cached.dropped {
+        match cached.dropped() {
             0 => String::new(),
             n => format!(
                 "; {n} of {CACHE_PROBES} dropped, under another surface within \
