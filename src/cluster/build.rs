@@ -210,6 +210,13 @@ fn proximity_key(cost: f64) -> f32 {
     f32::from_bits((cost as f32).to_bits() & !((1u32 << 13) - 1))
 }
 
+/// What a merge pays per level its tree would grow beyond [`DEPTH_SLACK`] log₂ n: as much
+/// as doubling its area (the balance term's level spacing).
+const DEPTH_WEIGHT: f64 = std::f64::consts::LN_2;
+
+/// The depth a cluster of n faces may reach free, in units of log₂ n (a balanced tree's).
+const DEPTH_SLACK: f64 = 2.0;
+
 /// How many neighbours in Morton order each disconnected piece is linked to for the
 /// proximity phase (the graph is connected already with 1; more gives better choices).
 const PROXIMITY_WINDOW: usize = 3;
@@ -222,6 +229,8 @@ struct Contraction<'w> {
     /// (area, perimeter) of each slot, a copy of the quadric's, for the lower-bound keys.
     shape: Vec<[f64; 2]>,
     bounds: Vec<[Vec3; 2]>,
+    /// (depth of its merge tree, faces) of each slot, for the depth term.
+    tree: Vec<[u32; 2]>,
     adj: Vec<Vec<Adj>>,
     /// An empty list whose allocation the next merged adjacency list takes (the merged-away
     /// first list's, recycled): one allocation fewer per merge.
@@ -241,7 +250,7 @@ struct Contraction<'w> {
 
 impl Contraction<'_> {
     /// The cost of merging slots `a` and `b`: the weighted terms plus ln(A / A_model), the
-    /// balance term (see [`ClusterWeights`]).
+    /// balance term, and the depth term (see [`ClusterWeights`]).
     fn cost(&self, a: u32, b: u32, shared: f64) -> f32 {
         if self.proximity {
             return self.proximity_cost(a, b);
@@ -249,11 +258,26 @@ impl Contraction<'_> {
         let (qa, qb) = (&self.quadric[a as usize], &self.quadric[b as usize]);
         let m = qa.merge(qb, shared);
         let t = m.terms(qa.compactness(), qb.compactness());
-        cost_key(self.weights.combine(&t) + (m.area / self.total_area).ln())
+        cost_key(self.weights.combine(&t) + (m.area / self.total_area).ln() + self.depth_term(a, b))
     }
 
-    /// A lower bound of [`Contraction::cost`] without the eigen-solve: the shape and balance
-    /// terms alone (planarity and orientation are ≥ 0, and floating-point addition of
+    /// The depth term (see [`ClusterWeights`]): ln 2 · max(0, d − 2 log₂ n) for the merged
+    /// cluster's tree depth d and faces n.
+    fn depth_term(&self, a: u32, b: u32) -> f64 {
+        DEPTH_WEIGHT * self.excess_depth(a, b)
+    }
+
+    /// max(0, d − 2 log₂ n): the levels by which merging slots `a` and `b` would make a tree
+    /// deeper than [`DEPTH_SLACK`] balanced ones.
+    fn excess_depth(&self, a: u32, b: u32) -> f64 {
+        let ([da, na], [db, nb]) = (self.tree[a as usize], self.tree[b as usize]);
+        let depth = f64::from(1 + da.max(db));
+        let faces = f64::from(na + nb);
+        (depth - DEPTH_SLACK * faces.log2()).max(0.0)
+    }
+
+    /// A lower bound of [`Contraction::cost`] without the eigen-solve: the shape, balance
+    /// and depth terms alone (planarity and orientation are ≥ 0, and floating-point addition of
     /// non-negative terms is monotone, so the bound holds bitwise). Edges are keyed on it
     /// until they reach the top of the heap, so most edges of a merged cluster, superseded
     /// before they are popped, never pay for the exact cost.
@@ -270,7 +294,7 @@ impl Contraction<'_> {
         let g1 = ClusterQuadric::compactness_of(pa, aa);
         let g2 = ClusterQuadric::compactness_of(pb, ab);
         let shape = ClusterQuadric::shape_term(g, g1, g2);
-        cost_key(self.weights.shape * shape + (area / self.total_area).ln())
+        cost_key(self.weights.shape * shape + (area / self.total_area).ln() + self.depth_term(a, b))
     }
 
     /// Replaces the lower bound of edge (a, b) by its exact cost, in both lists.
@@ -298,13 +322,16 @@ impl Contraction<'_> {
 
     /// Squared gap between the two bounding boxes, plus a hundredth of the squared centre
     /// distance to order overlapping pieces, over the model's squared diagonal
-    /// (dimensionless).
+    /// (dimensionless), doubled per level of [`Contraction::excess_depth`] (the depth term
+    /// on this cost's multiplicative scale: the main piece of a scan would otherwise take its
+    /// small loose pieces one by one, a level each).
     fn proximity_cost(&self, a: u32, b: u32) -> f32 {
         let [la, ha] = self.bounds[a as usize];
         let [lb, hb] = self.bounds[b as usize];
         let gap = (la - hb).max(lb - ha).max(Vec3::ZERO).as_dvec3();
         let dc = ((la + ha) - (lb + hb)).as_dvec3() * 0.5;
-        proximity_key((gap.length_squared() + 0.01 * dc.length_squared()) / self.diag2)
+        let cost = (gap.length_squared() + 0.01 * dc.length_squared()) / self.diag2;
+        proximity_key(cost * self.excess_depth(a, b).exp2())
     }
 
     /// The cheapest edge of slot `a`, ties by neighbour slot.
@@ -380,6 +407,8 @@ impl Contraction<'_> {
         let [la, ha] = self.bounds[ai];
         let [lb, hb] = self.bounds[bi];
         self.bounds[ai] = [la.min(lb), ha.max(hb)];
+        let ([da, na], [db, nb]) = (self.tree[ai], self.tree[bi]);
+        self.tree[ai] = [1 + da.max(db), na + nb];
         self.alive[bi] = false;
         self.best_time[bi] = 0;
         self.merges.push([self.node[ai], self.node[bi]]);
@@ -614,6 +643,7 @@ pub fn contract(
         shape: quadric.iter().map(|q| [q.area, q.perimeter]).collect(),
         quadric,
         bounds: fbounds,
+        tree: vec![[0, 1]; n],
         adj: Vec::new(),
         spare: Vec::new(),
         best_time: vec![0; n],

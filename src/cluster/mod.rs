@@ -56,6 +56,7 @@ use tables::{NONE, Node, face_materials};
 /// `--cluster-weights P,O,S`):
 ///
 /// cost = P · planarity + O · orientation + S · shape + ln(A / A_model)
+///        + ln 2 · max(0, d − 2 log₂ n)
 ///
 /// with planarity = mean squared corner-to-plane distance / A, orientation = area-weighted
 /// mean of (1 − n·n_f)² (n the best-fit normal), shape = (γ − max(γ₁, γ₂)) / γ,
@@ -67,7 +68,16 @@ use tables::{NONE, Node, face_materials};
 /// surfaces (where planarity and orientation are ~0) the greedy order feeds triangles one
 /// by one into growing blobs — a 1M-triangle torus gave a tree 5 110 deep. With it,
 /// doubling a cluster costs ln 2 ≈ 0.69, merges proceed roughly level by level and the
-/// depth stays O(log N) (27 on the 100K Venus).
+/// depth stays O(log N) on most meshes.
+///
+/// The last, the depth term, is not in Garland et al. either: d is the depth the merged
+/// cluster's tree would have and n its faces. The balance term prices a merge by its area
+/// alone, so a big cluster could take small neighbours one by one at no extra cost: a
+/// smooth 99K-triangle UV sphere (slivers at its poles) gave a tree 344 deep, a bumpy one
+/// 65. A merge beyond twice a balanced tree's depth now pays ln 2 per level, what doubling
+/// its area costs: 38 and 49 levels (the Venus 33 → 31). The proximity phase, joining a
+/// scan's loose pieces, doubles its gap cost per such level (the dragon 84 → 54; `docs/MATH.md`
+/// "Cluster balance and depth").
 ///
 /// Defaults P = 1000, O = 100, S = 1, chosen so that all three terms matter: measured on
 /// the Venus (median weighted terms per merge), planarity is 0.2–0.6 from 4 to 512 faces,

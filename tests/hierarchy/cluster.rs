@@ -57,6 +57,31 @@ fn invariants_on_generated_meshes() {
     }
 }
 
+/// The depth term keeps trees within 3 log₂ N where the greedy order fed small neighbours
+/// one by one into big clusters: a UV sphere (slivers at its poles; 9 800 faces, 111 levels
+/// without the term, 26 with it) and the bumpy sphere of `builtin:bumpy-sphere` (21 314
+/// faces in its scene, 58 levels without, 35 with).
+#[test]
+fn depth_stays_within_three_balanced_trees() {
+    let uv = sphere(50, 100);
+    let h = build(&uv);
+    let bound = 3.0 * (uv.triangle_count() as f64).log2();
+    assert!(
+        f64::from(h.depth()) <= bound,
+        "UV sphere: depth {}",
+        h.depth()
+    );
+    let scene = hofcr::mesh::load_scene("builtin:bumpy-sphere").unwrap();
+    let (_, stats) = build_scene(&scene, &[], &ClusterWeights::default(), &mut |_, _| {}).unwrap();
+    let bound = 3.0 * (stats.triangles as f64).log2();
+    assert!(
+        f64::from(stats.depth) <= bound,
+        "bumpy sphere: depth {} for {} faces",
+        stats.depth,
+        stats.triangles
+    );
+}
+
 #[test]
 fn single_triangle_mesh() {
     let m = mesh("one", vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]);

@@ -113,3 +113,26 @@ fn bunny_projected_area_bounds_and_estimate() {
         );
     }
 }
+
+/// Tree depth within 3 log₂ N on the scans (the depth term, `docs/MATH.md` "Cluster balance
+/// and depth"): the Nefertiti was 54 levels deep for 70 000 faces (bound 48.3), now 40.
+#[test]
+fn scans_stay_within_three_balanced_trees() {
+    for f in ["nefertiti.ply", "bunny.ply"] {
+        if let Some((m, h)) = build_scan(f) {
+            let bound = 3.0 * (m.triangle_count() as f64).log2();
+            assert!(f64::from(h.depth()) <= bound, "{f}: depth {}", h.depth());
+        }
+    }
+}
+
+/// The same on the 871K-triangle dragon, whose 150 loose pieces the proximity phase joins:
+/// 84 levels before the depth term reached it (bound 59.2), 54 with it.
+#[test]
+#[ignore = "slow in the test profile: 871K triangles (run with --release -- --ignored)"]
+fn the_dragon_stays_within_three_balanced_trees() {
+    if let Some((m, h)) = build_scan("dragon.ply") {
+        let bound = 3.0 * (m.triangle_count() as f64).log2();
+        assert!(f64::from(h.depth()) <= bound, "depth {}", h.depth());
+    }
+}

@@ -544,7 +544,7 @@ fn half_space_push_on_a_sphere_loses_energy_and_less_than_without_it() {
 /// noise the rule on loses 0.60%, in slot order 2.21%, in a hashed order 4.0% (before the
 /// oracle bounded the emitter's radiosity variation; with it, 1.83% in slot order).
 #[test]
-#[ignore = "measured 1.83%, 1.81%, 5.56%, 5.40%; bound 0.9%, 1.0%, 3.3%, 3.4%"]
+#[ignore = "measured 1.83%, 1.81%, 5.55%, 5.39%; bound 0.9%, 1.0%, 3.3%, 3.4%"]
 fn half_space_push_on_a_sphere_loses_a_measured_fraction() {
     let (absorbed, exact) = half_space_push_absorbed();
     for (k, (p, bound)) in absorbed
