@@ -9,4 +9,5 @@ mod cli {
     mod chart;
     mod cli;
     mod examples;
+    mod scenes;
 }

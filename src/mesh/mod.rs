@@ -73,6 +73,7 @@ pub fn load_scene_with(spec: &str, foreign: &mut ForeignReader<'_>) -> Result<Sc
         }
     };
     scene.name = spec.to_string();
+    scene.name_objects();
     scene.warn_degenerate();
     scene.check_emitters();
     Ok(scene)
@@ -114,6 +115,7 @@ pub(crate) fn place_file(
 ) {
     let block = scene.blocks.len() as u32;
     scene.blocks.push(VertexBlock {
+        name: name.to_string(),
         source: file.source.clone(),
         vertex_count: file.vertex_count,
         unused: file

@@ -141,6 +141,10 @@ pub struct Instance {
 /// uses get their position and zeros.
 #[derive(Clone, Debug)]
 pub struct VertexBlock {
+    /// The object these rows belong to, the CSV's `object` column: the name of the TOML
+    /// object or light, the glTF node, the built-in part, or the file stem of a one-file
+    /// scene; unique within a loaded scene ([`Scene::name_objects`]).
+    pub name: String,
     /// The source (file or built-in part).
     pub source: Source,
     /// Number of vertices in the source's vertex list.
@@ -347,6 +351,39 @@ impl Scene {
             }
         }
         r
+    }
+
+    /// Makes the blocks' names unique, the convention of the CSV's `object` column
+    /// (`docs/CLI.md`): a name no other block has stays as it is; the blocks that share a
+    /// name are numbered in output order, `NAME#1`, `NAME#2`, … (a number whose `NAME#k`
+    /// another block already has as its own name is skipped); an empty name is `object`.
+    pub fn name_objects(&mut self) {
+        for b in &mut self.blocks {
+            if b.name.is_empty() {
+                b.name = "object".to_string();
+            }
+        }
+        let mut count: std::collections::HashMap<String, usize> = Default::default();
+        for b in &self.blocks {
+            *count.entry(b.name.clone()).or_default() += 1;
+        }
+        let mut taken: std::collections::HashSet<String> = count.keys().cloned().collect();
+        let mut next: std::collections::HashMap<String, usize> = Default::default();
+        for b in &mut self.blocks {
+            if count[&b.name] < 2 {
+                continue;
+            }
+            let k = next.entry(b.name.clone()).or_insert(0);
+            let unique = loop {
+                *k += 1;
+                let candidate = format!("{}#{k}", b.name);
+                if !taken.contains(&candidate) {
+                    break candidate;
+                }
+            };
+            taken.insert(unique.clone());
+            b.name = unique;
+        }
     }
 
     /// Adds the "no emitter" warning when nothing emits (a warning, and later an all-dark

@@ -11,6 +11,11 @@ use std::path::{Path, PathBuf};
 /// The header of the per-vertex CSV (`docs/CLI.md`).
 pub const VERTEX_CSV_HEADER: &str = "vertex,x,y,z,nx,ny,nz,irr_r,irr_g,irr_b,rad_r,rad_g,rad_b";
 
+/// The last column of the per-vertex CSV, after [`VERTEX_CSV_HEADER`] and any extra
+/// columns: the object the row's vertex belongs to ([`VertexTable::object_of`]), so that
+/// (`object`, `vertex`) names one vertex of the input (`docs/CLI.md`).
+pub const OBJECT_COLUMN: &str = "object";
+
 /// The header of the probe output CSV (`docs/CLI.md`).
 pub const PROBE_CSV_HEADER: &str = "probe,x,y,z,nx,ny,nz,irr_r,irr_g,irr_b";
 
@@ -27,6 +32,16 @@ pub struct ExtraColumns<'a> {
 
 fn rgb(w: &mut dyn Write, c: Rgb) -> std::io::Result<()> {
     write!(w, ",{},{},{}", c.0[0], c.0[1], c.0[2])
+}
+
+/// A text field as CSV writes it (RFC 4180): as it is, or in double quotes, with every quote
+/// doubled, when it holds a comma, a quote or a line break.
+pub fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\"")).into()
+    } else {
+        text.into()
+    }
 }
 
 /// Fails unless there is one irradiance (and one extra value) per row.
@@ -49,17 +64,27 @@ fn check_lengths(
     Ok(())
 }
 
-/// The header line: the fixed columns, then the extra ones.
-fn header(w: &mut dyn Write, fixed: &str, extra: Option<&ExtraColumns<'_>>) -> std::io::Result<()> {
-    match extra {
-        Some(x) => writeln!(w, "{fixed},{}", x.names.join(",")),
-        None => writeln!(w, "{fixed}"),
+/// The header line: the fixed columns, the extra ones, then `last` when given.
+fn header(
+    w: &mut dyn Write,
+    fixed: &str,
+    extra: Option<&ExtraColumns<'_>>,
+    last: Option<&str>,
+) -> std::io::Result<()> {
+    write!(w, "{fixed}")?;
+    if let Some(x) = extra {
+        write!(w, ",{}", x.names.join(","))?;
     }
+    if let Some(l) = last {
+        write!(w, ",{l}")?;
+    }
+    writeln!(w)
 }
 
 /// Writes the per-vertex CSV: one row per row of `table`, with the vertex irradiance
 /// `irradiance[i]` (W/m²) and the radiosity rad = e_v + ρ_v·irr; unused vertices get their
-/// position and zeros. Written atomically.
+/// position and zeros. The extra columns follow, and last the row's [`OBJECT_COLUMN`]
+/// (quoted by [`csv_field`] where it must be). Written atomically.
 pub fn write_vertex_csv(
     path: &Path,
     table: &VertexTable,
@@ -69,7 +94,7 @@ pub fn write_vertex_csv(
     check_lengths("vertex irradiance", table.len(), irradiance, extra.as_ref())?;
     write_atomic(path, |w| {
         let err = io_err(path);
-        header(w, VERTEX_CSV_HEADER, extra.as_ref()).map_err(&err)?;
+        header(w, VERTEX_CSV_HEADER, extra.as_ref(), Some(OBJECT_COLUMN)).map_err(&err)?;
         for (i, row) in table.rows().iter().enumerate() {
             let p = row.position;
             write!(w, "{},{},{},{}", row.index, p.x, p.y, p.z).map_err(&err)?;
@@ -90,7 +115,7 @@ pub fn write_vertex_csv(
                 };
                 rgb(w, v).map_err(&err)?;
             }
-            writeln!(w).map_err(&err)?;
+            writeln!(w, ",{}", csv_field(table.object_of(row))).map_err(&err)?;
         }
         Ok(())
     })
@@ -189,7 +214,7 @@ pub fn write_probe_csv(
     check_lengths("probe irradiance", probes.len(), irradiance, extra.as_ref())?;
     write_atomic(path, |w| {
         let err = io_err(path);
-        header(w, PROBE_CSV_HEADER, extra.as_ref()).map_err(&err)?;
+        header(w, PROBE_CSV_HEADER, extra.as_ref(), None).map_err(&err)?;
         for (i, p) in probes.iter().enumerate() {
             let (q, n) = (p.position, p.normal);
             write!(w, "{i},{},{},{},{},{},{}", q.x, q.y, q.z, n.x, n.y, n.z).map_err(&err)?;

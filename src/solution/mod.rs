@@ -22,8 +22,9 @@ mod irrmap;
 mod vertex_table;
 
 pub use csv::{
-    ExtraColumns, PROBE_CSV_HEADER, Probe, STANDARD_ERROR_COLUMNS, VERTEX_CSV_HEADER,
-    default_probes_out, parse_probes, read_probes, write_probe_csv, write_vertex_csv,
+    ExtraColumns, OBJECT_COLUMN, PROBE_CSV_HEADER, Probe, STANDARD_ERROR_COLUMNS,
+    VERTEX_CSV_HEADER, csv_field, default_probes_out, parse_probes, read_probes, write_probe_csv,
+    write_vertex_csv,
 };
 pub use geometry_hash::scene_geometry_hash;
 pub use irradiance_map::{IrradianceMap, probe_irradiance};

@@ -1,5 +1,5 @@
 //! The per-vertex output table of `docs/CLI.md`: one row per input vertex in file order, with
-//! its world position, area-weighted normal, adjacent faces and surface properties. Every
+//! its object, world position, area-weighted normal, adjacent faces and surface properties. Every
 //! solver's CSV and the Monte Carlo reference fill the same table, so the layout lives once.
 
 use crate::mesh::{Rgb, Scene};
@@ -59,6 +59,8 @@ pub struct VertexTable {
     faces: Vec<FaceRef>,
     /// The first row of each block.
     block_start: Vec<u32>,
+    /// Each block's object name ([`crate::mesh::VertexBlock::name`]).
+    objects: Vec<String>,
 }
 
 impl VertexTable {
@@ -161,6 +163,7 @@ impl VertexTable {
             rows,
             faces,
             block_start,
+            objects: scene.blocks.iter().map(|b| b.name.clone()).collect(),
         }
     }
 
@@ -185,6 +188,14 @@ impl VertexTable {
     /// The rows in output order.
     pub fn rows(&self) -> &[VertexRow] {
         &self.rows
+    }
+
+    /// The object a row belongs to: its block's name, the CSV's `object` column (empty for a
+    /// row whose block the table does not know).
+    pub fn object_of(&self, row: &VertexRow) -> &str {
+        self.objects
+            .get(row.block as usize)
+            .map_or("", String::as_str)
     }
 
     /// The faces adjacent to a row's vertex.

@@ -210,7 +210,7 @@ fn bake_with_a_final_gather() {
         assert_eq!(
             header,
             format!(
-                "{},irr_se_r,irr_se_g,irr_se_b",
+                "{},irr_se_r,irr_se_g,irr_se_b,object",
                 hofcr::solution::VERTEX_CSV_HEADER
             )
         );
@@ -353,8 +353,12 @@ fn dense_bake_writes_csv_probes_and_stats() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], hofcr::solution::VERTEX_CSV_HEADER);
+    assert_eq!(
+        lines[0],
+        format!("{},object", hofcr::solution::VERTEX_CSV_HEADER)
+    );
     assert_eq!(lines.len(), 1 + 17 * 17 + 5 * 5);
+    assert!(lines[1].ends_with(",receiver") && lines[1 + 17 * 17].ends_with(",emitter"));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     for key in [

@@ -85,6 +85,33 @@ pub fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// The rows of a per-vertex CSV (`docs/CLI.md`), read the way a consumer should: each row's
+/// numeric columns by the header, and the row's object when the file has the `object`
+/// column (the last one, CSV-quoted when it holds a comma, a quote or a line break; files
+/// written before it existed lack it).
+pub fn vertex_csv_rows(text: &str) -> Vec<(Vec<f64>, Option<String>)> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let has_object = header.last() == Some(&hofcr::solution::OBJECT_COLUMN);
+    let numeric = header.len() - usize::from(has_object);
+    lines
+        .map(|line| {
+            let mut fields = line.splitn(numeric + 1, ',');
+            let values: Vec<f64> = fields
+                .by_ref()
+                .take(numeric)
+                .map(|v| v.parse().unwrap_or_else(|_| panic!("'{v}' in {line}")))
+                .collect();
+            let object = fields.next().map(|o| match o.strip_prefix('"') {
+                Some(q) => q.strip_suffix('"').unwrap_or(q).replace("\"\"", "\""),
+                None => o.to_string(),
+            });
+            assert_eq!(object.is_some(), has_object, "{line}");
+            (values, object)
+        })
+        .collect()
+}
+
 /// Writes `text` to `name` inside `dir` and returns the path.
 pub fn write(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);

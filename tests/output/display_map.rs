@@ -26,11 +26,10 @@ fn csv_vertex_irradiance_is_the_maps_e_at_the_vertex() {
     hofcr::solution::write_vertex_csv(&csv, &table, &irr, None).unwrap();
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut checked = 0;
-    for (row, line) in table.rows().iter().zip(text.lines().skip(1)) {
+    for (row, (cols, _)) in table.rows().iter().zip(common::vertex_csv_rows(&text)) {
         if row.is_unused() {
             continue;
         }
-        let cols: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
         let (mut sum, mut area) = ([0.0f64; 3], 0.0f64);
         for f in table.faces_of(row) {
             let e = r

@@ -342,17 +342,18 @@ fn hofcr_reference_writes_vertices_and_probes() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "vertex,x,y,z,nx,ny,nz,irr_r,irr_g,irr_b,rad_r,rad_g,rad_b,irr_se_r,irr_se_g,irr_se_b"
+        "vertex,x,y,z,nx,ny,nz,irr_r,irr_g,irr_b,rad_r,rad_g,rad_b,irr_se_r,irr_se_g,irr_se_b,object"
     );
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let (rows, objects): (Vec<Vec<f64>>, Vec<Option<String>>) =
+        common::vertex_csv_rows(&text).into_iter().unzip();
     assert_eq!(rows.len(), 314);
     // The vertex column counts each block's (source file's) vertices: receiver 0..289,
     // then emitter 0..25.
     for (i, r) in rows.iter().enumerate() {
         let expect = if i < 289 { i } else { i - 289 };
         assert!(r.len() == 16 && r[0] == expect as f64, "row {i}: {r:?}");
+        let object = if i < 289 { "receiver" } else { "emitter" };
+        assert_eq!(objects[i].as_deref(), Some(object), "row {i}");
     }
     // Row 0 is the receiver's corner (0, 0, 0), normal +z, irradiance ≈ 0.1385.
     assert_eq!(&rows[0][1..7], &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);

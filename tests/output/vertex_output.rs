@@ -6,8 +6,8 @@ use common::write;
 use hofcr::error::Source;
 use hofcr::mesh::{Rgb, load_scene};
 use hofcr::solution::{
-    ExtraColumns, Probe, STANDARD_ERROR_COLUMNS, VERTEX_CSV_HEADER, VertexTable,
-    default_probes_out, parse_probes, read_probes, write_probe_csv, write_vertex_csv,
+    ExtraColumns, OBJECT_COLUMN, Probe, STANDARD_ERROR_COLUMNS, VERTEX_CSV_HEADER, VertexTable,
+    csv_field, default_probes_out, parse_probes, read_probes, write_probe_csv, write_vertex_csv,
 };
 
 #[test]
@@ -56,12 +56,55 @@ fn rows_follow_file_order_per_instance_with_unused_vertices() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
         lines[0],
-        format!("{VERTEX_CSV_HEADER},irr_se_r,irr_se_g,irr_se_b")
+        format!("{VERTEX_CSV_HEADER},irr_se_r,irr_se_g,irr_se_b,{OBJECT_COLUMN}")
     );
     assert_eq!(lines.len(), 11);
-    assert_eq!(lines[1], "0,9,9,9,0,0,0,0,0,0,0,0,0,0,0,0");
+    // The two unnamed objects place the same file: both are `quad`, numbered.
+    assert_eq!(lines[1], "0,9,9,9,0,0,0,0,0,0,0,0,0,0,0,0,quad#1");
     // Row 2: irr = 2, rad = 0 + 0.5 × 2 = 1.
-    assert_eq!(lines[3], "2,1,0,0,0,0,1,2,2,2,1,1,1,0.25,0.25,0.25");
+    assert_eq!(lines[3], "2,1,0,0,0,0,1,2,2,2,1,1,1,0.25,0.25,0.25,quad#1");
+    assert!(lines[6].starts_with("0,9,9,14,") && lines[6].ends_with(",quad#2"));
+    // Without extra columns the object is still the last column.
+    write_vertex_csv(&csv, &table, &irr, None).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with(&format!("{VERTEX_CSV_HEADER},{OBJECT_COLUMN}\n0,")));
+    assert!(text.lines().nth(10).unwrap().ends_with(",4.5,quad#2"));
+}
+
+#[test]
+fn object_names_are_unique_and_quoted_where_csv_needs_it() {
+    assert_eq!(csv_field("statue#1"), "statue#1");
+    assert_eq!(csv_field("a,b"), "\"a,b\"");
+    assert_eq!(csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "tri.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    );
+    // Names that repeat are numbered in file order; a number another object already has
+    // as its own name is skipped; unique names stay as they are.
+    let toml = write(
+        dir.path(),
+        "s.toml",
+        "[[object]]\nname = \"a\"\nmesh = \"tri.obj\"\n\n\
+         [[object]]\nname = \"a#1\"\nmesh = \"tri.obj\"\ntranslate = [0, 0, 1]\n\n\
+         [[object]]\nname = \"a\"\nmesh = \"tri.obj\"\ntranslate = [0, 0, 2]\n\n\
+         [[object]]\nname = \"wall, \\\"north\\\"\"\nmesh = \"tri.obj\"\ntranslate = [0, 0, 3]\n",
+    );
+    let scene = load_scene(toml.to_str().unwrap()).unwrap();
+    let names: Vec<&str> = scene.blocks.iter().map(|b| b.name.as_str()).collect();
+    assert_eq!(names, ["a#2", "a#1", "a#3", "wall, \"north\""]);
+    let table = VertexTable::new(&scene);
+    let csv = dir.path().join("o.csv");
+    write_vertex_csv(&csv, &table, &vec![Rgb::ZERO; table.len()], None).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows = common::vertex_csv_rows(&text);
+    let objects: Vec<&str> = rows.iter().map(|r| r.1.as_deref().unwrap()).collect();
+    assert_eq!(objects[..4], ["a#2", "a#2", "a#2", "a#1"]);
+    assert_eq!(objects[11], "wall, \"north\"");
+    assert!(text.ends_with(",\"wall, \"\"north\"\"\"\n"), "{text}");
+    assert!(rows.iter().all(|r| r.0.len() == 13));
 }
 
 #[test]

@@ -44,10 +44,9 @@ fn bake(dir: &Path, scene: &str, args: &[&str]) -> Baked {
     let stats: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     let text = std::fs::read_to_string(&csv).unwrap();
-    let rows = text
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+    let rows = common::vertex_csv_rows(&text)
+        .into_iter()
+        .map(|(values, _)| values)
         .collect();
     Baked { stats, rows }
 }

@@ -38,6 +38,7 @@ fn scene_of(parts: Vec<(Mesh, Similarity, Option<Material>)>) -> Scene {
             block: i as u32,
         });
         scene.blocks.push(VertexBlock {
+            name: source.to_string(),
             source,
             vertex_count,
             unused: Vec::new(),

@@ -27,6 +27,7 @@ fn scene_of(parts: MeshParts, transforms: &[Similarity]) -> Scene {
     });
     for (i, t) in transforms.iter().enumerate() {
         scene.blocks.push(VertexBlock {
+            name: format!("i{i}"),
             source: Source("test".into()),
             vertex_count: vc,
             unused: Vec::new(),
