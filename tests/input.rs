@@ -1,5 +1,5 @@
-//! Input: the mesh loaders and writers, mesh validation, the built-in scenes, the `.hfc`
-//! model file and the fuzzers' regression inputs (`cargo test --test input`).
+//! Input: the mesh loaders and writers, mesh validation, glTF scenes, the built-in scenes,
+//! the `.hfc` model file and the fuzzers' regression inputs (`cargo test --test input`).
 
 mod common;
 
@@ -7,6 +7,7 @@ mod common;
 mod input {
     mod builtin_scenes;
     mod fuzz_regressions;
+    mod gltf_scenes;
     mod hfc;
     mod mesh_loaders;
     mod mesh_roundtrip;

@@ -1,10 +1,11 @@
-//! Triangle meshes, materials and scenes; loading and validating OBJ/MTL, PLY and TOML
-//! scene files; the built-in scenes of `docs/VALIDATION.md` "Scenes".
+//! Triangle meshes, materials and scenes; loading and validating OBJ/MTL, PLY, TOML and
+//! glTF scene files; the built-in scenes of `docs/VALIDATION.md` "Scenes".
 //!
 //! Data flows one way out of this module: later stages read a [`Scene`] and never change
 //! it.
 
 mod builtin;
+mod gltf_scene;
 mod material;
 mod obj;
 mod ply;
@@ -13,6 +14,7 @@ mod toml_scene;
 mod trimesh;
 
 pub use builtin::{BUILTIN_NAMES, builtin_scene, sculpture_surface};
+pub use gltf_scene::{parse_gltf_scene, read_gltf_scene};
 pub use material::{
     DEFAULT_REFLECTANCE, MAX_VERTEX_REFLECTANCE, Material, Rgb, linear_to_srgb8, srgb_to_linear,
 };
@@ -28,8 +30,9 @@ use std::path::Path;
 use std::sync::Arc;
 
 /// Loads a SCENE argument of the command-line contract: `builtin:NAME[:TRIANGLES]`, or a
-/// path to an `.obj` (with its `.mtl`), `.ply` or `.toml` scene file. Warnings (missing
-/// MTL, clamped colours, dropped degenerate triangles, no emitter) are collected in
+/// path to an `.obj` (with its `.mtl`), `.ply`, `.toml`, `.gltf` or `.glb` scene file.
+/// Warnings (missing MTL, clamped colours, dropped degenerate triangles, no emitter, glTF
+/// features ignored) are collected in
 /// [`Scene::warnings`]. `.hfc` model files (and TOML scenes that place them) are read by
 /// [`crate::model::load_scene`], which also keeps their cluster hierarchies.
 pub fn load_scene(spec: &str) -> Result<Scene> {
@@ -62,11 +65,12 @@ pub fn load_scene_with(spec: &str, foreign: &mut ForeignReader<'_>) -> Result<Sc
             Some("obj") => single_file_scene(path, ModelFile::Obj(read_obj(path)?)),
             Some("ply") => single_file_scene(path, ModelFile::Ply(read_ply(path)?)),
             Some("toml") => toml_scene::read_toml_scene_with(path, foreign)?,
+            Some("gltf" | "glb") => read_gltf_scene(path)?,
             _ => match foreign(path) {
                 Some(model) => single_file_scene(path, ModelFile::Foreign(model?)),
                 None => {
                     return Err(Error::Option(format!(
-                        "{spec}: unknown scene type (expected .obj, .ply, .toml, .hfc or builtin:NAME)"
+                        "{spec}: unknown scene type (expected .obj, .ply, .toml, .gltf, .glb, .hfc or builtin:NAME)"
                     )));
                 }
             },

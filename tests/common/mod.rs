@@ -5,6 +5,7 @@
 //! in [`meshes`].
 #![allow(dead_code)]
 
+pub mod gltf_files;
 pub mod meshes;
 
 use hofcr::basis::BasisPair;

@@ -9,14 +9,14 @@
 //! read back `Ok`.
 
 use hofcr::error::Source;
-use hofcr::mesh::{parse_mtl, parse_obj, parse_toml_scene, read_ply};
+use hofcr::mesh::{parse_gltf_scene, parse_mtl, parse_obj, parse_toml_scene, read_ply};
 use hofcr::model::read_hfc;
 use hofcr::solution::read_irrmap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 /// The fuzz targets, in the order of `fuzz/README.md`.
-const TARGETS: [&str; 5] = ["obj", "ply", "toml_scene", "hfc", "irrmap"];
+const TARGETS: [&str; 6] = ["obj", "ply", "toml_scene", "hfc", "irrmap", "gltf_scene"];
 
 /// Known-bad inputs: target, file name under `tests/data/fuzz/<target>/`, and a fragment
 /// the error message must contain.
@@ -33,6 +33,26 @@ const KNOWN_BAD: &[(&str, &str, &str)] = &[
         "ply",
         "zero-property-element.ply",
         "the empty element has 4000000000 rows but no properties",
+    ),
+    // A node tree with a cycle would walk forever; counts and offsets whose byte ranges
+    // overflow would index past the buffer (found writing the reader, not by the fuzzer).
+    (
+        "gltf_scene",
+        "node-cycle.gltf",
+        "node 'a' (node 0) is reached twice",
+    ),
+    (
+        "gltf_scene",
+        "index-count-overflow.gltf",
+        "accessor 1 (indices): 4611686018427387903 elements",
+    ),
+    ("gltf_scene", "view-offset-overflow.gltf", "bufferView 0"),
+    // gltf-json 1.4's validation indexed a primitive's POSITION accessor unchecked (found
+    // by mutating the seeds: `accessors` misspelt).
+    (
+        "gltf_scene",
+        "position-accessor-missing.gltf",
+        "attributes.POSITION: accessor 0 does not exist (0 accessors)",
     ),
 ];
 
@@ -62,6 +82,8 @@ fn read(target: &str, path: &Path, mesh_dir: &Path) -> Result<(), String> {
         },
         "hfc" => read_hfc(path).map(drop),
         "irrmap" => read_irrmap(path).map(drop),
+        // As the fuzz target: no folder for external buffers.
+        "gltf_scene" => parse_gltf_scene(&source, &bytes, None).map(drop),
         _ => unreachable!("unknown target {target}"),
     };
     r.map_err(|e| e.to_string())

@@ -69,7 +69,7 @@ const DEFAULTS: SolveOptions = SolveOptions::DEFAULT;
 /// The options of `bake` (the command-line contract of `docs/CLI.md`).
 #[derive(Args, Debug)]
 pub struct BakeArgs {
-    /// SCENE: a path (.obj, .ply, .toml, .hfc) or builtin:NAME[:TRIANGLES].
+    /// SCENE: a path (.obj, .ply, .toml, .gltf, .glb, .hfc) or builtin:NAME[:TRIANGLES].
     pub scene: String,
     /// Radiosity basis.
     #[arg(long, default_value = "constant", value_parser = parse_switch::<BasisKind>)]
