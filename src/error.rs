@@ -105,6 +105,19 @@ impl Error {
         }
     }
 
+    /// The one-line message `hofcr` prints after `error: `: [`Display`](std::fmt::Display),
+    /// with a [`Error::Setting`] named by its command-line flag (`link_error` →
+    /// `--link-error`). The Python package raises it too (its keywords are the flags'
+    /// names with `_`).
+    pub fn flag_message(&self) -> String {
+        match self {
+            Error::Setting { option, message } => {
+                format!("invalid option: --{} {message}", option.replace('_', "-"))
+            }
+            e => e.to_string(),
+        }
+    }
+
     /// An [`Error::Syntax`] at `line` (1-based) of `source`.
     pub fn syntax(source: &Source, line: usize, message: impl Into<String>) -> Self {
         Error::Syntax {

@@ -30,6 +30,7 @@ const LAYERS: &[&[&str]] = &[
     &["solution"],
     &["final_gather"],
     &["display", "reference"],
+    &["bake"],
 ];
 
 /// The layer of a top-level module (None for the crate root and unknown modules).

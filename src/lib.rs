@@ -34,6 +34,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod bake;
 pub mod basis;
 pub mod cluster;
 pub mod container;

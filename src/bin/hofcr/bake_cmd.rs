@@ -2,6 +2,7 @@
 
 use crate::progress::{peak_heap_bytes, progress};
 use crate::{BakeArgs, Outcome, load_scene_reporting};
+use hofcr::bake::{BakeStats, GatherReport, VertexValues, solve_scene};
 use hofcr::basis::BasisPair;
 use hofcr::cluster::{ClusterWeights, PrebuiltHierarchy};
 use hofcr::display::{
@@ -13,10 +14,10 @@ use hofcr::mesh::{Camera, Rgb, Scene};
 use hofcr::output::write_json;
 use hofcr::reference::PointEstimate;
 use hofcr::solution::{
-    ExtraColumns, IrradianceMap, STANDARD_ERROR_COLUMNS, VertexTable, default_probes_out,
-    probe_irradiance, read_probes, write_irrmap, write_probe_csv, write_vertex_csv,
+    IrradianceMap, VertexTable, default_probes_out, probe_irradiance, read_probes, write_irrmap,
+    write_probe_csv, write_vertex_csv,
 };
-use hofcr::solver::{PreparedScene, SolveOptions, SolveStats, SolverKind};
+use hofcr::solver::{SolveOptions, SolveStats, SolverKind};
 use hofcr::visibility::ExactVisibility;
 use std::time::Instant;
 
@@ -226,26 +227,6 @@ pub fn run(args: &BakeArgs) -> hofcr::Result<Outcome> {
     Ok(Outcome::Done)
 }
 
-/// The stats file of `bake`: the solve's keys, and the final gather's under
-/// `final_gather` when one ran (`docs/CLI.md`).
-#[derive(serde::Serialize)]
-struct BakeStats<'a> {
-    #[serde(flatten)]
-    solve: &'a SolveStats,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    final_gather: Option<GatherReport<'a>>,
-}
-
-/// The `final_gather` object: the output points' gather, and the image's under `image`
-/// when one was drawn.
-#[derive(serde::Serialize)]
-struct GatherReport<'a> {
-    #[serde(flatten)]
-    vertices: &'a GatherStats,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    image: Option<&'a ImageGatherStats>,
-}
-
 /// How images are shaded: from the map by a renderer, or by the final gather.
 pub enum Shading<'a> {
     /// b = e + ρ max(0, n·E(x)) per pixel from the map.
@@ -337,41 +318,6 @@ fn indirect_source(mode: FinalGatherMode, records: u64) -> String {
     }
 }
 
-/// The per-vertex irradiance the outputs write, from the map or gathered (with its
-/// standard error, the CSV's `irr_se_*` columns).
-pub struct VertexValues {
-    /// Irradiance per row.
-    pub irradiance: Vec<Rgb>,
-    /// The standard error per row, when gathered.
-    pub std_error: Option<Vec<Rgb>>,
-}
-
-impl VertexValues {
-    /// The map's vertex irradiance.
-    pub fn from_map(map: &IrradianceMap, table: &VertexTable) -> VertexValues {
-        VertexValues {
-            irradiance: map.vertex_irradiance(table),
-            std_error: None,
-        }
-    }
-
-    /// Gathered estimates.
-    pub fn gathered(est: &[PointEstimate]) -> VertexValues {
-        VertexValues {
-            irradiance: est.iter().map(PointEstimate::irradiance_rgb).collect(),
-            std_error: Some(est.iter().map(PointEstimate::std_error_rgb).collect()),
-        }
-    }
-
-    /// The standard-error columns, when gathered.
-    pub fn columns(&self) -> Option<ExtraColumns<'_>> {
-        self.std_error.as_ref().map(|v| ExtraColumns {
-            names: STANDARD_ERROR_COLUMNS,
-            values: v,
-        })
-    }
-}
-
 /// The camera of `--camera`, else the scene's, else an automatic framing.
 pub fn camera_for(scene: &Scene, given: Option<[f32; 7]>) -> Camera {
     match given {
@@ -397,9 +343,6 @@ fn solve(
 ) -> hofcr::Result<(IrradianceMap, SolveStats)> {
     let bar = progress(scene.triangle_count() as u64, "clusters");
     let mut bar_iterations = None;
-    let prepared = PreparedScene::with_prebuilt(scene, prebuilt, options, weights, &mut |d, _| {
-        bar.set_position(d as u64)
-    })?;
     let mut on_iteration = |r: &hofcr::solver::IterationReport| {
         let spinner = bar_iterations.get_or_insert_with(|| {
             bar.finish_and_clear();
@@ -428,12 +371,19 @@ fn solve(
         });
         spinner.inc(1);
     };
-    let result = prepared.run(pair, options, None, &mut on_iteration)?;
+    let (map, stats) = solve_scene(
+        scene,
+        prebuilt,
+        pair,
+        options,
+        weights,
+        &mut |d, _| bar.set_position(d as u64),
+        &mut on_iteration,
+    )?;
     bar.finish_and_clear();
     if let Some(s) = bar_iterations {
         s.finish_and_clear();
     }
-    let stats = result.stats;
     if options.solver != SolverKind::Dense {
         println!(
             "preprocess: {} clusters and {} visibility in {:.3} s",
@@ -453,7 +403,7 @@ fn solve(
             options.max_elements.unwrap_or(0)
         );
     }
-    Ok((IrradianceMap::from(result.leaves), stats))
+    Ok((map, stats))
 }
 
 /// Writes every output of `outs` by extension: per-vertex CSV, `.irrmap`, `.ply`/`.glb` with

@@ -2,9 +2,10 @@
 //! the shooting solver for constant/linear and linear/quadratic, write an image of each, a
 //! `.ply` and a `.glb` of the first, and print what it cost.
 
-use crate::bake_cmd::{Renderer, Shading, VertexValues, camera_for, write_outputs};
+use crate::bake_cmd::{Renderer, Shading, camera_for, write_outputs};
 use crate::progress::{peak_heap_bytes, progress};
 use crate::{Outcome, load_scene_reporting};
+use hofcr::bake::VertexValues;
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
 use hofcr::solution::{IrradianceMap, VertexTable};

@@ -411,17 +411,6 @@ fn run(cli: Cli) -> hofcr::Result<Outcome> {
     }
 }
 
-/// The one-line message of an error, with a library setting named by its flag
-/// (`link_error` → `--link-error`).
-fn message(e: &hofcr::Error) -> String {
-    match e {
-        hofcr::Error::Setting { option, message } => {
-            format!("invalid option: --{} {message}", option.replace('_', "-"))
-        }
-        e => e.to_string(),
-    }
-}
-
 fn main() -> ExitCode {
     // Rust ignores SIGPIPE, so printing into a closed pipe (`hofcr info … | head`) would
     // panic; the default action ends the process quietly, as command-line tools do.
@@ -442,7 +431,7 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
         Err(e) => {
-            eprintln!("error: {}", message(&e));
+            eprintln!("error: {}", e.flag_message());
             ExitCode::FAILURE
         }
     }
