@@ -66,7 +66,7 @@ def bake(
     link_error: float = 1e-3,
     tolerance: float = 1e-3,
     max_iterations: Optional[int] = None,
-    visibility: Literal["multires", "exact"] = "multires",
+    visibility: Literal["exact", "multires"] = "exact",
     threads: Optional[int] = None,
     min_area: float = 1e-6,
     max_depth: int = 8,

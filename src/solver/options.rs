@@ -64,9 +64,12 @@ switch_enum! {
 switch_enum! {
     /// How visibility between two points is answered.
     VisibilityKind {
-        /// Through the face cluster hierarchy (report §3.3.1), the default.
+        /// Through the face cluster hierarchy (report §3.3.1), the report's choice
+        /// (`--paper-literal`).
         Multires = "multires",
-        /// Exact ray–triangle tests over a BVH (the reference).
+        /// Exact ray–triangle tests over a BVH, the default: faster than the hierarchy's
+        /// at every size measured (4K to 10M triangles), smaller, and as accurate or more
+        /// (`BENCHMARKS.md` "Visibility by measurement").
         Exact = "exact",
     }
 }
@@ -207,7 +210,7 @@ impl SolveOptions {
         link_error: 1e-3,
         tolerance: 1e-3,
         max_iterations: None,
-        visibility: VisibilityKind::Multires,
+        visibility: VisibilityKind::Exact,
         threads: None,
         min_area: 1e-6,
         max_depth: 8,
@@ -226,8 +229,8 @@ impl SolveOptions {
     /// Sets the error-decomposition switches to the report's literal choices
     /// (`--paper-literal`): the mean emitter estimate, the unit cluster normal, the upper
     /// self-transfer bound, the half-space push, the vector irradiance, the oracle
-    /// without the emitter's radiosity variation and links that read the emitter's own
-    /// radiosity.
+    /// without the emitter's radiosity variation, links that read the emitter's own
+    /// radiosity, and the multiresolution visibility.
     pub fn paper_literal(mut self) -> Self {
         self.emitter_estimate = EmitterEstimate::Mean;
         self.cluster_normal = ClusterNormal::Unit;
@@ -236,6 +239,7 @@ impl SolveOptions {
         self.directional = Directional::Vector;
         self.emitter_variation = EmitterVariation::Off;
         self.link_radiosity = LinkRadiosity::Element;
+        self.visibility = VisibilityKind::Multires;
         self
     }
 
@@ -301,6 +305,8 @@ mod tests {
         assert_eq!(o.emitter_estimate, EmitterEstimate::Mean);
         assert_eq!(o.cluster_normal, ClusterNormal::Unit);
         assert_eq!(o.self_transfer, SelfTransfer::Upper);
+        assert_eq!(o.visibility, VisibilityKind::Multires);
+        assert_eq!(SolveOptions::default().visibility, VisibilityKind::Exact);
         assert!(o.validate().is_ok());
         let bad = SolveOptions {
             link_error: -1.0,

@@ -89,7 +89,8 @@ pub struct BakeArgs {
     /// Iteration cap.
     #[arg(long)]
     pub max_iterations: Option<u32>,
-    /// Visibility: multires or exact.
+    /// Visibility: exact (a BVH of the triangles) or multires (through the cluster
+    /// hierarchy, the report's).
     #[arg(long, default_value_t = DEFAULTS.visibility, value_parser = parse_switch::<VisibilityKind>)]
     pub visibility: VisibilityKind,
     /// Worker threads (default: all cores). Results do not depend on it.
@@ -147,7 +148,8 @@ pub struct BakeArgs {
     /// the coupling's nodes) or element (the report's).
     #[arg(long, default_value_t = DEFAULTS.link_radiosity, value_parser = parse_switch::<LinkRadiosity>)]
     pub link_radiosity: LinkRadiosity,
-    /// Set the switches above to the report's choices.
+    /// Set the error-decomposition switches above and the visibility to the report's
+    /// choices.
     #[arg(long)]
     pub paper_literal: bool,
     /// The final gather.

@@ -4,7 +4,7 @@
 //! ```text
 //! hofcr chart all                  # everything below into docs/charts/
 //! hofcr chart error-time           # (a) surface error against solve time, and (d) leaves against error
-//! hofcr chart scaling              # (b) preprocess, solve and memory against triangle count
+//! hofcr chart scaling              # (b) preprocess, solve, memory and both visibilities against triangle count
 //! hofcr chart convergence          # (c) unshot power per iteration, residual per sweep
 //! hofcr chart report               # the report's §4 experiment beside its figures
 //! hofcr chart decomposition        # what each of the report's approximations costs
@@ -22,6 +22,7 @@ mod reference;
 mod report;
 mod scaling;
 mod sweep;
+mod visibility_cost;
 
 use crate::Outcome;
 use clap::{Args, ValueEnum};

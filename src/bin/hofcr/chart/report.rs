@@ -86,7 +86,12 @@ pub fn report(args: &ChartArgs, loaded: &[Bench]) -> hofcr::Result<()> {
         }
     };
     let t = Instant::now();
-    let prepared = bench.prepare(&SolveOptions::default())?;
+    // The report's visibility, through the cluster hierarchy.
+    let report_options = SolveOptions {
+        visibility: VisibilityKind::Multires,
+        ..SolveOptions::default()
+    };
+    let prepared = bench.prepare(&report_options)?;
     let prepare_seconds = t.elapsed().as_secs_f64();
     let model_bytes = prepared.cluster_stats().model_bytes + prepared.visibility_bytes();
     let camera = bench
@@ -126,7 +131,7 @@ pub fn report(args: &ChartArgs, loaded: &[Bench]) -> hofcr::Result<()> {
             max_iterations: Some(REPORT_ITERATIONS),
             // Never met in four iterations: the report ran exactly four.
             tolerance: 1e-12,
-            ..SolveOptions::default()
+            ..report_options
         };
         let (run, map) = measure(&prepared, &bench.yardstick, f.pair, &options)?;
         say(&bar, run.line(&bench.name));
@@ -278,9 +283,9 @@ const CONFIGS: [Config; 13] = [
         },
     },
     Config {
-        name: "--visibility exact",
+        name: "--visibility multires",
         apply: |o| SolveOptions {
-            visibility: VisibilityKind::Exact,
+            visibility: VisibilityKind::Multires,
             ..o
         },
     },
@@ -473,9 +478,10 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
          Each of the report's approximations (and each alternative of hofcr's own \
          switches) alone over hofcr's defaults (link error 1e-3, shooting, `--directional \
          hybrid`, `--self-transfer rays`, `--emitter-variation on`, `--link-radiosity \
-         leaves`), then `--paper-literal` (the emitter estimate, the cluster normal, the \
-         self-transfer bound, the irradiance vector, the oracle without the emitter's \
-         variation and links reading the emitter's own radiosity, all the report's; the \
+         leaves`, `--visibility exact`), then `--paper-literal` (the emitter estimate, the \
+         cluster normal, the self-transfer bound, the irradiance vector, the oracle without \
+         the emitter's variation, links reading the emitter's own radiosity and the \
+         multiresolution visibility, all the report's; the \
          half-space push rule is on in both). \"change\" is the surface error \
          minus the defaults'; \"time ratio\" the solve time over the defaults'; \
          \"vertex error\" the same measure at every {stride}th vertex of the scene's own \

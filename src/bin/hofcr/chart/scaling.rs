@@ -3,12 +3,13 @@
 //! should follow N, the solve and its memory should not (report §4, `BENCHMARKS.md` "ratio ≤ 1.5").
 
 use super::ChartArgs;
+use super::visibility_cost::{KindCost, prepared_cost, ray_seconds, segments};
 use crate::progress::{progress, say};
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
 use hofcr::display::chart::{Axis, Chart, MONTE_CARLO, Series, Stroke, pair_color};
 use hofcr::display::table::Table;
-use hofcr::solver::{PreparedScene, SolveOptions};
+use hofcr::solver::{PreparedScene, SolveOptions, VisibilityKind};
 use std::time::Instant;
 
 /// The pairs solved at every size.
@@ -23,9 +24,11 @@ struct Point {
     model_bytes: u64,
     /// Per pair: solve seconds, leaves, solution bytes, the solve's peak heap.
     solves: Vec<(f64, usize, u64, u64)>,
+    /// Exact visibility's figures, then the multiresolution visibility's.
+    visibility: [KindCost; 2],
 }
 
-/// Writes `scaling-time` and `scaling-memory`.
+/// Writes `scaling-time`, `scaling-memory` and `scaling-visibility`.
 pub fn scaling(args: &ChartArgs) -> hofcr::Result<()> {
     let sizes = args.size_list()?;
     let bar = progress(sizes.len() as u64, "scaling");
@@ -40,6 +43,7 @@ pub fn scaling(args: &ChartArgs) -> hofcr::Result<()> {
             PreparedScene::new(&scene, &options, &ClusterWeights::default(), &mut |_, _| {})?;
         let preprocess_peak = hofcr::heap::peak_heap_bytes().saturating_sub(before);
         let mut solves = Vec::new();
+        let mut rays = Vec::new();
         let mut model_bytes = 0;
         for pair in PAIRS {
             let before = hofcr::heap::start_peak();
@@ -58,14 +62,44 @@ pub fn scaling(args: &ChartArgs) -> hofcr::Result<()> {
                 ),
             );
             solves.push((s.solve_seconds, s.leaf_elements, s.solution_bytes, peak));
+            rays.push((s.solve_seconds, s.rays));
         }
+        // The same solves with the other visibility structure, and both structures' rays.
+        let segs = segments(&scene)?;
+        let default_cost = KindCost {
+            ray_seconds: ray_seconds(prepared.visibility(), &segs),
+            preprocess_seconds: prepared.seconds(),
+            model_bytes,
+            solves: rays,
+        };
+        let preprocess_seconds = prepared.seconds();
+        drop(prepared);
+        let other = match options.visibility {
+            VisibilityKind::Exact => VisibilityKind::Multires,
+            VisibilityKind::Multires => VisibilityKind::Exact,
+        };
+        let other_cost = prepared_cost(&scene, other, &options, &PAIRS, &segs)?;
+        let visibility = match options.visibility {
+            VisibilityKind::Exact => [default_cost, other_cost],
+            VisibilityKind::Multires => [other_cost, default_cost],
+        };
+        say(
+            &bar,
+            format!(
+                "sculpture {} triangles: a ray {:.3} µs exact, {:.3} µs multires (one thread)",
+                scene.triangle_count(),
+                1e6 * visibility[0].ray_seconds,
+                1e6 * visibility[1].ray_seconds,
+            ),
+        );
         points.push(Point {
             triangles: scene.triangle_count(),
             load_seconds,
-            preprocess_seconds: prepared.seconds(),
+            preprocess_seconds,
             preprocess_peak,
             model_bytes,
             solves,
+            visibility,
         });
         bar.inc(1);
     }
@@ -113,6 +147,7 @@ pub fn scaling(args: &ChartArgs) -> hofcr::Result<()> {
     }
     let stem = args.out.join("scaling");
     table.write_csv(&stem)?;
+    visibility_chart(args, &points)?;
 
     let along = |f: &dyn Fn(&Point) -> f64| -> Vec<(f64, f64)> {
         points.iter().map(|p| (p.triangles as f64, f(p))).collect()
@@ -186,5 +221,80 @@ pub fn scaling(args: &ChartArgs) -> hofcr::Result<()> {
         series: memory,
     }
     .write(&args.out.join("scaling-memory"))?;
+    Ok(())
+}
+
+/// The names of the two kinds, in [`Point::visibility`]'s order.
+const KINDS: [&str; 2] = ["exact", "multires"];
+
+/// Writes `scaling-visibility` (CSV, PNG, SVG): seconds per million rays through each
+/// structure (one thread) and each pair's solve time with it, against triangles.
+fn visibility_chart(args: &ChartArgs, points: &[Point]) -> hofcr::Result<()> {
+    let mut header = vec!["triangles".to_string()];
+    for kind in KINDS {
+        for k in ["ray_seconds", "preprocess_seconds", "model_bytes"] {
+            header.push(format!("{kind}_{k}"));
+        }
+        for pair in PAIRS {
+            let p = pair.to_string().replace('/', "_");
+            header.push(format!("{kind}_{p}_solve_seconds"));
+            header.push(format!("{kind}_{p}_rays"));
+        }
+    }
+    let mut table = Table {
+        header,
+        rows: Vec::new(),
+    };
+    for p in points {
+        let mut row = vec![p.triangles.to_string()];
+        for c in &p.visibility {
+            row.extend([
+                format!("{:.4e}", c.ray_seconds),
+                format!("{:.4}", c.preprocess_seconds),
+                c.model_bytes.to_string(),
+            ]);
+            for &(s, r) in &c.solves {
+                row.extend([format!("{s:.4}"), r.to_string()]);
+            }
+        }
+        table.push(row);
+    }
+    table.write_csv(&args.out.join("scaling-visibility"))?;
+    let mut series = Vec::new();
+    for (k, kind) in KINDS.iter().enumerate() {
+        let stroke = if k == 0 {
+            Stroke::Solid
+        } else {
+            Stroke::Dashed
+        };
+        series.push(Series {
+            name: format!("10⁶ rays, {kind} (one thread)"),
+            points: points
+                .iter()
+                .map(|p| (p.triangles as f64, 1e6 * p.visibility[k].ray_seconds))
+                .collect(),
+            color: MONTE_CARLO,
+            stroke,
+        });
+        for (j, pair) in PAIRS.iter().enumerate() {
+            series.push(Series {
+                name: format!("solve {pair}, {kind}"),
+                points: points
+                    .iter()
+                    .map(|p| (p.triangles as f64, p.visibility[k].solves[j].0))
+                    .collect(),
+                color: pair_color(*pair),
+                stroke,
+            });
+        }
+    }
+    Chart {
+        title: "builtin:sculpture: exact rays (solid) against multiresolution visibility (dashed)"
+            .into(),
+        x: Axis::log("triangles"),
+        y: Axis::log("seconds, 2 cores (rays: one thread)"),
+        series,
+    }
+    .write(&args.out.join("scaling-visibility"))?;
     Ok(())
 }
