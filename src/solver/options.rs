@@ -68,7 +68,7 @@ switch_enum! {
         /// (`--paper-literal`).
         Multires = "multires",
         /// Exact ray–triangle tests over a BVH, the default: faster than the hierarchy's
-        /// at every size measured (4K to 10M triangles), smaller, and as accurate or more
+        /// at every size measured (4K to 10M triangles), smaller, and with exact shadows
         /// (`BENCHMARKS.md` "Visibility by measurement").
         Exact = "exact",
     }

@@ -32,11 +32,12 @@ pub fn run(out: &Path) -> hofcr::Result<Outcome> {
     let cluster_stats = prepared.cluster_stats();
     println!(
         "demo: {SCENE}, {} triangles: load {load:.3} s, cluster hierarchy {:.3} s ({} clusters, \
-         {:.1} MB), multiresolution visibility {:.3} s",
+         {:.1} MB), {} visibility {:.3} s",
         scene.triangle_count(),
         cluster_stats.seconds,
         cluster_stats.clusters,
         cluster_stats.model_bytes as f64 / 1e6,
+        options.visibility,
         prepared.seconds() - cluster_stats.seconds
     );
     let camera = camera_for(&scene, None);
