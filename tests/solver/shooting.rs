@@ -342,7 +342,7 @@ fn cornell_error_falls_with_the_link_error() {
 
 /// The Venus room (the report's Fig. 4.1) at the default settings: bound 8%.
 #[test]
-#[ignore = "measured 15.94% (constant/constant), 6.30% (constant/linear) at the defaults; bound 8%"]
+#[ignore = "measured 16.00% (constant/constant), 6.75% (constant/linear) at the defaults; bound 8%"]
 fn venus_room_within_8_percent() {
     let Some((scene, reference)) = common::venus_room() else {
         return;
