@@ -15,6 +15,11 @@ use std::time::Instant;
 /// The pairs solved at every size.
 const PAIRS: [BasisPair; 2] = [BasisPair::ConstantLinear, BasisPair::LinearQuadratic];
 
+/// The report's Venus (§4): its triangles and preprocessing seconds (a Pentium III).
+const REPORT_TRIANGLES: f64 = 100_000.0;
+/// See [`REPORT_TRIANGLES`].
+const REPORT_PREPROCESS_SECONDS: f64 = 23.0;
+
 /// One size's measurements.
 struct Point {
     triangles: usize,
@@ -165,6 +170,18 @@ pub fn scaling(args: &ChartArgs) -> hofcr::Result<()> {
             color: 3,
             stroke: Stroke::Solid,
         },
+        Series {
+            name: "target: 10⁶ triangles/s".into(),
+            points: along(&|p| p.triangles as f64 / 1e6),
+            color: 3,
+            stroke: Stroke::Dotted,
+        },
+        Series {
+            name: "the report: 23 s at 100K".into(),
+            points: vec![(REPORT_TRIANGLES, REPORT_PREPROCESS_SECONDS)],
+            color: MONTE_CARLO,
+            stroke: Stroke::Dotted,
+        },
     ];
     let mut memory = vec![
         Series {
@@ -268,7 +285,7 @@ fn visibility_chart(args: &ChartArgs, points: &[Point]) -> hofcr::Result<()> {
             Stroke::Dashed
         };
         series.push(Series {
-            name: format!("10⁶ rays, {kind} (one thread)"),
+            name: format!("10⁶ rays, {kind}"),
             points: points
                 .iter()
                 .map(|p| (p.triangles as f64, 1e6 * p.visibility[k].ray_seconds))
