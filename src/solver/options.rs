@@ -67,8 +67,8 @@ switch_enum! {
         /// Through the face cluster hierarchy (report §3.3.1), the report's choice
         /// (`--paper-literal`).
         Multires = "multires",
-        /// Exact ray–triangle tests over a BVH, the default: faster than the hierarchy's
-        /// at every size measured (4K to 10M triangles), smaller, and with exact shadows
+        /// Exact ray–triangle tests over a BVH, the default: cheaper a ray than the
+        /// hierarchy's at every size measured (4K to 10M triangles), smaller, with exact shadows
         /// (`BENCHMARKS.md` "Visibility by measurement").
         Exact = "exact",
     }
