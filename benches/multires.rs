@@ -15,7 +15,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use glam::Vec3;
 use hofcr::cluster::{ClusterWeights, build_scene};
 use hofcr::mesh::{Scene, load_scene};
-use hofcr::reference::surface_probes;
+use hofcr::reference::surface_segments;
 use hofcr::visibility::{
     ExactVisibility, Exclusion, MultiresVisibility, NodeSpacing, RayCounters, Visibility,
 };
@@ -28,13 +28,6 @@ const RAYS: usize = 20_000;
 /// The relative node spacings measured: the default and a coarser one.
 const SPACINGS: [f32; 2] = [0.05, 0.2];
 
-/// Random surface-point pairs (uniform by area, seed 42), ends moved off their surfaces.
-fn surface_pairs(scene: &Scene, exact: &ExactVisibility) -> Vec<[Vec3; 2]> {
-    let probes = surface_probes(scene, 2 * RAYS, 42);
-    let lift = |i: usize| exact.offset_origin(probes[i].position, probes[i].normal);
-    (0..RAYS).map(|k| [lift(2 * k), lift(2 * k + 1)]).collect()
-}
-
 /// Σ τ over the pairs (the benchmarked loop).
 fn total(vis: &dyn Visibility, pairs: &[[Vec3; 2]], rc: &mut RayCounters) -> f32 {
     pairs
@@ -46,7 +39,8 @@ fn total(vis: &dyn Visibility, pairs: &[[Vec3; 2]], rc: &mut RayCounters) -> f32
 fn bench_scene(c: &mut Criterion, label: &str, scene: &Scene) {
     let exact = ExactVisibility::build(scene, None).unwrap();
     let (h, _) = build_scene(scene, &[], &ClusterWeights::default(), &mut |_, _| {}).unwrap();
-    let pairs = surface_pairs(scene, &exact);
+    // Random surface-point pairs (uniform by area, seed 42), ends moved off their surfaces.
+    let pairs = surface_segments(scene, &exact, RAYS, 42);
     let mut rc = RayCounters::default();
     let reference: Vec<f32> = pairs
         .iter()

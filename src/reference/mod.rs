@@ -25,7 +25,8 @@ pub use monte_carlo::{McOptions, MonteCarlo};
 pub mod surface_error;
 
 pub use surface_error::{
-    COVERED_FRACTION, luminance, relative_surface_error, surface_probes, uncovered_probes,
+    COVERED_FRACTION, luminance, relative_surface_error, surface_probes, surface_segments,
+    uncovered_probes,
 };
 pub mod probe_data;
 

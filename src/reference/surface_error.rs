@@ -82,6 +82,23 @@ pub fn surface_probes(scene: &Scene, count: usize, seed: u64) -> Vec<Probe> {
         .collect()
 }
 
+/// `count` segments between random surface points ([`surface_probes`] of 2 `count` points,
+/// `seed`), each end moved off its surface by [`ExactVisibility::offset_origin`]: the rays
+/// the visibility benchmarks and `hofcr chart scaling` time.
+pub fn surface_segments(
+    scene: &Scene,
+    exact: &ExactVisibility,
+    count: usize,
+    seed: u64,
+) -> Vec<[glam::Vec3; 2]> {
+    let probes = surface_probes(scene, 2 * count, seed);
+    let lift = |p: &Probe| exact.offset_origin(p.position, p.normal);
+    probes
+        .chunks_exact(2)
+        .map(|pair| [lift(&pair[0]), lift(&pair[1])])
+        .collect()
+}
+
 /// The relative surface error of `estimate` against `reference` at probes spread uniformly
 /// by area (so the plain mean over probes is the area-weighted mean):
 ///

@@ -7,7 +7,7 @@
 use hofcr::basis::BasisPair;
 use hofcr::cluster::ClusterWeights;
 use hofcr::mesh::Scene;
-use hofcr::reference::surface_probes;
+use hofcr::reference::surface_segments;
 use hofcr::solver::{PreparedScene, SolveOptions, VisibilityKind};
 use hofcr::visibility::{ExactVisibility, Exclusion, RayCounters, Visibility};
 use std::time::Instant;
@@ -34,9 +34,7 @@ pub struct KindCost {
 /// an exact structure built for it and dropped).
 pub fn segments(scene: &Scene) -> hofcr::Result<Vec<[glam::Vec3; 2]>> {
     let exact = ExactVisibility::build(scene, None)?;
-    let probes = surface_probes(scene, 2 * RAYS, 42);
-    let lift = |i: usize| exact.offset_origin(probes[i].position, probes[i].normal);
-    Ok((0..RAYS).map(|k| [lift(2 * k), lift(2 * k + 1)]).collect())
+    Ok(surface_segments(scene, &exact, RAYS, 42))
 }
 
 /// Median seconds per ray of `vis` over `pairs`, one thread.
