@@ -71,13 +71,13 @@ pub fn scaling(args: &ChartArgs) -> hofcr::Result<()> {
         }
         // The same solves with the other visibility structure, and both structures' rays.
         let segs = segments(&scene)?;
+        let preprocess_seconds = prepared.seconds();
         let default_cost = KindCost {
             ray_seconds: ray_seconds(prepared.visibility(), &segs),
-            preprocess_seconds: prepared.seconds(),
+            preprocess_seconds,
             model_bytes,
             solves: rays,
         };
-        let preprocess_seconds = prepared.seconds();
         drop(prepared);
         let other = match options.visibility {
             VisibilityKind::Exact => VisibilityKind::Multires,
