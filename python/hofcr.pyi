@@ -80,6 +80,7 @@ def bake(
     directional: Literal["vector", "fluence", "harmonics", "hybrid"] = "hybrid",
     emitter_variation: Literal["on", "off"] = "on",
     link_radiosity: Literal["leaves", "element"] = "leaves",
+    link_cubature: Literal["equal", "receiver"] = "equal",
     paper_literal: bool = False,
     final_gather: Literal["off", "direct", "full"] = "off",
     gather_error: float = 0.02,

@@ -10,7 +10,7 @@ use hofcr::final_gather::{FinalGather, FinalGatherMode, GatherOptions};
 use hofcr::model::{LoadedScene, load_scene};
 use hofcr::solution::{IrradianceMap, Probe, VertexTable, probe_irradiance};
 use hofcr::solver::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, IterationReport, LinkRadiosity,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, IterationReport, LinkCubature, LinkRadiosity,
     SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };
 use hofcr::visibility::ExactVisibility;
@@ -254,6 +254,7 @@ fn report_dict<'py>(py: Python<'py>, r: &IterationReport) -> PyResult<Bound<'py,
     directional = "hybrid",
     emitter_variation = "on",
     link_radiosity = "leaves",
+    link_cubature = "equal",
     paper_literal = false,
     final_gather = "off",
     gather_error = GatherOptions::DEFAULT.target_error,
@@ -285,6 +286,7 @@ fn bake(
     directional: &str,
     emitter_variation: &str,
     link_radiosity: &str,
+    link_cubature: &str,
     paper_literal: bool,
     final_gather: &str,
     gather_error: f64,
@@ -345,6 +347,7 @@ fn bake(
         directional: switch::<Directional>("directional", directional)?,
         emitter_variation: switch::<EmitterVariation>("emitter_variation", emitter_variation)?,
         link_radiosity: switch::<LinkRadiosity>("link_radiosity", link_radiosity)?,
+        link_cubature: switch::<LinkCubature>("link_cubature", link_cubature)?,
         // As `bake` without an `.irrmap` output: the direct part only for the gather that
         // reads it.
         direct_part: mode == FinalGatherMode::Direct,

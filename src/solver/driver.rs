@@ -6,7 +6,7 @@
 use super::element::{ElementNode, ElementTree};
 use super::gather::Gathering;
 use super::leaf_table::LeafTable;
-use super::linker::{Linker, MIN_LINK_ORDER, SHOOTING_NEAR_FIELD};
+use super::linker::{Linker, SHOOTING_NEAR_FIELD};
 use super::options::{SolveOptions, SolverKind};
 use super::prepared::Solved;
 use super::shoot::Shooting;
@@ -137,12 +137,13 @@ pub(crate) fn solve<R: SubBasis<E>, E: Basis>(
     )?;
     let run = {
         let (ctx, top) = tree.parts_mut();
+        let orders = [true, false].map(|planar| options.link_orders(E::CUBATURE_ORDER, planar));
         let linker = Linker {
             ctx,
             oracle,
             visibility,
             options,
-            order: E::CUBATURE_ORDER.max(MIN_LINK_ORDER),
+            orders,
             near_field: SHOOTING_NEAR_FIELD,
             min_area: options.min_area * totals.total_area,
         };

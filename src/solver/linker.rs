@@ -67,8 +67,9 @@ pub(crate) struct Linker<'a, 's, E: Basis> {
     pub(crate) oracle: &'a dyn Oracle,
     pub(crate) visibility: &'a dyn Visibility,
     pub(crate) options: &'a SolveOptions,
-    /// Cubature points per axis: max(E's order, [`MIN_LINK_ORDER`]).
-    pub(crate) order: usize,
+    /// Cubature points per axis (receiver, emitter) of a link to a planar receiver and to a
+    /// curved one ([`SolveOptions::link_orders`]).
+    pub(crate) orders: [(usize, usize); 2],
     pub(crate) near_field: NearField,
     /// The area floor (m²): `min_area` × the scene's area.
     pub(crate) min_area: f64,
@@ -110,9 +111,10 @@ impl<E: Basis> Linker<'_, '_, E> {
         let est_j = self.emission(gj, emitter_internal);
         let (patch_i, patch_j) = (gi.patch(&est_i), gj.patch(&est_j));
         let exclude = Exclusion::two(gi.exclusion.clone(), gj.exclusion.clone());
+        let (receiver_order, emitter_order) = self.orders[usize::from(!gi.planar)];
         let inner = InnerIntegral::<R>::with_near_field(
             &patch_j,
-            self.order,
+            emitter_order,
             self.visibility,
             &exclude,
             self.near_field,
@@ -122,7 +124,7 @@ impl<E: Basis> Linker<'_, '_, E> {
         coupling_observed::<R, E>(
             &patch_i,
             &inner,
-            self.order,
+            receiver_order,
             &mut tally.counters,
             &mut scratch.k,
             harmonics.then_some(scratch.k_sh.as_mut_slice()),

@@ -2,6 +2,7 @@
 //! (the command-line tool takes its defaults from [`SolveOptions::default`]), including the
 //! switches of the error decomposition that select the report's literal choices.
 
+use super::linker::MIN_LINK_ORDER;
 use crate::basis::HalfSpaceRule;
 use crate::error::Error;
 use std::fmt;
@@ -153,6 +154,23 @@ switch_enum! {
     }
 }
 
+switch_enum! {
+    /// How many cubature points per axis a link's coupling puts on each side
+    /// (`docs/MATH.md` "Galerkin coupling"). The receiver's nodes are the oracle's control
+    /// points and sample the visibility across the receiver; the emitter's integrate its
+    /// radiosity functions.
+    LinkCubature {
+        /// max(E's order, 2) per axis on both sides, one rule for both as in the report (the
+        /// default).
+        Equal = "equal",
+        /// One point more per axis on a planar receiver than on the emitter: the receiver's
+        /// shadows and kernel resolved a node finer (a better error for the time on
+        /// `builtin:cornell` and the Venus room, not the default yet: `BENCHMARKS.md` "One
+        /// more node on the receiver").
+        Receiver = "receiver",
+    }
+}
+
 /// Everything a solve takes besides the scene and the basis pair (`docs/CLI.md` defaults).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolveOptions {
@@ -190,6 +208,8 @@ pub struct SolveOptions {
     pub emitter_variation: EmitterVariation,
     /// Which radiosity an accepted link reads from an emitter with children.
     pub link_radiosity: LinkRadiosity,
+    /// The cubature points per axis of a link's coupling on each side.
+    pub link_cubature: LinkCubature,
     /// Whether the solution records, per leaf, the irradiance that came straight from the
     /// emitters beside the total (`docs/MATH.md` "Final gather"): shooting's first
     /// iteration, gathering's links applied to the emitters' emittance. It doubles the
@@ -223,6 +243,7 @@ impl SolveOptions {
         directional: Directional::Hybrid,
         emitter_variation: EmitterVariation::On,
         link_radiosity: LinkRadiosity::Leaves,
+        link_cubature: LinkCubature::Equal,
         direct_part: false,
     };
 
@@ -230,7 +251,8 @@ impl SolveOptions {
     /// (`--paper-literal`): the mean emitter estimate, the unit cluster normal, the upper
     /// self-transfer bound, the half-space push, the vector irradiance, the oracle
     /// without the emitter's radiosity variation, links that read the emitter's own
-    /// radiosity, and the multiresolution visibility.
+    /// radiosity, one cubature rule for both sides of a link, and the multiresolution
+    /// visibility.
     pub fn paper_literal(mut self) -> Self {
         self.emitter_estimate = EmitterEstimate::Mean;
         self.cluster_normal = ClusterNormal::Unit;
@@ -239,8 +261,20 @@ impl SolveOptions {
         self.directional = Directional::Vector;
         self.emitter_variation = EmitterVariation::Off;
         self.link_radiosity = LinkRadiosity::Element;
+        self.link_cubature = LinkCubature::Equal;
         self.visibility = VisibilityKind::Multires;
         self
+    }
+
+    /// The cubature points per axis of a link's coupling, (receiver, emitter), for the
+    /// irradiance basis's order (degree + 1) and a planar or curved receiver
+    /// ([`LinkCubature`]; a curved receiver keeps one rule for both).
+    pub fn link_orders(&self, irradiance_order: usize, planar_receiver: bool) -> (usize, usize) {
+        let equal = irradiance_order.max(MIN_LINK_ORDER);
+        match self.link_cubature {
+            LinkCubature::Receiver if planar_receiver => (equal + 1, equal),
+            _ => (equal, equal),
+        }
     }
 
     /// Checks the numeric ranges; the error ([`Error::Setting`]) names the field.
@@ -306,6 +340,15 @@ mod tests {
         assert_eq!(o.cluster_normal, ClusterNormal::Unit);
         assert_eq!(o.self_transfer, SelfTransfer::Upper);
         assert_eq!(o.visibility, VisibilityKind::Multires);
+        assert_eq!(o.link_cubature, LinkCubature::Equal);
+        assert_eq!(o.link_orders(2, true), (2, 2));
+        let receiver = SolveOptions {
+            link_cubature: LinkCubature::Receiver,
+            ..o
+        };
+        assert_eq!(receiver.link_orders(2, true), (3, 2));
+        assert_eq!(receiver.link_orders(3, false), (3, 3));
+        assert_eq!(receiver.link_orders(1, true), (3, 2));
         assert_eq!(SolveOptions::default().visibility, VisibilityKind::Exact);
         assert!(o.validate().is_ok());
         let bad = SolveOptions {

@@ -14,7 +14,7 @@ use hofcr::basis::{BasisKind, BasisPair};
 use hofcr::mesh::{Scene, load_scene};
 use hofcr::reference::{relative_surface_error, surface_probes};
 use hofcr::solution::{Probe, probe_irradiance};
-use hofcr::solver::{IterationReport, SolveOptions, SolverKind, VisibilityKind};
+use hofcr::solver::{IterationReport, LinkCubature, SolveOptions, SolverKind, VisibilityKind};
 use hofcr::visibility::ExactVisibility;
 
 /// Furnace: b = e/(1 − ρ) = 2 everywhere, at the default settings, for all 15 pairs.
@@ -313,6 +313,35 @@ fn cornell_constant_linear_within_5_percent() {
     let err = reference_error(&scene, &r.map, "cornell-probes.csv");
     println!("cornell constant/linear at 1e-4: {:.2}%", 100.0 * err);
     assert!(err <= 0.05, "{:.2}%", 100.0 * err);
+}
+
+/// One more cubature point per axis on planar receivers (`--link-cubature receiver`) resolves
+/// what two receiver nodes cannot see between them (shadow edges, the kernel's steep part) and
+/// so breaks the level the error stops at: constant/linear on Cornell at link error 1e-4,
+/// measured 9.18% with one rule for both sides, 6.88% with the receiver's extra node; the
+/// light a mean ratio 0.981 → 0.992 of the reference's.
+#[test]
+fn one_more_receiver_node_lowers_cornells_error() {
+    let scene = load_scene("builtin:cornell").unwrap();
+    let mut errors = Vec::new();
+    for link_cubature in [LinkCubature::Equal, LinkCubature::Receiver] {
+        let options = SolveOptions {
+            link_error: 1e-4,
+            link_cubature,
+            ..SolveOptions::default()
+        };
+        let r = shoot(&scene, BasisPair::ConstantLinear, &options);
+        let err = reference_error(&scene, &r.map, "cornell-probes.csv");
+        println!(
+            "cornell constant/linear 1e-4 --link-cubature {link_cubature}: {:.2}%, {} leaves, {} rays",
+            100.0 * err,
+            r.stats.leaf_elements,
+            r.stats.rays
+        );
+        errors.push(err);
+    }
+    assert!(errors[1] <= 0.075, "{errors:?}");
+    assert!(errors[1] < errors[0] - 0.015, "{errors:?}");
 }
 
 /// The surface error falls as the link error falls (what the bounds above ask of the

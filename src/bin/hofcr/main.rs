@@ -13,8 +13,8 @@ use clap::{Args, Parser, Subcommand};
 use hofcr::basis::{BasisKind, HalfSpaceRule};
 use hofcr::final_gather::{FinalGatherMode, GatherOptions};
 use hofcr::solver::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkRadiosity, SelfTransfer,
-    SolveOptions, SolverKind, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkCubature, LinkRadiosity,
+    SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -148,6 +148,10 @@ pub struct BakeArgs {
     /// the coupling's nodes) or element (the report's).
     #[arg(long, default_value_t = DEFAULTS.link_radiosity, value_parser = parse_switch::<LinkRadiosity>)]
     pub link_radiosity: LinkRadiosity,
+    /// Cubature points per axis of a link: equal (one rule for both sides, the report's) or
+    /// receiver (one more on a planar receiver, whose nodes sample its shadows).
+    #[arg(long, default_value_t = DEFAULTS.link_cubature, value_parser = parse_switch::<LinkCubature>)]
+    pub link_cubature: LinkCubature,
     /// Set the error-decomposition switches above and the visibility to the report's
     /// choices.
     #[arg(long)]
@@ -190,6 +194,7 @@ impl BakeArgs {
             directional: self.directional,
             emitter_variation: self.emitter_variation,
             link_radiosity: self.link_radiosity,
+            link_cubature: self.link_cubature,
             // A `.irrmap` keeps it too, so that a later gather can read it.
             direct_part: self.gather.final_gather == FinalGatherMode::Direct
                 || self.out.iter().any(|o| {

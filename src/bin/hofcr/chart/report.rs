@@ -10,8 +10,8 @@ use hofcr::display::table::{Table, write_text};
 use hofcr::display::{automatic_camera, automatic_exposure, render, write_image};
 use hofcr::reference::TILT_BINS;
 use hofcr::solver::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkRadiosity, PreparedScene,
-    SelfTransfer, SolveOptions, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkCubature, LinkRadiosity,
+    PreparedScene, SelfTransfer, SolveOptions, VisibilityKind,
 };
 use std::time::Instant;
 
@@ -207,7 +207,7 @@ struct Config {
     apply: fn(SolveOptions) -> SolveOptions,
 }
 
-const CONFIGS: [Config; 13] = [
+const CONFIGS: [Config; 14] = [
     Config {
         name: "hofcr defaults",
         apply: |o| o,
@@ -272,6 +272,13 @@ const CONFIGS: [Config; 13] = [
         name: "--link-radiosity element",
         apply: |o| SolveOptions {
             link_radiosity: LinkRadiosity::Element,
+            ..o
+        },
+    },
+    Config {
+        name: "--link-cubature receiver",
+        apply: |o| SolveOptions {
+            link_cubature: LinkCubature::Receiver,
             ..o
         },
     },
@@ -478,7 +485,7 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
          Each of the report's approximations (and each alternative of hofcr's own \
          switches) alone over hofcr's defaults (link error 1e-3, shooting, `--directional \
          hybrid`, `--self-transfer rays`, `--emitter-variation on`, `--link-radiosity \
-         leaves`, `--visibility exact`), then `--paper-literal` (the emitter estimate, the \
+         leaves`, `--link-cubature equal`, `--visibility exact`), then `--paper-literal` (the emitter estimate, the \
          cluster normal, the self-transfer bound, the irradiance vector, the oracle without \
          the emitter's variation, links reading the emitter's own radiosity and the \
          multiresolution visibility, all the report's; the \
