@@ -10,8 +10,8 @@ use hofcr::final_gather::{FinalGather, FinalGatherMode, GatherOptions};
 use hofcr::model::{LoadedScene, load_scene};
 use hofcr::solution::{IrradianceMap, Probe, VertexTable, probe_irradiance};
 use hofcr::solver::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, IterationReport, LinkCubature, LinkRadiosity,
-    SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, IterationReport, LinkCubature,
+    LinkRadiosity, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
 };
 use hofcr::visibility::ExactVisibility;
 use pyo3::create_exception;
