@@ -131,6 +131,10 @@ def test_options_reach_the_solver():
     assert r.stats["solver"] == "gather"
     assert r.stats["basis"] == "linear/quadratic"
     assert r.stats["iterations"] <= 3
+    # One more receiver point per axis: more rays for the same scene.
+    equal = hofcr.bake("builtin:cornell", threads=1)
+    receiver = hofcr.bake("builtin:cornell", link_cubature="receiver", threads=1)
+    assert receiver.stats["rays"] > equal.stats["rays"]
     d = hofcr.bake("builtin:plates", solver="dense", visibility="exact")
     assert d.stats["solver"] == "dense"
     assert sorted(d.object_names) == ["emitter", "receiver"]
@@ -192,6 +196,8 @@ def test_bad_switches_and_keywords():
         hofcr.bake("builtin:furnace", radiosity_basis="cubicle")
     with pytest.raises(hofcr.HofcrError, match="invalid option"):
         hofcr.bake("builtin:furnace", radiosity_basis="cubic", irradiance_basis="constant")
+    with pytest.raises(hofcr.HofcrError, match="--link-cubature 'both' is not one of equal, receiver"):
+        hofcr.bake("builtin:furnace", link_cubature="both")
     with pytest.raises(TypeError, match="link_eror"):
         hofcr.bake("builtin:furnace", link_eror=1e-3)
     with pytest.raises(TypeError, match="on_iteration must be callable"):
