@@ -54,6 +54,8 @@ fn error_time_charts_a_sweep_and_caches_its_reference() {
         "constant/linear,linear/quadratic",
         "--gather-pairs",
         "constant/linear",
+        "--receiver-pairs",
+        "constant/linear",
         "--link-errors",
         "1e-2,1e-3",
         "--mc-samples",
@@ -72,21 +74,30 @@ fn error_time_charts_a_sweep_and_caches_its_reference() {
     assert_chart(&out.join("leaves-error-plates"), "gather constant/linear");
     let rows = csv_rows(&out.join("error-time-plates.csv"));
     assert_eq!(
-        rows[0][..5],
-        ["scene", "solver", "pair", "link_error", "error"]
+        rows[0][..6],
+        [
+            "scene",
+            "solver",
+            "pair",
+            "link_cubature",
+            "link_error",
+            "error"
+        ]
     );
-    // Three curves of two link errors, and two Monte Carlo points.
-    assert_eq!(rows.len(), 1 + 3 * 2 + 2);
-    for r in &rows[1..7] {
-        let e: f64 = r[4].parse().unwrap();
+    // Four curves of two link errors (the last with one more receiver node), and two Monte
+    // Carlo points.
+    assert_eq!(rows.len(), 1 + 4 * 2 + 2);
+    assert_eq!(rows.iter().filter(|r| r[3] == "receiver").count(), 2);
+    for r in &rows[1..9] {
+        let e: f64 = r[5].parse().unwrap();
         // The plates are analytic and simple: every solve is within 20% of Monte Carlo.
         assert!(e.is_finite() && e < 0.2, "{r:?}");
     }
     // A finer link error gives a smaller error on the plates (a single direct transfer).
     let err = |pair: &str, le: &str| -> f64 {
         rows.iter()
-            .find(|r| r[1] == "shoot" && r[2] == pair && r[3] == le)
-            .map(|r| r[4].parse().unwrap())
+            .find(|r| r[1] == "shoot" && r[2] == pair && r[3] == "equal" && r[4] == le)
+            .map(|r| r[5].parse().unwrap())
             .unwrap()
     };
     assert!(err("constant/linear", "1e-3") <= err("constant/linear", "1e-2"));

@@ -4,7 +4,7 @@ use hofcr::basis::BasisPair;
 use hofcr::mesh::Scene;
 use hofcr::reference::{VertexYardstick, Yardstick};
 use hofcr::solution::IrradianceMap;
-use hofcr::solver::{IterationReport, PreparedScene, SolveOptions, SolverKind};
+use hofcr::solver::{IterationReport, LinkCubature, PreparedScene, SolveOptions, SolverKind};
 
 /// A scene and its yardstick.
 pub struct Bench {
@@ -45,6 +45,8 @@ pub struct Run {
     pub solver: SolverKind,
     /// The link error.
     pub link_error: f64,
+    /// The links' cubature.
+    pub link_cubature: LinkCubature,
     /// Relative surface error against the yardstick.
     pub error: f64,
     /// Σ estimate / Σ reference luminance.
@@ -91,6 +93,7 @@ pub fn measure(
         pair,
         solver: options.solver,
         link_error: options.link_error,
+        link_cubature: options.link_cubature,
         error: e.relative,
         mean_ratio: e.mean_ratio,
         preprocess_seconds: prepared.seconds(),
@@ -111,9 +114,14 @@ impl Run {
     /// One log line.
     pub fn line(&self, scene: &str) -> String {
         format!(
-            "{scene}: {} {} link error {:e}: error {:.2}% in {:.3} s ({} iterations{}), {} leaves, {} elements",
+            "{scene}: {} {}{} link error {:e}: error {:.2}% in {:.3} s ({} iterations{}), {} leaves, {} elements",
             self.solver,
             self.pair,
+            if self.link_cubature == LinkCubature::Receiver {
+                " --link-cubature receiver"
+            } else {
+                ""
+            },
             self.link_error,
             100.0 * self.error,
             self.solve_seconds,

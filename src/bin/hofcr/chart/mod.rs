@@ -81,6 +81,10 @@ pub struct ChartArgs {
     /// Basis pairs also swept with the gathering solver.
     #[arg(long, default_value = "constant/linear,linear/quadratic")]
     pub gather_pairs: String,
+    /// Basis pairs also swept by shooting with `--link-cubature receiver` (error-time; empty
+    /// for none).
+    #[arg(long, default_value = "constant/linear,linear/quadratic")]
+    pub receiver_pairs: String,
     /// Link errors of the sweeps, coarse to fine.
     #[arg(
         long,
@@ -128,6 +132,14 @@ impl ChartArgs {
         Self::pair_list(&self.gather_pairs, "gather-pairs")
     }
 
+    /// The pairs of the shooting sweeps with `--link-cubature receiver` (none when empty).
+    pub fn receiver_pairs(&self) -> hofcr::Result<Vec<BasisPair>> {
+        if self.receiver_pairs.trim().is_empty() {
+            return Ok(Vec::new());
+        }
+        Self::pair_list(&self.receiver_pairs, "receiver-pairs")
+    }
+
     /// The link errors of the sweeps.
     pub fn link_error_list(&self) -> hofcr::Result<Vec<f64>> {
         numbers(&self.link_errors, "link-errors")
@@ -162,6 +174,7 @@ impl ChartArgs {
     pub fn validate(&self) -> hofcr::Result<()> {
         self.shoot_pairs()?;
         self.gather_pairs()?;
+        self.receiver_pairs()?;
         let les = self.link_error_list()?;
         if les.iter().any(|&l| !(l.is_finite() && l > 0.0)) {
             return Err(hofcr::Error::Option(

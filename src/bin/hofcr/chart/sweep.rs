@@ -10,7 +10,7 @@ use hofcr::display::chart::{Axis, Chart, MONTE_CARLO, Series, Stroke, pair_color
 use hofcr::display::table::Table;
 use hofcr::reference::{McOptions, MonteCarlo};
 use hofcr::solution::VertexTable;
-use hofcr::solver::{SolveOptions, SolverKind};
+use hofcr::solver::{LinkCubature, SolveOptions, SolverKind};
 use std::time::Instant;
 
 /// A seed unlike the reference's, so the curve measures an independent run.
@@ -25,14 +25,20 @@ struct McPoint {
 
 /// Runs the sweeps of every scene and writes `error-time-SCENE` and `leaves-error-SCENE`.
 pub fn error_time(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
-    let curves: Vec<(SolverKind, BasisPair)> = args
+    use LinkCubature::{Equal, Receiver};
+    let curves: Vec<(SolverKind, BasisPair, LinkCubature)> = args
         .shoot_pairs()?
         .into_iter()
-        .map(|p| (SolverKind::Shoot, p))
+        .map(|p| (SolverKind::Shoot, p, Equal))
         .chain(
             args.gather_pairs()?
                 .into_iter()
-                .map(|p| (SolverKind::Gather, p)),
+                .map(|p| (SolverKind::Gather, p, Equal)),
+        )
+        .chain(
+            args.receiver_pairs()?
+                .into_iter()
+                .map(|p| (SolverKind::Shoot, p, Receiver)),
         )
         .collect();
     let link_errors = args.link_error_list()?;
@@ -44,12 +50,13 @@ pub fn error_time(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
             &format!("error-time {}", bench.name),
         );
         let mut runs: Vec<Vec<Run>> = Vec::new();
-        for &(solver, pair) in &curves {
+        for &(solver, pair, link_cubature) in &curves {
             let mut curve = Vec::new();
             for (i, &link_error) in link_errors.iter().enumerate() {
                 let options = SolveOptions {
                     solver,
                     link_error,
+                    link_cubature,
                     ..SolveOptions::default()
                 };
                 let (run, _) = measure(&prepared, &bench.yardstick, pair, &options)?;
@@ -128,6 +135,7 @@ fn write_sweep(
         "scene",
         "solver",
         "pair",
+        "link_cubature",
         "link_error",
         "error",
         "mean_ratio",
@@ -146,6 +154,7 @@ fn write_sweep(
             bench.name.clone(),
             r.solver.to_string(),
             r.pair.to_string(),
+            r.link_cubature.to_string(),
             format!("{:e}", r.link_error),
             format!("{:.6}", r.error),
             format!("{:.4}", r.mean_ratio),
@@ -169,6 +178,7 @@ fn write_sweep(
             "monte-carlo".into(),
             format!("{} samples", p.samples),
             String::new(),
+            String::new(),
             format!("{:.6}", p.error),
             String::new(),
             format!("{:.4}", p.seconds),
@@ -181,12 +191,19 @@ fn write_sweep(
 
     let curve = |r: &[Run], f: &dyn Fn(&Run) -> (f64, f64)| -> Series {
         let first = &r[0];
+        let receiver = first.link_cubature == LinkCubature::Receiver;
         Series {
-            name: format!("{} {}", first.solver, first.pair),
+            name: if receiver {
+                format!("{} {}, receiver nodes", first.solver, first.pair)
+            } else {
+                format!("{} {}", first.solver, first.pair)
+            },
             points: r.iter().map(f).collect(),
             color: pair_color(first.pair),
             stroke: if first.solver == SolverKind::Gather {
                 Stroke::Dashed
+            } else if receiver {
+                Stroke::Dotted
             } else {
                 Stroke::Solid
             },
