@@ -318,8 +318,8 @@ fn cornell_constant_linear_within_5_percent() {
 /// One more cubature point per axis on planar receivers (`--link-cubature receiver`) resolves
 /// what two receiver nodes cannot see between them (shadow edges, the kernel's steep part) and
 /// so breaks the level the error stops at: constant/linear on Cornell at link error 1e-4,
-/// measured 9.18% with one rule for both sides, 6.88% with the receiver's extra node; the
-/// light a mean ratio 0.981 → 0.992 of the reference's.
+/// measured 9.18% with one rule for both sides, 6.91% with the receiver's extra node; the
+/// light a mean ratio 0.981 → 0.991 of the reference's.
 #[test]
 fn one_more_receiver_node_lowers_cornells_error() {
     let scene = load_scene("builtin:cornell").unwrap();
