@@ -8,7 +8,7 @@ use hofcr::basis::{BasisKind, BasisPair, HalfSpaceRule};
 use hofcr::cluster::ClusterWeights;
 use hofcr::final_gather::{FinalGather, FinalGatherMode, GatherOptions};
 use hofcr::model::{LoadedScene, load_scene};
-use hofcr::solution::{IrradianceMap, Probe, VertexTable, probe_irradiance};
+use hofcr::solution::{IrradianceMap, Probe, VertexRow, VertexTable, probe_irradiance};
 use hofcr::solver::{
     ClusterNormal, Directional, EmitterEstimate, EmitterVariation, IterationReport, LinkCubature,
     LinkRadiosity, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
@@ -229,34 +229,35 @@ fn report_dict<'py>(py: Python<'py>, r: &IterationReport) -> PyResult<Bound<'py,
 }
 
 /// Solves `scene` (a path or `builtin:NAME[:TRIANGLES]`) as `hofcr bake SCENE` does, with
-/// the options of `bake` as keywords (their defaults the command line's, `docs/CLI.md`).
+/// the options of `bake` as keywords (their defaults the command line's, `docs/CLI.md`,
+/// read from the library's `SolveOptions::DEFAULT` and `GatherOptions::DEFAULT`).
 #[pyfunction]
 #[pyo3(signature = (
     scene,
     *,
     radiosity_basis = "constant",
     irradiance_basis = "linear",
-    solver = "shoot",
+    solver = SolveOptions::DEFAULT.solver.as_str(),
     link_error = SolveOptions::DEFAULT.link_error,
     tolerance = SolveOptions::DEFAULT.tolerance,
     max_iterations = None,
-    visibility = "exact",
+    visibility = SolveOptions::DEFAULT.visibility.as_str(),
     threads = None,
     min_area = SolveOptions::DEFAULT.min_area,
     max_depth = SolveOptions::DEFAULT.max_depth,
     max_elements = None,
     kappa = SolveOptions::DEFAULT.kappa,
     cluster_weights = None,
-    emitter_estimate = "energy",
-    cluster_normal = "sum",
-    self_transfer = "rays",
-    half_space_push = "on",
-    directional = "hybrid",
-    emitter_variation = "on",
-    link_radiosity = "leaves",
-    link_cubature = "equal",
+    emitter_estimate = SolveOptions::DEFAULT.emitter_estimate.as_str(),
+    cluster_normal = SolveOptions::DEFAULT.cluster_normal.as_str(),
+    self_transfer = SolveOptions::DEFAULT.self_transfer.as_str(),
+    half_space_push = SolveOptions::DEFAULT.half_space_push.as_str(),
+    directional = SolveOptions::DEFAULT.directional.as_str(),
+    emitter_variation = SolveOptions::DEFAULT.emitter_variation.as_str(),
+    link_radiosity = SolveOptions::DEFAULT.link_radiosity.as_str(),
+    link_cubature = SolveOptions::DEFAULT.link_cubature.as_str(),
     paper_literal = false,
-    final_gather = "off",
+    final_gather = GatherOptions::DEFAULT.mode.as_str(),
     gather_error = GatherOptions::DEFAULT.target_error,
     gather_bounces = GatherOptions::DEFAULT.bounces,
     gather_cache = GatherOptions::DEFAULT.cache,
@@ -458,37 +459,20 @@ fn run_bake(
         }
     };
     let rows = table.rows();
-    let n = rows.len();
-    let unused = |i: usize| rows[i].is_unused();
+    // `value(i, row)` per row, zeros at unused rows (as the CSV writes them).
+    let used = |value: &dyn Fn(usize, &VertexRow) -> [f32; 3]| {
+        let per_row = rows.iter().enumerate();
+        per_row
+            .map(|(i, r)| if r.is_unused() { [0.0; 3] } else { value(i, r) })
+            .collect::<Vec<_>>()
+    };
     let positions = rgb_array(py, rows.iter().map(|r| r.position.to_array()))?;
     let normals = rgb_array(py, rows.iter().map(|r| r.normal.to_array()))?;
-    let irr: Vec<[f32; 3]> = (0..n)
-        .map(|i| {
-            if unused(i) {
-                [0.0; 3]
-            } else {
-                values.irradiance[i].0
-            }
-        })
-        .collect();
-    let rad: Vec<[f32; 3]> = (0..n)
-        .map(|i| {
-            if unused(i) {
-                [0.0; 3]
-            } else {
-                rows[i].radiosity(values.irradiance[i]).0
-            }
-        })
-        .collect();
+    let irr = used(&|i, _| values.irradiance[i].0);
+    let rad = used(&|i, r| r.radiosity(values.irradiance[i]).0);
     let std_error = match &values.std_error {
         None => None,
-        Some(se) => Some(
-            rgb_array(
-                py,
-                (0..n).map(|i| if unused(i) { [0.0; 3] } else { se[i].0 }),
-            )?
-            .unbind(),
-        ),
+        Some(se) => Some(rgb_array(py, used(&|i, _| se[i].0).into_iter())?.unbind()),
     };
     let vertex_ids: Vec<i64> = rows.iter().map(|r| i64::from(r.index)).collect();
     let object_ids: Vec<i64> = rows.iter().map(|r| i64::from(r.block)).collect();

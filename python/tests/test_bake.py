@@ -289,3 +289,19 @@ def test_the_gil_is_released_during_the_solve():
     seconds = time.perf_counter() - start
     # With the GIL held for the whole solve this thread would wake once or twice.
     assert ticks > 0.2 * seconds / 0.001, (ticks, seconds)
+
+
+def test_defaults_are_the_clis(cornell, tmp_path):
+    """`bake` with no keywords solves as `hofcr bake` with no flags: the same irradiance."""
+    exe = hofcr_bin()
+    if exe is None:
+        pytest.skip("no hofcr binary (set HOFCR_BIN) to compare the defaults with")
+    r, _ = cornell
+    out = tmp_path / "cornell.csv"
+    o = subprocess.run([exe, "bake", "builtin:cornell", "--out", str(out)], capture_output=True, text=True)
+    assert o.returncode == 0, o.stderr
+    with open(out, newline="") as f:
+        rows = list(csv.DictReader(f))
+    irr = np.array([[float(row[k]) for k in ("irr_r", "irr_g", "irr_b")] for row in rows])
+    assert np.allclose(irr, r.irradiance, rtol=1e-5, atol=1e-6)
+

@@ -173,12 +173,19 @@ impl std::str::FromStr for HalfSpaceRule {
     }
 }
 
-impl std::fmt::Display for HalfSpaceRule {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
+impl HalfSpaceRule {
+    /// The command-line name: `on` or `off`.
+    pub fn as_str(self) -> &'static str {
+        match self {
             HalfSpaceRule::On => "on",
             HalfSpaceRule::Off => "off",
-        })
+        }
+    }
+}
+
+impl std::fmt::Display for HalfSpaceRule {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 

@@ -30,13 +30,20 @@ impl std::str::FromStr for FinalGatherMode {
     }
 }
 
-impl std::fmt::Display for FinalGatherMode {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
+impl FinalGatherMode {
+    /// The command-line name: `off`, `direct` or `full`.
+    pub fn as_str(self) -> &'static str {
+        match self {
             FinalGatherMode::Off => "off",
             FinalGatherMode::Direct => "direct",
             FinalGatherMode::Full => "full",
-        })
+        }
+    }
+}
+
+impl std::fmt::Display for FinalGatherMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 
