@@ -79,6 +79,7 @@ def bake(
     half_space_push: Literal["on", "off"] = "on",
     directional: Literal["vector", "fluence", "harmonics", "hybrid"] = "hybrid",
     emitter_variation: Literal["on", "off"] = "on",
+    unfilled_near: Literal["refine", "accept"] = "refine",
     link_radiosity: Literal["leaves", "element"] = "leaves",
     link_cubature: Literal["equal", "receiver"] = "equal",
     paper_literal: bool = False,

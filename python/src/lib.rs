@@ -11,7 +11,7 @@ use hofcr::model::{LoadedScene, load_scene};
 use hofcr::solution::{IrradianceMap, Probe, VertexRow, VertexTable, probe_irradiance};
 use hofcr::solver::{
     ClusterNormal, Directional, EmitterEstimate, EmitterVariation, IterationReport, LinkCubature,
-    LinkRadiosity, SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
+    LinkRadiosity, SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
 };
 use hofcr::visibility::ExactVisibility;
 use pyo3::create_exception;
@@ -254,6 +254,7 @@ fn report_dict<'py>(py: Python<'py>, r: &IterationReport) -> PyResult<Bound<'py,
     half_space_push = SolveOptions::DEFAULT.half_space_push.as_str(),
     directional = SolveOptions::DEFAULT.directional.as_str(),
     emitter_variation = SolveOptions::DEFAULT.emitter_variation.as_str(),
+    unfilled_near = SolveOptions::DEFAULT.unfilled_near.as_str(),
     link_radiosity = SolveOptions::DEFAULT.link_radiosity.as_str(),
     link_cubature = SolveOptions::DEFAULT.link_cubature.as_str(),
     paper_literal = false,
@@ -286,6 +287,7 @@ fn bake(
     half_space_push: &str,
     directional: &str,
     emitter_variation: &str,
+    unfilled_near: &str,
     link_radiosity: &str,
     link_cubature: &str,
     paper_literal: bool,
@@ -347,6 +349,7 @@ fn bake(
         half_space_push: switch::<HalfSpaceRule>("half_space_push", half_space_push)?,
         directional: switch::<Directional>("directional", directional)?,
         emitter_variation: switch::<EmitterVariation>("emitter_variation", emitter_variation)?,
+        unfilled_near: switch::<UnfilledNear>("unfilled_near", unfilled_near)?,
         link_radiosity: switch::<LinkRadiosity>("link_radiosity", link_radiosity)?,
         link_cubature: switch::<LinkCubature>("link_cubature", link_cubature)?,
         // As `bake` without an `.irrmap` output: the direct part only for the gather that

@@ -135,6 +135,10 @@ def test_options_reach_the_solver():
     equal = hofcr.bake("builtin:cornell", threads=1)
     receiver = hofcr.bake("builtin:cornell", link_cubature="receiver", threads=1)
     assert receiver.stats["rays"] > equal.stats["rays"]
+    # Near links from planar clusters that do not fill their rectangles: refined by default.
+    refined = hofcr.bake("builtin:furnace", threads=1)
+    accepted = hofcr.bake("builtin:furnace", unfilled_near="accept", threads=1)
+    assert refined.stats["links"] > accepted.stats["links"]
     d = hofcr.bake("builtin:plates", solver="dense", visibility="exact")
     assert d.stats["solver"] == "dense"
     assert sorted(d.object_names) == ["emitter", "receiver"]

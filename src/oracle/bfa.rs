@@ -17,6 +17,14 @@
 //! leaves ([`Link::emitter_radiosity_spread`]), and an emitter larger than its receiver is
 //! refined when δ_var alone passes the threshold.
 //!
+//! **Unfilled near emitters.** A planar cluster emitter whose rectangle is larger than its
+//! surface ([`ElementShape::fills`] false) has cubature nodes off its faces and no polygon
+//! formula, so near a receiver node (within [`NEAR_FACTOR`] diameters of its domain's ball)
+//! its coupling is biased, with one sign on every such link (measured: a closed box of one
+//! mesh creates light), which no threshold on each link bounds: with
+//! [`BfaOracle::refine_unfilled_near`] a link the rule above would accept is refined on the
+//! emitter side instead, while the emitter can be refined and sends light.
+//!
 //! **Self-transfer.** ⌈F_ii⌉ = 1 − A_n/A and ⌊F_ii⌋ = max(0, 1 − S_box/A);
 //! δ_ii = B_i0 ⌈ρ_i⌉ (⌈F_ii⌉ − ⌊F_ii⌋) A for a leaf, and the whole δ_ii = B_i0 ⌈ρ_i⌉ ⌈F_ii⌉ A
 //! for an element with children, which never accepts its self-link while its F_ii estimate
@@ -28,11 +36,13 @@
 //! (⌈A⌉ − ⌊A⌋)/Â in the transfer direction is larger (the larger element on a tie); a side
 //! at a floor is not refined and the other is tried; when neither can be, accept and count.
 
+use super::AreaBounds;
 #[cfg(doc)]
 use super::LinkSamples;
 use super::samples::EmitterSample;
 use super::{Decision, Link, Oracle, Recheck, SelfLink, Verdict};
 use crate::rgb::Rgb;
+use crate::transport::{ElementShape, NEAR_FACTOR};
 use glam::DVec3;
 use std::f64::consts::PI;
 
@@ -136,6 +146,21 @@ fn transfer_gap(link: &Link<'_>) -> (f64, f64) {
     (gap, fa_max)
 }
 
+/// True when the link's emitter is a planar cluster that does not fill its rectangle and a
+/// receiver node lies within [`NEAR_FACTOR`] diameters of its domain's ball: its coupling's
+/// nodes lie off its faces where the kernel varies most (see the module documentation).
+fn unfilled_near(link: &Link<'_>) -> bool {
+    let planar_cluster = matches!(link.emitter.bounds, AreaBounds::Planar { .. })
+        && matches!(link.emitter_shape, ElementShape::Rectangle(_));
+    if !planar_cluster || link.emitter_shape.fills(link.emitter.area) {
+        return false;
+    }
+    let (centre, radius) = link.emitter_shape.ball();
+    link.samples
+        .receivers()
+        .any(|(node, _)| (node.x - centre).length() - radius < NEAR_FACTOR * 2.0 * radius)
+}
+
 /// The report's rule with the corrections of `docs/MATH.md` "Oracle" (see the module
 /// documentation).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -148,6 +173,10 @@ pub struct BfaOracle {
     pub report_self_bound: bool,
     /// Add the emitter's radiosity variation to the error (see the module documentation).
     pub emitter_variation: bool,
+    /// Take a near link from a planar cluster that does not fill its rectangle as unbounded
+    /// and refine its emitter (see the module documentation; the report accepts it by its
+    /// node bounds).
+    pub refine_unfilled_near: bool,
 }
 
 impl BfaOracle {
@@ -186,8 +215,8 @@ impl BfaOracle {
 
 impl Oracle for BfaOracle {
     fn link(&self, link: &Link<'_>) -> Verdict {
-        let (gap, reach) = transfer_gap(link);
-        let reach = if self.emitter_variation { reach } else { 0.0 };
+        let (gap, fa_max) = transfer_gap(link);
+        let reach = if self.emitter_variation { fa_max } else { 0.0 };
         let variation = link_error(
             link.emitter_radiosity_spread,
             link.receiver_reflectance_max,
@@ -197,8 +226,18 @@ impl Oracle for BfaOracle {
             link_error(link.emitter_radiosity, link.receiver_reflectance_max, gap) + variation;
         // A NaN error (it cannot arise from finite input) is accepted, never refined forever.
         if error.is_nan() || error <= self.threshold {
+            // An unfilled near emitter's couplings share one sign of error, which no threshold
+            // on each bounds: it is refined while it can be and sends light.
+            let unbounded = self.refine_unfilled_near
+                && link.emitter.refinable
+                && link.emitter_radiosity.0.iter().any(|b| *b > 0.0)
+                && unfilled_near(link);
             return Verdict {
-                decision: Decision::Accept,
+                decision: if unbounded {
+                    Decision::RefineEmitter
+                } else {
+                    Decision::Accept
+                },
                 error,
                 at_floor: false,
                 gap,
@@ -293,6 +332,7 @@ mod tests {
     #[test]
     fn internal_self_link_is_carried_by_the_children() {
         let oracle = |report| BfaOracle {
+            refine_unfilled_near: true,
             threshold: 1.0,
             report_self_bound: report,
             emitter_variation: true,
@@ -392,6 +432,7 @@ mod tests {
                 threshold: 1e-3,
                 report_self_bound: false,
                 emitter_variation,
+                refine_unfilled_near: true,
             })
             .into();
         let v = report.link(&l);
@@ -406,12 +447,49 @@ mod tests {
         assert_eq!(bounded.link(&l).decision, Decision::RefineReceiver);
     }
 
+    /// A link the error rule accepts (the threshold above any error) from a planar cluster
+    /// whose 4 m² rectangle holds 1 m² of faces, a receiver node 1 m from it, is refined on
+    /// the emitter side; the same link from a cluster that fills its rectangle, from a far
+    /// one, at the emitter's floor, without light, and under the report's rule is accepted.
+    #[test]
+    fn an_unfilled_near_emitter_is_refined() {
+        let oracle = |refine_unfilled_near| BfaOracle {
+            threshold: 1e9,
+            report_self_bound: false,
+            emitter_variation: true,
+            refine_unfilled_near,
+        };
+        let decide = |o: &BfaOracle, l: &Link<'_>| o.link(l).decision;
+        let at = |z: f64| {
+            let mut samples = LinkSamples::default();
+            samples.receiver_node(DVec3::new(0.0, 0.0, z), 1.0, &[1.0]);
+            samples.emitter_node(DVec3::new(0.0, 0.0, 1.0), 1.0, 1.0, 1.0, true);
+            samples
+        };
+        let (near, far) = (at(0.0), at(-20.0));
+        let k = [DVec3::new(0.0, 0.0, 4.0 / PI)];
+        let mut l = link(&near, &k, 4.0);
+        assert_eq!(decide(&oracle(true), &l), Decision::Accept);
+        l.emitter.area = 1.0;
+        assert_eq!(decide(&oracle(true), &l), Decision::RefineEmitter);
+        assert_eq!(decide(&oracle(false), &l), Decision::Accept);
+        l.emitter.refinable = false;
+        assert_eq!(decide(&oracle(true), &l), Decision::Accept);
+        l.emitter.refinable = true;
+        l.emitter_radiosity = Rgb::ZERO;
+        assert_eq!(decide(&oracle(true), &l), Decision::Accept);
+        let mut l = link(&far, &k, 4.0);
+        l.emitter.area = 1.0;
+        assert_eq!(decide(&oracle(true), &l), Decision::Accept);
+    }
+
     #[test]
     fn decision_prefers_the_larger_planar_element_and_respects_floors() {
         let o = BfaOracle {
             threshold: 1e-3,
             report_self_bound: false,
             emitter_variation: true,
+            refine_unfilled_near: true,
         };
         let mut samples = LinkSamples::default();
         samples.receiver_node(DVec3::ZERO, 1.0, &[1.0]);

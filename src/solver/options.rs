@@ -155,6 +155,18 @@ switch_enum! {
 }
 
 switch_enum! {
+    /// What the oracle makes of a near link from a planar cluster that does not fill its
+    /// rectangle (`docs/MATH.md` "Oracle"): its cubature nodes lie off its faces and it has
+    /// no polygon formula, so its node bounds bound nothing where the kernel varies most.
+    UnfilledNear {
+        /// Unbounded: its gap is its largest ⌈FA⌉ and its emitter is refined.
+        Refine = "refine",
+        /// The report's: judged by its node bounds like any link.
+        Accept = "accept",
+    }
+}
+
+switch_enum! {
     /// How many cubature points per axis a link's coupling puts on each side
     /// (`docs/MATH.md` "Galerkin coupling"). The receiver's nodes are the oracle's control
     /// points and sample the visibility across the receiver; the emitter's integrate its
@@ -206,6 +218,9 @@ pub struct SolveOptions {
     pub directional: Directional,
     /// Whether the oracle bounds the emitter's radiosity variation.
     pub emitter_variation: EmitterVariation,
+    /// What the oracle makes of a near link from a planar cluster that does not fill its
+    /// rectangle.
+    pub unfilled_near: UnfilledNear,
     /// Which radiosity an accepted link reads from an emitter with children.
     pub link_radiosity: LinkRadiosity,
     /// The cubature points per axis of a link's coupling on each side.
@@ -242,6 +257,7 @@ impl SolveOptions {
         half_space_push: HalfSpaceRule::On,
         directional: Directional::Hybrid,
         emitter_variation: EmitterVariation::On,
+        unfilled_near: UnfilledNear::Refine,
         link_radiosity: LinkRadiosity::Leaves,
         link_cubature: LinkCubature::Equal,
         direct_part: false,
@@ -250,7 +266,8 @@ impl SolveOptions {
     /// Sets the error-decomposition switches to the report's literal choices
     /// (`--paper-literal`): the mean emitter estimate, the unit cluster normal, the upper
     /// self-transfer bound, the half-space push, the vector irradiance, the oracle
-    /// without the emitter's radiosity variation, links that read the emitter's own
+    /// without the emitter's radiosity variation and judging unfilled near emitters by
+    /// their node bounds, links that read the emitter's own
     /// radiosity, one cubature rule for both sides of a link, and the multiresolution
     /// visibility.
     pub fn paper_literal(mut self) -> Self {
@@ -260,6 +277,7 @@ impl SolveOptions {
         self.half_space_push = HalfSpaceRule::On;
         self.directional = Directional::Vector;
         self.emitter_variation = EmitterVariation::Off;
+        self.unfilled_near = UnfilledNear::Accept;
         self.link_radiosity = LinkRadiosity::Element;
         self.link_cubature = LinkCubature::Equal;
         self.visibility = VisibilityKind::Multires;
@@ -341,6 +359,8 @@ mod tests {
         assert_eq!(o.self_transfer, SelfTransfer::Upper);
         assert_eq!(o.visibility, VisibilityKind::Multires);
         assert_eq!(o.link_cubature, LinkCubature::Equal);
+        assert_eq!(o.unfilled_near, UnfilledNear::Accept);
+        assert_eq!(SolveOptions::DEFAULT.unfilled_near, UnfilledNear::Refine);
         assert_eq!(o.link_orders(2, true), (2, 2));
         let receiver = SolveOptions {
             link_cubature: LinkCubature::Receiver,

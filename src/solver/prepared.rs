@@ -22,7 +22,9 @@ use super::dense::solve_dense;
 use super::driver::{IterationReport, SolveArgs, solve};
 use super::element::ElementMemory;
 use super::leaf_table::LeafTable;
-use super::options::{EmitterVariation, SelfTransfer, SolveOptions, SolverKind, VisibilityKind};
+use super::options::{
+    EmitterVariation, SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
+};
 use super::stats::SolveStats;
 use super::totals::SceneTotals;
 use crate::basis::{Basis, BasisPair, PairVisitor, SubBasis};
@@ -243,6 +245,7 @@ impl<'s> PreparedScene<'s> {
             threshold: options.link_error * self.totals.largest_object_power,
             report_self_bound: options.self_transfer == SelfTransfer::Upper,
             emitter_variation: options.emitter_variation == EmitterVariation::On,
+            refine_unfilled_near: options.unfilled_near == UnfilledNear::Refine,
         };
         struct Visit<'a, 'b> {
             args: SolveArgs<'a>,

@@ -182,7 +182,7 @@ impl Patch<'_> {
 
     /// Centre and radius of a ball holding the element's domain.
     pub fn bounding_ball(&self) -> (DVec3, f64) {
-        cell_ball(&self.shape, &Affine2::IDENTITY)
+        self.shape.ball()
     }
 }
 

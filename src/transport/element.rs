@@ -5,6 +5,10 @@
 use crate::basis::{Domain, RectFrame, TriangleChild};
 use glam::DVec3;
 
+/// How much larger than its surface a domain may be and still count as filled
+/// ([`ElementShape::fills`]).
+pub const FILL_TOLERANCE: f64 = 1.01;
+
 /// The domain of an element in world space.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ElementShape {
@@ -55,6 +59,30 @@ impl ElementShape {
                 crate::visibility::closest_point_on_triangle(x, *a, *b, *c).0
             }
         }
+    }
+
+    /// True when a surface of `area` inside the domain covers it to within 1%: always for a
+    /// triangle; for a rectangle when its area is at most 1.01 × `area` (a planar cluster
+    /// whose outline is its rectangle, so that its cubature nodes lie on its faces and
+    /// Lambert's polygon formula integrates it).
+    pub fn fills(&self, area: f64) -> bool {
+        match self {
+            ElementShape::Rectangle(f) => f.area() <= FILL_TOLERANCE * area,
+            ElementShape::Triangle(_) => true,
+        }
+    }
+
+    /// The ball about the mean of the domain's corners that holds the domain: its centre and
+    /// radius.
+    pub fn ball(&self) -> (DVec3, f64) {
+        let corners: &[[f64; 2]] = match self.domain() {
+            Domain::Rectangle => &[[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]],
+            Domain::Triangle => &[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+        };
+        let pts = corners.iter().map(|&p| self.world(p));
+        let c = pts.clone().fold(DVec3::ZERO, |a, p| a + p) / corners.len() as f64;
+        let r = pts.map(|p| (p - c).length()).fold(0.0, f64::max);
+        (c, r)
     }
 
     /// The world point at domain coordinates `p`.

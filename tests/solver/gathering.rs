@@ -93,12 +93,12 @@ fn furnace_and_energy_balance_within_1_percent() {
 /// The same for the other pairs: the cubic and quadratic ones meet the bounds (figures
 /// above); constant/constant, constant/linear, constant/bilinear, linear/linear,
 /// linear/bilinear and bilinear/bilinear miss the furnace bound. Measured (test profile),
-/// surface error of b and absorbed − emitted: constant/constant 6.92%, +1.22%;
-/// constant/linear 1.96%, −0.12%; constant/bilinear 1.90%, +0.15%; linear/linear 2.06%,
-/// −0.03%; linear/bilinear 1.98%, +0.20%; bilinear/bilinear 1.99%, +0.21% (before issue 20's
+/// surface error of b and absorbed − emitted: constant/constant 6.96%, −0.20%;
+/// constant/linear 1.97%, −0.11%; constant/bilinear 1.92%, +0.10%; linear/linear 2.07%,
+/// +0.08%; linear/bilinear 1.99%, +0.28%; bilinear/bilinear 2.00%, +0.29% (before issue 20's
 /// second stop: 7.52%, +3.00% for constant/constant and +1.41% for constant/linear).
 #[test]
-#[ignore = "measured furnace 6.95% (constant/constant), 1.93–2.08% (constant/linear, */bilinear, linear/linear); balance −0.12% to +0.26% (constant/constant +1.22% before links read their emitters' leaves); bound 1%"]
+#[ignore = "measured furnace 6.96% (constant/constant), 1.92–2.07% (constant/linear, */bilinear, linear/linear); balance −0.20% to +0.29% (constant/constant +1.22% before links read their emitters' leaves); bound 1%"]
 fn furnace_and_energy_balance_within_1_percent_for_the_other_pairs() {
     furnace_and_balance(&[
         BasisPair::ConstantCubic,

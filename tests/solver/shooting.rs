@@ -14,17 +14,21 @@ use hofcr::basis::{BasisKind, BasisPair};
 use hofcr::mesh::{Scene, load_scene};
 use hofcr::reference::{relative_surface_error, surface_probes};
 use hofcr::solution::{Probe, probe_irradiance};
-use hofcr::solver::{IterationReport, LinkCubature, SolveOptions, SolverKind, VisibilityKind};
+use hofcr::solver::{
+    IterationReport, LinkCubature, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
+};
 use hofcr::visibility::ExactVisibility;
 
 /// Furnace: b = e/(1 − ρ) = 2 everywhere, at the default settings, for all 15 pairs.
-/// Measured (surface RMS of b − 2 over 1 500 probes, release): constant/constant 5.02%,
-/// */linear 3.3–3.4%, */bilinear 3.2%, */quadratic 1.31–1.34%, */cubic 0.68–0.74%:
-/// only the four cubic-irradiance pairs reach the bound. The errors concentrate in thin
-/// strips along the box's edges, where the power-based oracle accepts many small links
-/// whose pushed averages (of grazing emitters) pile up on the same small leaves.
+/// Measured (surface RMS of b − 2 over 1 500 probes, release): constant/constant 6.67%,
+/// */linear 2.13–2.17%, */bilinear 1.95–2.04%, */quadratic 0.73–0.77%, */cubic 0.26–0.27%:
+/// the quadratic and cubic irradiance pairs reach the bound. The errors concentrate in
+/// strips along the box's edges (constant/linear: +2.2% within 1/16 of an edge, −0.3% to
+/// −0.9% in the next two sixteenths), where the power-based oracle accepts links whose
+/// error is as large as a small leaf's whole irradiance (BENCHMARKS.md "A furnace of one
+/// mesh").
 #[test]
-#[ignore = "measured 6.79% (constant/constant), 2.23% (constant/linear) to 0.40% (quadratic/cubic); bound 1%"]
+#[ignore = "measured 6.67% (constant/constant), 2.13% (constant/linear) to 0.26% (constant/cubic); bound 1%"]
 fn furnace_is_two_for_every_pair() {
     let scene = load_scene("builtin:furnace").unwrap();
     let mut worst = Vec::new();
@@ -227,6 +231,35 @@ fn closed_box_balance(pairs: &[BasisPair]) {
     }
 }
 
+/// The furnace is one mesh: its walls' planar clusters of three or more triangles do not
+/// fill their rectangles, so their cubature nodes lie off their faces. Their near links,
+/// each within the threshold, created light at the default link error (shooting, measured:
+/// +0.87% constant/linear, +0.59% linear/quadratic with `--unfilled-near accept`); refining
+/// them (the default) leaves −0.47% and −0.21% (six separate walls, which fill their
+/// rectangles: −0.10% at the same leaf count).
+#[test]
+fn the_furnace_in_one_mesh_creates_no_light() {
+    let scene = load_scene("builtin:furnace").unwrap();
+    let emitted = scene.emitted_power()[0];
+    for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
+        let off = |unfilled_near| {
+            let options = SolveOptions {
+                unfilled_near,
+                ..SolveOptions::default()
+            };
+            shoot(&scene, pair, &options).map.absorbed_power()[0] / emitted - 1.0
+        };
+        let (refined, accepted) = (off(UnfilledNear::Refine), off(UnfilledNear::Accept));
+        println!(
+            "furnace {pair}: absorbed {:+.3}% of the emitted ({:+.3}% with accept)",
+            100.0 * refined,
+            100.0 * accepted
+        );
+        assert!((-0.01..=0.0).contains(&refined), "{pair}: {refined:+e}");
+        assert!(accepted > 0.003, "{pair}: {accepted:+e}");
+    }
+}
+
 /// The unshot power falls every iteration, and never exceeds emitted / (1 − ρ_max).
 #[test]
 fn unshot_power_falls_every_iteration() {
@@ -287,7 +320,7 @@ fn no_emitter_gives_zero() {
 /// The Cornell box against the cached Monte Carlo probes, linear/quadratic at link error
 /// 1e-4: bound 5%.
 #[test]
-#[ignore = "measured 5.41% (linear/quadratic, 1e-4); bound 5%"]
+#[ignore = "measured 5.36% (linear/quadratic, 1e-4); bound 5%"]
 fn cornell_linear_quadratic_within_5_percent() {
     let scene = load_scene("builtin:cornell").unwrap();
     let options = SolveOptions {
@@ -302,7 +335,7 @@ fn cornell_linear_quadratic_within_5_percent() {
 
 /// The Cornell box against the cached Monte Carlo probes, constant/linear at 1e-4: 5%.
 #[test]
-#[ignore = "measured 9.18% (constant/linear, 1e-4); bound 5%"]
+#[ignore = "measured 8.86% (constant/linear, 1e-4); bound 5%"]
 fn cornell_constant_linear_within_5_percent() {
     let scene = load_scene("builtin:cornell").unwrap();
     let options = SolveOptions {
@@ -318,8 +351,9 @@ fn cornell_constant_linear_within_5_percent() {
 /// One more cubature point per axis on planar receivers (`--link-cubature receiver`) resolves
 /// what two receiver nodes cannot see between them (shadow edges, the kernel's steep part) and
 /// so breaks the level the error stops at: constant/linear on Cornell at link error 1e-4,
-/// measured 9.18% with one rule for both sides, 6.91% with the receiver's extra node; the
-/// light a mean ratio 0.981 → 0.991 of the reference's.
+/// measured 8.86% with one rule for both sides, 6.87% with the receiver's extra node (9.18%
+/// and 6.91%, the light's mean ratio 0.981 → 0.991 of the reference's, before unfilled near
+/// emitters were refined).
 #[test]
 fn one_more_receiver_node_lowers_cornells_error() {
     let scene = load_scene("builtin:cornell").unwrap();

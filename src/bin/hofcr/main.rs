@@ -14,7 +14,7 @@ use hofcr::basis::{BasisKind, HalfSpaceRule};
 use hofcr::final_gather::{FinalGatherMode, GatherOptions};
 use hofcr::solver::{
     ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkCubature, LinkRadiosity,
-    SelfTransfer, SolveOptions, SolverKind, VisibilityKind,
+    SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -144,6 +144,11 @@ pub struct BakeArgs {
     /// report's).
     #[arg(long, default_value_t = DEFAULTS.emitter_variation, value_parser = parse_switch::<EmitterVariation>)]
     pub emitter_variation: EmitterVariation,
+    /// A near link from a planar cluster that does not fill its rectangle (nodes off its
+    /// faces): refine (its emitter, as unbounded) or accept (judged by its node bounds, the
+    /// report's).
+    #[arg(long, default_value_t = DEFAULTS.unfilled_near, value_parser = parse_switch::<UnfilledNear>)]
+    pub unfilled_near: UnfilledNear,
     /// Which radiosity a link reads from an emitter with children: leaves (the finest under
     /// the coupling's nodes) or element (the report's).
     #[arg(long, default_value_t = DEFAULTS.link_radiosity, value_parser = parse_switch::<LinkRadiosity>)]
@@ -193,6 +198,7 @@ impl BakeArgs {
             half_space_push: self.half_space_push,
             directional: self.directional,
             emitter_variation: self.emitter_variation,
+            unfilled_near: self.unfilled_near,
             link_radiosity: self.link_radiosity,
             link_cubature: self.link_cubature,
             // A `.irrmap` keeps it too, so that a later gather can read it.

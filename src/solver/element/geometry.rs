@@ -102,10 +102,7 @@ impl ElementGeometry {
     /// True when the element's surface covers its domain to within 1% of its area (always
     /// for a triangle; for a cluster, when its rectangle's area is at most 1.01 A).
     pub fn fills_rectangle(&self) -> bool {
-        match self.shape {
-            ElementShape::Rectangle(f) => f.area() <= 1.01 * self.area,
-            ElementShape::Triangle(_) => true,
-        }
+        self.shape.fills(self.area)
     }
 
     /// The signed distance of `p` from the element's plane along its normal (planar
