@@ -157,9 +157,10 @@ switch_enum! {
 switch_enum! {
     /// What the oracle makes of a near link from a planar cluster that does not fill its
     /// rectangle (`docs/MATH.md` "Oracle"): its cubature nodes lie off its faces and it has
-    /// no polygon formula, so its node bounds bound nothing where the kernel varies most.
+    /// no polygon formula, so where the kernel varies most its couplings err, all one way.
     UnfilledNear {
-        /// Unbounded: its gap is its largest ⌈FA⌉ and its emitter is refined.
+        /// Refined on the emitter's side where the error rule would accept it, while the
+        /// emitter can be refined and sends light.
         Refine = "refine",
         /// The report's: judged by its node bounds like any link.
         Accept = "accept",

@@ -23,8 +23,8 @@ use hofcr::visibility::ExactVisibility;
 /// Measured (surface RMS of b − 2 over 1 500 probes, release): constant/constant 6.67%,
 /// */linear 2.13–2.17%, */bilinear 1.95–2.04%, */quadratic 0.73–0.77%, */cubic 0.26–0.27%:
 /// the quadratic and cubic irradiance pairs reach the bound. The errors concentrate in
-/// strips along the box's edges (constant/linear: +2.2% within 1/16 of an edge, −0.3% to
-/// −0.9% in the next two sixteenths), where the power-based oracle accepts links whose
+/// strips along the box's edges (constant/linear: +1.8% within 1/16 of an edge, −0.9% and
+/// −1.7% in the next two sixteenths), where the power-based oracle accepts links whose
 /// error is as large as a small leaf's whole irradiance (BENCHMARKS.md "A furnace of one
 /// mesh").
 #[test]
@@ -231,8 +231,8 @@ fn closed_box_balance(pairs: &[BasisPair]) {
     }
 }
 
-/// The furnace is one mesh: its walls' planar clusters of three or more triangles do not
-/// fill their rectangles, so their cubature nodes lie off their faces. Their near links,
+/// The furnace is one mesh: many of its walls' planar clusters (three triangles of a grid,
+/// an L of quads) do not fill their rectangles, so their cubature nodes lie off their faces. Their near links,
 /// each within the threshold, created light at the default link error (shooting, measured:
 /// +0.87% constant/linear, +0.59% linear/quadratic with `--unfilled-near accept`); refining
 /// them (the default) leaves −0.47% and −0.21% (six separate walls, which fill their

@@ -1397,16 +1397,17 @@ fn walls_obj(walls: &[([f64; 3], [f64; 3], [f64; 3])], n: usize) -> String {
 /// The two rooms of `thin_wall_leak_exact_and_multires` as ONE mesh (so the multires
 /// visibility's clusters mix the 1 mm wall with the floors and ceilings around it), lit by
 /// a 0.4 m ceiling light (10 W/m²) in the lit room. Measured (constant/linear, lit room
-/// mean vertex irradiance 0.448 W/m² shooting, 0.436 gathering): **shooting leaks** — the
-/// dark room's mean is 8.1e-4 W/m² (0.18% of the lit room's), its largest 1.8e-3 (0.39%) —
+/// mean vertex irradiance 0.460 W/m² shooting, 0.450 gathering): **shooting leaks** — the
+/// dark room's mean is 3.4e-4 W/m² (0.073% of the lit room's), its largest 7.7e-4 (0.17%) —
 /// with exact and multiresolution visibility alike, so the leak is not visibility but face
 /// clusters straddling the 1 mm wall, whose reflected light a cluster emitter sends to both
 /// sides; gathering (another hierarchy) leaks exactly 0. Before the oracle bounded the
 /// emitter's radiosity variation (issue 20) shooting leaked 0.55% / 1.2%: an emitter
 /// straddling the wall has leaves lit and dark, so its spread now refines it where it is
-/// large against its receiver. Not fixed: bounded at 1.5 × the 0.19% / 0.45% measured then.
-/// (Stretching the shell of folded clusters, a room's corner, made it 1.06% / 2.27%: only
-/// gently curved sheets are stretched, `docs/MATH.md` "Visibility".)
+/// large against its receiver; before it refined near links from the walls' planar clusters
+/// that do not fill their rectangles, 0.18% / 0.39%. Not fixed: bounded at 1.5 × what is
+/// measured now. (Stretching the shell of folded clusters, a room's corner, made it 1.06% /
+/// 2.27%: only gently curved sheets are stretched, `docs/MATH.md` "Visibility".)
 #[test]
 fn thin_wall_leak_in_one_mesh() {
     let dir = tempfile::tempdir().unwrap();
@@ -1449,7 +1450,7 @@ fn thin_wall_leak_in_one_mesh() {
             );
             assert!(lit_mean > 0.3, "{vis} {solver}");
             let (mean_bound, max_bound) = if solver == "shoot" {
-                (2.8e-3, 6.8e-3)
+                (1.1e-3, 2.6e-3)
             } else {
                 (1e-6, 1e-6)
             };

@@ -145,7 +145,7 @@ pub struct BakeArgs {
     #[arg(long, default_value_t = DEFAULTS.emitter_variation, value_parser = parse_switch::<EmitterVariation>)]
     pub emitter_variation: EmitterVariation,
     /// A near link from a planar cluster that does not fill its rectangle (nodes off its
-    /// faces): refine (its emitter, as unbounded) or accept (judged by its node bounds, the
+    /// faces): refine (its emitter, while it can be) or accept (judged by its node bounds, the
     /// report's).
     #[arg(long, default_value_t = DEFAULTS.unfilled_near, value_parser = parse_switch::<UnfilledNear>)]
     pub unfilled_near: UnfilledNear,
