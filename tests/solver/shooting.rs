@@ -132,6 +132,8 @@ fn uneven_sphere(dir: &std::path::Path) -> (Scene, Vec<f32>) {
 
 /// The closed sphere with uneven emission, every pair within 2%, and the error falling with
 /// the irradiance order (constant → linear → quadratic → cubic, constant radiosity).
+/// The error is a loss: at constant/linear the sphere absorbs 88.96% of what it emits; with
+/// `--emitter-estimate mean` 1.65% (BENCHMARKS.md, the end of "A furnace of one mesh").
 #[test]
 #[ignore = "measured 5.50% (linear/linear) to 8.61% (constant/cubic), not falling with the order; bound 2%"]
 fn closed_sphere_with_uneven_emission() {
