@@ -19,8 +19,7 @@
 //!
 //! **Unfilled near emitters.** A planar cluster emitter whose rectangle is larger than its
 //! surface ([`ElementShape::fills`] false) has cubature nodes off its faces and no polygon
-//! formula, so near a receiver node (within [`NEAR_FACTOR`] diameters of its domain's ball)
-//! its coupling is biased, with one sign on every such link (measured: a closed box of one
+//! formula, so near a receiver node ([`is_near`] its domain's ball) its coupling is biased, with one sign on every such link (measured: a closed box of one
 //! mesh creates light), which no threshold on each link bounds: with
 //! [`BfaOracle::refine_unfilled_near`] a link the rule above would accept is refined on the
 //! emitter side instead, while the emitter can be refined and sends light.
@@ -42,7 +41,7 @@ use super::LinkSamples;
 use super::samples::EmitterSample;
 use super::{Decision, Link, Oracle, Recheck, SelfLink, Verdict};
 use crate::rgb::Rgb;
-use crate::transport::{ElementShape, NEAR_FACTOR};
+use crate::transport::{ElementShape, is_near};
 use glam::DVec3;
 use std::f64::consts::PI;
 
@@ -147,18 +146,18 @@ fn transfer_gap(link: &Link<'_>) -> (f64, f64) {
 }
 
 /// True when the link's emitter is a planar cluster that does not fill its rectangle and a
-/// receiver node lies within [`NEAR_FACTOR`] diameters of its domain's ball: its coupling's
-/// nodes lie off its faces where the kernel varies most (see the module documentation).
+/// receiver node is near its domain's ball ([`is_near`]): its coupling's nodes lie off its
+/// faces where the kernel varies most (see the module documentation).
 fn unfilled_near(link: &Link<'_>) -> bool {
     let planar_cluster = matches!(link.emitter.bounds, AreaBounds::Planar { .. })
         && matches!(link.emitter_shape, ElementShape::Rectangle(_));
     if !planar_cluster || link.emitter_shape.fills(link.emitter.area) {
         return false;
     }
-    let (centre, radius) = link.emitter_shape.ball();
+    let ball = link.emitter_shape.ball();
     link.samples
         .receivers()
-        .any(|(node, _)| (node.x - centre).length() - radius < NEAR_FACTOR * 2.0 * radius)
+        .any(|(node, _)| is_near(ball, node.x))
 }
 
 /// The report's rule with the corrections of `docs/MATH.md` "Oracle" (see the module

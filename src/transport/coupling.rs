@@ -25,6 +25,12 @@ pub const EMITTER_NEAR_SPLITS: u32 = 1;
 /// element diameters.
 pub const NEAR_FACTOR: f64 = 1.0;
 
+/// True when point `x` is near the element whose domain lies in `ball` (centre, radius): its
+/// distance to the ball under [`NEAR_FACTOR`] diameters.
+pub fn is_near(ball: (DVec3, f64), x: DVec3) -> bool {
+    (x - ball.0).length() - ball.1 < NEAR_FACTOR * 2.0 * ball.1
+}
+
 /// How hard a coupling works on near pairs: the receiver sub-cell levels and the emitter
 /// sub-cell levels for the higher terms (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -510,8 +516,7 @@ impl<'a, R: Basis> InnerIntegral<'a, R> {
         observer: &mut dyn PairObserver,
     ) -> R::Array<DVec3> {
         let mut inner = R::Array::<DVec3>::default();
-        let gap = (x - self.ball.0).length() - self.ball.1;
-        let near = gap < NEAR_FACTOR * 2.0 * self.ball.1;
+        let near = is_near(self.ball, x);
         // A constant radiosity basis near a planar emitter needs only the visibility from
         // the nodes: its one term is Lambert's exact integral.
         let split_nodes = near && (R::N > 1 || self.polygon.is_none());

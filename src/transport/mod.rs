@@ -11,7 +11,7 @@ mod polygon_harmonics;
 
 pub use coupling::{
     EMITTER_NEAR_SPLITS, InnerIntegral, MAX_RECEIVER_SPLITS, NEAR_FACTOR, NearField, NoObserver,
-    PairObserver, Patch, Projection, Shell, coupling, coupling_observed,
+    PairObserver, Patch, Projection, Shell, coupling, coupling_observed, is_near,
 };
 pub use cubature::{MAX_ORDER, Node, RectangleRule, TriangleRule};
 pub use element::{ElementShape, barycentric, triangle_children};
