@@ -80,6 +80,7 @@ def bake(
     directional: Literal["vector", "fluence", "harmonics", "hybrid"] = "hybrid",
     emitter_variation: Literal["on", "off"] = "on",
     unfilled_near: Literal["refine", "accept"] = "refine",
+    node_plane: Literal["outline", "box"] = "outline",
     link_radiosity: Literal["leaves", "element"] = "leaves",
     link_cubature: Literal["equal", "receiver"] = "equal",
     paper_literal: bool = False,

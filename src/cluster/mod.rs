@@ -28,6 +28,7 @@
 mod build;
 mod memory_check;
 mod obb;
+mod outline;
 mod projected_area;
 mod quadric;
 pub(crate) mod tables;
@@ -37,6 +38,7 @@ pub use memory_check::{
     CLUSTERING_BYTES_PER_TRIANGLE, available_memory_bytes, check_clustering_memory,
 };
 pub use obb::{Obb, P2, Rect2, convex_hull, min_area_rect, rect_along};
+pub use outline::Outline;
 pub use projected_area::ProjectedArea;
 pub use quadric::CostTerms;
 pub use tables::CLOSED_RATIO;

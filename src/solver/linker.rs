@@ -4,7 +4,7 @@
 //! to unshot quantities (ΔB, ΔE), gathering to totals (B, E).
 
 use super::element::{ElementData, ElementGeometry, TreeContext};
-use super::options::{ClusterNormal, Directional, EmitterEstimate, SolveOptions};
+use super::options::{ClusterNormal, Directional, EmitterEstimate, NodePlane, SolveOptions};
 use super::received::keeps_harmonics;
 use super::reflector::Reflector;
 use super::tally::Tally;
@@ -109,7 +109,10 @@ impl<E: Basis> Linker<'_, '_, E> {
         // The receiver's projection is never evaluated (its nodes take the vector).
         let est_i = |w: DVec3| gi.bounds.estimate(w);
         let est_j = self.emission(gj, emitter_internal);
-        let (patch_i, patch_j) = (gi.patch(&est_i), gj.patch(&est_j));
+        let (patch_i, mut patch_j) = (gi.patch(&est_i), gj.patch(&est_j));
+        if self.options.node_plane == NodePlane::Outline {
+            patch_j.shape = gj.emitter_shape();
+        }
         let exclude = Exclusion::two(gi.exclusion.clone(), gj.exclusion.clone());
         let (receiver_order, emitter_order) = self.orders[usize::from(!gi.planar)];
         let inner = InnerIntegral::<R>::with_near_field(

@@ -39,7 +39,7 @@ pub use leaf_table::{LeafData, LeafTable, MapElement};
 pub use linker::{MIN_LINK_ORDER, SHOOTING_NEAR_FIELD};
 pub use options::{
     ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkCubature, LinkRadiosity,
-    SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
+    NodePlane, SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
 };
 pub use prepared::{FaceKeys, PreparedScene, Solved, face_keys};
 pub use stats::SolveStats;

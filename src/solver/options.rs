@@ -168,6 +168,19 @@ switch_enum! {
 }
 
 switch_enum! {
+    /// Where a curved cluster's cubature nodes lie when it emits (`docs/MATH.md` "A curved
+    /// emitter's nodes"): seen from outside, a surface of uniform radiosity sends what a
+    /// surface over its outline would, so the 1/r² of its nodes is measured from its outline.
+    NodePlane {
+        /// A concave cluster's on the plane of its outline, estimated from its faces'
+        /// curvature ([`Outline`](crate::cluster::Outline)), within its box.
+        Outline = "outline",
+        /// The report's: its box's mid-rectangle.
+        Box = "box",
+    }
+}
+
+switch_enum! {
     /// How many cubature points per axis a link's coupling puts on each side
     /// (`docs/MATH.md` "Galerkin coupling"). The receiver's nodes are the oracle's control
     /// points and sample the visibility across the receiver; the emitter's integrate its
@@ -222,6 +235,8 @@ pub struct SolveOptions {
     /// What the oracle makes of a near link from a planar cluster that does not fill its
     /// rectangle.
     pub unfilled_near: UnfilledNear,
+    /// Where a curved cluster's cubature nodes lie when it emits.
+    pub node_plane: NodePlane,
     /// Which radiosity an accepted link reads from an emitter with children.
     pub link_radiosity: LinkRadiosity,
     /// The cubature points per axis of a link's coupling on each side.
@@ -259,6 +274,7 @@ impl SolveOptions {
         directional: Directional::Hybrid,
         emitter_variation: EmitterVariation::On,
         unfilled_near: UnfilledNear::Refine,
+        node_plane: NodePlane::Outline,
         link_radiosity: LinkRadiosity::Leaves,
         link_cubature: LinkCubature::Equal,
         direct_part: false,
@@ -268,9 +284,9 @@ impl SolveOptions {
     /// (`--paper-literal`): the mean emitter estimate, the unit cluster normal, the upper
     /// self-transfer bound, the half-space push, the vector irradiance, the oracle
     /// without the emitter's radiosity variation and judging unfilled near emitters by
-    /// their node bounds, links that read the emitter's own
-    /// radiosity, one cubature rule for both sides of a link, and the multiresolution
-    /// visibility.
+    /// their node bounds, curved emitters' nodes on their boxes' mid-rectangles, links
+    /// that read the emitter's own radiosity, one cubature rule for both sides of a link,
+    /// and the multiresolution visibility.
     pub fn paper_literal(mut self) -> Self {
         self.emitter_estimate = EmitterEstimate::Mean;
         self.cluster_normal = ClusterNormal::Unit;
@@ -279,6 +295,7 @@ impl SolveOptions {
         self.directional = Directional::Vector;
         self.emitter_variation = EmitterVariation::Off;
         self.unfilled_near = UnfilledNear::Accept;
+        self.node_plane = NodePlane::Box;
         self.link_radiosity = LinkRadiosity::Element;
         self.link_cubature = LinkCubature::Equal;
         self.visibility = VisibilityKind::Multires;

@@ -15,7 +15,8 @@ use hofcr::mesh::{Scene, load_scene};
 use hofcr::reference::{relative_surface_error, surface_probes};
 use hofcr::solution::{Probe, probe_irradiance};
 use hofcr::solver::{
-    IterationReport, LinkCubature, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
+    IterationReport, LinkCubature, NodePlane, SolveOptions, SolverKind, UnfilledNear,
+    VisibilityKind,
 };
 use hofcr::visibility::ExactVisibility;
 
@@ -28,7 +29,7 @@ use hofcr::visibility::ExactVisibility;
 /// error is as large as a small leaf's whole irradiance (BENCHMARKS.md "A furnace of one
 /// mesh").
 #[test]
-#[ignore = "measured 6.67% (constant/constant), 2.13% (constant/linear) to 0.26% (constant/cubic); bound 1%"]
+#[ignore = "measured 6.67% (constant/constant), 2.12% (constant/linear) to 0.26% (constant/cubic); bound 1%"]
 fn furnace_is_two_for_every_pair() {
     let scene = load_scene("builtin:furnace").unwrap();
     let mut worst = Vec::new();
@@ -132,10 +133,11 @@ fn uneven_sphere(dir: &std::path::Path) -> (Scene, Vec<f32>) {
 
 /// The closed sphere with uneven emission, every pair within 2%, and the error falling with
 /// the irradiance order (constant → linear → quadratic → cubic, constant radiosity).
-/// The error is a loss: at constant/linear the sphere absorbs 88.96% of what it emits; with
-/// `--emitter-estimate mean` 1.65% (BENCHMARKS.md, the end of "A furnace of one mesh").
+/// The error is a loss: at constant/linear the sphere absorbs 96.16% of what it emits (88.96%
+/// with `--node-plane box`); what is left is lost by the curved receivers (BENCHMARKS.md "The
+/// closed sphere: where a curved emitter's light leaves").
 #[test]
-#[ignore = "measured 5.50% (linear/linear) to 8.61% (constant/cubic), not falling with the order; bound 2%"]
+#[ignore = "measured 1.96% (constant/linear, linear/linear) to 5.48% (constant/constant), not falling with the order (constant/quadratic 2.93%, constant/cubic 4.10%); bound 2%"]
 fn closed_sphere_with_uneven_emission() {
     let dir = tempfile::tempdir().unwrap();
     let (scene, _) = uneven_sphere(dir.path());
@@ -177,6 +179,37 @@ fn closed_sphere_with_uneven_emission() {
     for w in by_order.windows(2) {
         assert!(w[1] <= w[0], "error must fall with the order: {by_order:?}");
     }
+}
+
+/// A concave cluster emits from the plane of its outline (`--node-plane outline`,
+/// `docs/MATH.md` "A curved emitter's nodes"): inside the closed sphere every cluster is
+/// concave, and from their mid-rectangles, behind their rims, the sphere absorbed 88.96% of
+/// what it emits (constant/linear, shooting); from the outlines' planes 96.16%, the rest lost
+/// by the curved receivers.
+#[test]
+fn a_concave_emitter_sends_from_its_outline() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, _) = uneven_sphere(dir.path());
+    let emitted = scene.emitted_power()[0];
+    let absorbed = |node_plane| {
+        let options = SolveOptions {
+            node_plane,
+            ..SolveOptions::default()
+        };
+        shoot(&scene, BasisPair::ConstantLinear, &options)
+            .map
+            .absorbed_power()[0]
+            / emitted
+    };
+    let (outline, mid) = (absorbed(NodePlane::Outline), absorbed(NodePlane::Box));
+    println!(
+        "closed sphere: absorbed {:.2}% of the emitted from the outlines, {:.2}% from the \
+         mid-rectangles",
+        100.0 * outline,
+        100.0 * mid
+    );
+    assert!((0.95..=1.0).contains(&outline), "{outline}");
+    assert!(mid < 0.92, "{mid}");
 }
 
 /// The furnace error falls with the irradiance order, and the cubic basis reaches the
@@ -812,9 +845,10 @@ fn lit_box_with_a_cube(dir: &std::path::Path, one_mesh: bool) -> String {
 
 /// A folded cluster sends each way the radiosity of the faces that look that way: a cube
 /// floating in the lit box absorbs as much as one mesh as it does as six planar meshes,
-/// within 0.25% of the emitted power (both pairs at 1e-3, both solvers; measured −0.11% /
-/// +0.05% and −0.60% / −0.62% shooting, +0.28% / +0.42% and −0.24% / −0.17% gathering,
-/// constant/linear and linear/quadratic). Before, a curved emitter sent its mean radiosity
+/// within 0.25% of the emitted power (both pairs at 1e-3, both solvers; measured +0.147% /
+/// +0.395% — 0.248 pp apart — and −0.40% / −0.35% shooting, +0.78% / +0.96% and −0.33% /
+/// −0.26% gathering, constant/linear and linear/quadratic; when this test was written −0.11% /
+/// +0.05%, −0.60% / −0.62%, +0.28% / +0.42%, −0.24% / −0.17%). Before, a curved emitter sent its mean radiosity
 /// every way, the dark underside's as much as the lit top's: −0.45% / +0.05%, −1.18% /
 /// −0.62% shooting, −0.14% / +0.42%, −0.75% / −0.17% gathering.
 #[test]

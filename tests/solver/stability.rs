@@ -598,7 +598,7 @@ fn vector_and_hybrid_create_no_energy_on_a_convex_sphere() {
 /// quantised merge keys, +1.83% and +1.65% now: the loss follows the contraction's
 /// tie-breaking on this regular sphere (see `half_space_push_on_a_sphere_loses_a_measured_fraction`).
 #[test]
-#[ignore = "measured loss vector +1.81%, hybrid +1.59%; bound 0–1%"]
+#[ignore = "measured loss vector +1.81%, hybrid +1.71%; bound 0–1%"]
 fn vector_and_hybrid_lose_at_most_1_percent_on_a_convex_sphere() {
     assert_losses_within_1_percent(&[Directional::Vector, Directional::Hybrid]);
 }
@@ -617,7 +617,7 @@ fn assert_losses_within_1_percent(modes: &[Directional]) {
 /// All the light in harmonics rings: order 2 gives 6–9% of a point light's peak on the faces
 /// that cannot see it, and the clamp at 0 keeps it.
 #[test]
-#[ignore = "measured loss: fluence −8.01%, harmonics −3.06% (created); bound 0–1%"]
+#[ignore = "measured loss: fluence −7.86%, harmonics −2.95% (created); bound 0–1%"]
 fn harmonics_and_fluence_create_no_energy_on_a_convex_sphere() {
     assert_losses_within_1_percent(&[Directional::Fluence, Directional::Harmonics]);
 }

@@ -14,7 +14,7 @@ use hofcr::basis::{BasisKind, HalfSpaceRule};
 use hofcr::final_gather::{FinalGatherMode, GatherOptions};
 use hofcr::solver::{
     ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkCubature, LinkRadiosity,
-    SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
+    NodePlane, SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -149,6 +149,11 @@ pub struct BakeArgs {
     /// report's).
     #[arg(long, default_value_t = DEFAULTS.unfilled_near, value_parser = parse_switch::<UnfilledNear>)]
     pub unfilled_near: UnfilledNear,
+    /// Where a curved cluster's cubature nodes lie when it emits: outline (on the plane of
+    /// its outline, estimated from its faces' curvature) or box (its box's mid-rectangle,
+    /// the report's).
+    #[arg(long, default_value_t = DEFAULTS.node_plane, value_parser = parse_switch::<NodePlane>)]
+    pub node_plane: NodePlane,
     /// Which radiosity a link reads from an emitter with children: leaves (the finest under
     /// the coupling's nodes) or element (the report's).
     #[arg(long, default_value_t = DEFAULTS.link_radiosity, value_parser = parse_switch::<LinkRadiosity>)]
@@ -199,6 +204,7 @@ impl BakeArgs {
             directional: self.directional,
             emitter_variation: self.emitter_variation,
             unfilled_near: self.unfilled_near,
+            node_plane: self.node_plane,
             link_radiosity: self.link_radiosity,
             link_cubature: self.link_cubature,
             // A `.irrmap` keeps it too, so that a later gather can read it.

@@ -4,7 +4,7 @@
 use super::geometry::ElementGeometry;
 use crate::basis::harmonics::{SH_COUNT, moments};
 use crate::basis::{Basis, ChildMap, HalfSpaceRule, PushPull, RectFrame, SubBasis};
-use crate::cluster::{ClusterHierarchy, ClusterId, MaterialBounds};
+use crate::cluster::{ClusterHierarchy, ClusterId, MaterialBounds, Outline};
 use crate::mesh::{Instance, Scene};
 use crate::rgb::Rgb;
 use crate::solver::Directional;
@@ -65,6 +65,10 @@ pub struct ElementData<R: SubBasis<E>, E: Basis> {
     /// The harmonic moments M_lm = Σ_f A_f Y_lm(n_f) / A of a curved cluster element that
     /// keeps harmonics (`docs/MATH.md` "Directional irradiance"); None otherwise.
     pub(crate) moments: Option<Box<[f32; SH_COUNT]>>,
+    /// How far along its frame normal a curved cluster's nodes lie from its mid-rectangle
+    /// when it emits: on the plane of its outline, within its box (`docs/MATH.md` "A curved
+    /// emitter's nodes"; 0 for planar elements).
+    pub(crate) node_shift: f32,
     pub(crate) children: OnceLock<DataChildren<R, E>>,
 }
 
@@ -75,7 +79,9 @@ impl<R: SubBasis<E>, E: Basis> ElementData<R, E> {
     /// The element's geometry and materials in world space (computed on each call: it
     /// costs far less than a link, and keeping it would multiply the solution's bytes).
     pub fn geometry(&self, ctx: &TreeContext<'_, E>) -> ElementGeometry {
-        ctx.geometry(self.instance, &self.domain)
+        let mut g = ctx.geometry(self.instance, &self.domain);
+        g.node_shift = f64::from(self.node_shift);
+        g
     }
 
     /// The element's basis domain in world space (what [`ElementData::geometry`] gives as
@@ -269,6 +275,20 @@ impl<'s, E: Basis> TreeContext<'s, E> {
             }
             _ => None,
         };
+        let node_shift = match domain {
+            Domain::Cluster(cid) if !geometry.planar => {
+                let h = self.hierarchy(instance);
+                // A convex cluster's silhouette moves with the viewer (towards its apex for
+                // a near one): it keeps the plane through its centroid.
+                Outline::of(
+                    h.face_range(cid)
+                        .map(|pos| self.face_corners(instance, pos)),
+                )
+                .filter(Outline::is_concave)
+                .map_or(0.0, |o| geometry.shift_to(o.point()) as f32)
+            }
+            _ => 0.0,
+        };
         ElementData {
             instance,
             domain,
@@ -276,6 +296,7 @@ impl<'s, E: Basis> TreeContext<'s, E> {
             push,
             emission,
             moments,
+            node_shift,
             children: OnceLock::new(),
         }
     }
@@ -316,6 +337,7 @@ impl<'s, E: Basis> TreeContext<'s, E> {
                         push: None,
                         emission,
                         moments: None,
+                        node_shift: 0.0,
                         children: OnceLock::new(),
                     })
                 })

@@ -61,6 +61,9 @@ pub struct ElementGeometry {
     pub shell: Option<Shell>,
     /// F_ii estimated by rays, where the solve estimated it (None for a sub-face element).
     pub self_transfer_rays: Option<f64>,
+    /// How far along `frame_normal` a curved cluster's nodes lie from its mid-rectangle when
+    /// it emits (`docs/MATH.md` "A curved emitter's nodes"; 0 for planar elements).
+    pub node_shift: f64,
 }
 
 impl ElementGeometry {
@@ -96,6 +99,39 @@ impl ElementGeometry {
             SelfTransfer::Rays => self
                 .self_transfer_rays
                 .map_or(0.5 * (lo + hi), |f| f.clamp(lo, hi)),
+        }
+    }
+
+    /// The signed distance along `frame_normal` from the domain's centre to the plane
+    /// through `p` parallel to it, kept within the box (`corners`).
+    pub fn shift_to(&self, p: DVec3) -> f64 {
+        let n = self.frame_normal;
+        let c = self.centre.dot(n);
+        let (lo, hi) = self
+            .corners
+            .iter()
+            .map(|q| q.dot(n) - c)
+            .fold((0.0f64, 0.0f64), |(lo, hi), d| (lo.min(d), hi.max(d)));
+        (p.dot(n) - c).clamp(lo, hi)
+    }
+
+    /// The domain an emitter's cubature nodes lie on: a curved cluster's rectangle moved by
+    /// `node_shift` along its normal, to the plane of its outline (`docs/MATH.md` "A curved
+    /// emitter's nodes"); the domain itself otherwise. Only the nodes move: the basis
+    /// functions read a point's projection onto the plane, which the move keeps.
+    pub fn emitter_shape(&self) -> ElementShape {
+        match self.shape {
+            ElementShape::Rectangle(f) if self.node_shift != 0.0 => {
+                let [x, y] = f.axes();
+                RectFrame::new(
+                    f.center() + self.node_shift * f.normal(),
+                    x,
+                    y,
+                    f.half_extents(),
+                )
+                .map_or(self.shape, ElementShape::Rectangle)
+            }
+            _ => self.shape,
         }
     }
 
@@ -233,6 +269,7 @@ impl<E: Basis> TreeContext<'_, E> {
                     },
                     shell: None,
                     self_transfer_rays: None,
+                    node_shift: 0.0,
                 };
             }
             Domain::Cluster(cid) => cid,
@@ -285,6 +322,7 @@ impl<E: Basis> TreeContext<'_, E> {
                     && projected.normal_area() >= SHEET_NORMAL_AREA * area,
             }),
             self_transfer_rays: self.self_transfer_estimate(instance, domain),
+            node_shift: 0.0,
         }
     }
 }
