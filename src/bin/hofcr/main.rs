@@ -149,9 +149,9 @@ pub struct BakeArgs {
     /// report's).
     #[arg(long, default_value_t = DEFAULTS.unfilled_near, value_parser = parse_switch::<UnfilledNear>)]
     pub unfilled_near: UnfilledNear,
-    /// Where a curved cluster's cubature nodes lie when it emits: outline (on the plane of
+    /// Where a concave cluster's cubature nodes lie when it emits: outline (on the plane of
     /// its outline, estimated from its faces' curvature) or box (its box's mid-rectangle,
-    /// the report's).
+    /// the report's; convex clusters keep it either way).
     #[arg(long, default_value_t = DEFAULTS.node_plane, value_parser = parse_switch::<NodePlane>)]
     pub node_plane: NodePlane,
     /// Which radiosity a link reads from an emitter with children: leaves (the finest under

@@ -65,9 +65,9 @@ pub struct ElementData<R: SubBasis<E>, E: Basis> {
     /// The harmonic moments M_lm = Σ_f A_f Y_lm(n_f) / A of a curved cluster element that
     /// keeps harmonics (`docs/MATH.md` "Directional irradiance"); None otherwise.
     pub(crate) moments: Option<Box<[f32; SH_COUNT]>>,
-    /// How far along its frame normal a curved cluster's nodes lie from its mid-rectangle
+    /// How far along its frame normal a concave cluster's nodes lie from its mid-rectangle
     /// when it emits: on the plane of its outline, within its box (`docs/MATH.md` "A curved
-    /// emitter's nodes"; 0 for planar elements).
+    /// emitter's nodes"; 0 for convex and planar elements).
     pub(crate) node_shift: f32,
     pub(crate) children: OnceLock<DataChildren<R, E>>,
 }

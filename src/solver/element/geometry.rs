@@ -61,8 +61,8 @@ pub struct ElementGeometry {
     pub shell: Option<Shell>,
     /// F_ii estimated by rays, where the solve estimated it (None for a sub-face element).
     pub self_transfer_rays: Option<f64>,
-    /// How far along `frame_normal` a curved cluster's nodes lie from its mid-rectangle when
-    /// it emits (`docs/MATH.md` "A curved emitter's nodes"; 0 for planar elements).
+    /// How far along `frame_normal` a concave cluster's nodes lie from its mid-rectangle when
+    /// it emits (`docs/MATH.md` "A curved emitter's nodes"; 0 for convex and planar elements).
     pub node_shift: f64,
 }
 
@@ -115,7 +115,7 @@ impl ElementGeometry {
         (p.dot(n) - c).clamp(lo, hi)
     }
 
-    /// The domain an emitter's cubature nodes lie on: a curved cluster's rectangle moved by
+    /// The domain an emitter's cubature nodes lie on: a concave cluster's rectangle moved by
     /// `node_shift` along its normal, to the plane of its outline (`docs/MATH.md` "A curved
     /// emitter's nodes"); the domain itself otherwise. Only the nodes move: the basis
     /// functions read a point's projection onto the plane, which the move keeps.
