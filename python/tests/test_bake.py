@@ -139,7 +139,8 @@ def test_options_reach_the_solver():
     refined = hofcr.bake("builtin:furnace", threads=1)
     accepted = hofcr.bake("builtin:furnace", unfilled_near="accept", threads=1)
     assert refined.stats["links"] > accepted.stats["links"]
-    # A curved emitter's nodes on its outline's plane or on its box's mid-rectangle.
+    # A concave emitter's nodes on its outline's plane or on its box's mid-rectangle (the
+    # bumpy sphere's hollows).
     outline = hofcr.bake("builtin:bumpy-sphere:2000", threads=1)
     box = hofcr.bake("builtin:bumpy-sphere:2000", node_plane="box", threads=1)
     assert not np.array_equal(outline.radiosity, box.radiosity)
