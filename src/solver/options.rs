@@ -379,6 +379,8 @@ mod tests {
         assert_eq!(o.link_cubature, LinkCubature::Equal);
         assert_eq!(o.unfilled_near, UnfilledNear::Accept);
         assert_eq!(SolveOptions::DEFAULT.unfilled_near, UnfilledNear::Refine);
+        assert_eq!(o.node_plane, NodePlane::Box);
+        assert_eq!(SolveOptions::DEFAULT.node_plane, NodePlane::Outline);
         assert_eq!(o.link_orders(2, true), (2, 2));
         let receiver = SolveOptions {
             link_cubature: LinkCubature::Receiver,

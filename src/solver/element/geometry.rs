@@ -105,14 +105,12 @@ impl ElementGeometry {
     /// The signed distance along `frame_normal` from the domain's centre to the plane
     /// through `p` parallel to it, kept within the box (`corners`).
     pub fn shift_to(&self, p: DVec3) -> f64 {
-        let n = self.frame_normal;
-        let c = self.centre.dot(n);
         let (lo, hi) = self
             .corners
             .iter()
-            .map(|q| q.dot(n) - c)
+            .map(|&q| self.height(q))
             .fold((0.0f64, 0.0f64), |(lo, hi), d| (lo.min(d), hi.max(d)));
-        (p.dot(n) - c).clamp(lo, hi)
+        self.height(p).clamp(lo, hi)
     }
 
     /// The domain an emitter's cubature nodes lie on: a concave cluster's rectangle moved by
@@ -141,8 +139,7 @@ impl ElementGeometry {
         self.shape.fills(self.area)
     }
 
-    /// The signed distance of `p` from the element's plane along its normal (planar
-    /// elements).
+    /// The signed distance of `p` from the domain's plane along its normal.
     fn height(&self, p: DVec3) -> f64 {
         (p - self.centre).dot(self.frame_normal)
     }
