@@ -10,8 +10,9 @@ use hofcr::final_gather::{FinalGather, FinalGatherMode, GatherOptions};
 use hofcr::model::{LoadedScene, load_scene};
 use hofcr::solution::{IrradianceMap, Probe, VertexRow, VertexTable, probe_irradiance};
 use hofcr::solver::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, IterationReport, LinkCubature,
-    LinkRadiosity, NodePlane, SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, HarmonicPush, IterationReport,
+    LinkCubature, LinkRadiosity, NodePlane, SelfTransfer, SolveOptions, SolverKind, UnfilledNear,
+    VisibilityKind,
 };
 use hofcr::visibility::ExactVisibility;
 use pyo3::create_exception;
@@ -256,6 +257,7 @@ fn report_dict<'py>(py: Python<'py>, r: &IterationReport) -> PyResult<Bound<'py,
     emitter_variation = SolveOptions::DEFAULT.emitter_variation.as_str(),
     unfilled_near = SolveOptions::DEFAULT.unfilled_near.as_str(),
     node_plane = SolveOptions::DEFAULT.node_plane.as_str(),
+    harmonic_push = SolveOptions::DEFAULT.harmonic_push.as_str(),
     link_radiosity = SolveOptions::DEFAULT.link_radiosity.as_str(),
     link_cubature = SolveOptions::DEFAULT.link_cubature.as_str(),
     paper_literal = false,
@@ -290,6 +292,7 @@ fn bake(
     emitter_variation: &str,
     unfilled_near: &str,
     node_plane: &str,
+    harmonic_push: &str,
     link_radiosity: &str,
     link_cubature: &str,
     paper_literal: bool,
@@ -353,6 +356,7 @@ fn bake(
         emitter_variation: switch::<EmitterVariation>("emitter_variation", emitter_variation)?,
         unfilled_near: switch::<UnfilledNear>("unfilled_near", unfilled_near)?,
         node_plane: switch::<NodePlane>("node_plane", node_plane)?,
+        harmonic_push: switch::<HarmonicPush>("harmonic_push", harmonic_push)?,
         link_radiosity: switch::<LinkRadiosity>("link_radiosity", link_radiosity)?,
         link_cubature: switch::<LinkCubature>("link_cubature", link_cubature)?,
         // As `bake` without an `.irrmap` output: the direct part only for the gather that

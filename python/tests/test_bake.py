@@ -144,6 +144,9 @@ def test_options_reach_the_solver():
     outline = hofcr.bake("builtin:bumpy-sphere:2000", threads=1)
     box = hofcr.bake("builtin:bumpy-sphere:2000", node_plane="box", threads=1)
     assert not np.array_equal(outline.radiosity, box.radiosity)
+    # A curved parent's harmonics pushed keeping its faces' power, or by the matrix alone.
+    plain = hofcr.bake("builtin:bumpy-sphere:2000", harmonic_push="basis", threads=1)
+    assert not np.array_equal(outline.radiosity, plain.radiosity)
     d = hofcr.bake("builtin:plates", solver="dense", visibility="exact")
     assert d.stats["solver"] == "dense"
     assert sorted(d.object_names) == ["emitter", "receiver"]

@@ -133,6 +133,7 @@ pub(crate) fn solve<R: SubBasis<E>, E: Basis>(
         hierarchies,
         options.half_space_push,
         options.directional,
+        options.harmonic_push,
         self_transfer,
     )?;
     let run = {

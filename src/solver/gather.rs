@@ -988,9 +988,13 @@ impl<R: SubBasis<E>, E: Basis> Gathering<'_, '_, '_, R, E> {
         let half = self.linker.options.half_space_push;
         for id in 0..self.nodes.len() {
             let node = &self.nodes[id];
+            if node.children == 0 {
+                continue;
+            }
+            let up = node.data.to_push(ctx, &e[id]);
             for c in node.child_ids() {
                 let child = &self.nodes[c as usize];
-                let pushed = e[id].push(
+                let pushed = up.push(
                     child.data.push_matrix(ctx),
                     child.frame_normal,
                     half,

@@ -109,9 +109,16 @@ impl<E: Basis> Linker<'_, '_, E> {
         // The receiver's projection is never evaluated (its nodes take the vector).
         let est_i = |w: DVec3| gi.bounds.estimate(w);
         let est_j = self.emission(gj, emitter_internal);
-        let (patch_i, mut patch_j) = (gi.patch(&est_i), gj.patch(&est_j));
-        if self.options.node_plane == NodePlane::Outline {
-            patch_j.shape = gj.emitter_shape();
+        let (mut patch_i, mut patch_j) = (gi.patch(&est_i), gj.patch(&est_j));
+        match self.options.node_plane {
+            NodePlane::Outline => {
+                for (patch, g) in [(&mut patch_i, gi), (&mut patch_j, gj)] {
+                    patch.shape = g.outline_shape();
+                    patch.rim_bend = g.rim_bend();
+                }
+            }
+            NodePlane::Emitter => patch_j.shape = gj.outline_shape(),
+            NodePlane::Box => {}
         }
         let exclude = Exclusion::two(gi.exclusion.clone(), gj.exclusion.clone());
         let (receiver_order, emitter_order) = self.orders[usize::from(!gi.planar)];

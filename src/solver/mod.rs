@@ -38,8 +38,8 @@ pub(crate) use leaf_table::DirectPart;
 pub use leaf_table::{LeafData, LeafTable, MapElement};
 pub use linker::{MIN_LINK_ORDER, SHOOTING_NEAR_FIELD};
 pub use options::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkCubature, LinkRadiosity,
-    NodePlane, SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, HarmonicPush, LinkCubature,
+    LinkRadiosity, NodePlane, SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
 };
 pub use prepared::{FaceKeys, PreparedScene, Solved, face_keys};
 pub use stats::SolveStats;

@@ -173,10 +173,26 @@ switch_enum! {
     /// surface over its outline would, so the 1/r² of its nodes is measured from its outline.
     NodePlane {
         /// A concave cluster's on the plane of its outline, estimated from its faces'
-        /// curvature ([`Outline`](crate::cluster::Outline)), within its box.
+        /// curvature ([`Outline`](crate::cluster::Outline)), within its box, when it emits
+        /// and when it receives.
         Outline = "outline",
+        /// On the outline's plane when it emits, on its box's mid-rectangle when it receives.
+        Emitter = "emitter",
         /// The report's: its box's mid-rectangle.
         Box = "box",
+    }
+}
+
+switch_enum! {
+    /// How a curved parent's harmonics reach its children (`docs/MATH.md` "A power-keeping
+    /// push"): the push matrix spreads the parent's irradiance over its rectangle, while the
+    /// power its faces take depends on where their normals lie on it.
+    HarmonicPush {
+        /// The push matrix, then one uniform irradiance added to every child so that the
+        /// children's faces take what the parent's would: Σ_c A_c Ē_c = A_p Ē_p.
+        Power = "power",
+        /// The push matrix alone, as the radiosity is pushed.
+        Basis = "basis",
     }
 }
 
@@ -235,8 +251,10 @@ pub struct SolveOptions {
     /// What the oracle makes of a near link from a planar cluster that does not fill its
     /// rectangle.
     pub unfilled_near: UnfilledNear,
-    /// Where a curved cluster's cubature nodes lie when it emits.
+    /// Where a curved cluster's cubature nodes lie when it emits and receives.
     pub node_plane: NodePlane,
+    /// How a curved parent's harmonics are pushed to its children.
+    pub harmonic_push: HarmonicPush,
     /// Which radiosity an accepted link reads from an emitter with children.
     pub link_radiosity: LinkRadiosity,
     /// The cubature points per axis of a link's coupling on each side.
@@ -275,6 +293,7 @@ impl SolveOptions {
         emitter_variation: EmitterVariation::On,
         unfilled_near: UnfilledNear::Refine,
         node_plane: NodePlane::Outline,
+        harmonic_push: HarmonicPush::Power,
         link_radiosity: LinkRadiosity::Leaves,
         link_cubature: LinkCubature::Equal,
         direct_part: false,
@@ -284,7 +303,8 @@ impl SolveOptions {
     /// (`--paper-literal`): the mean emitter estimate, the unit cluster normal, the upper
     /// self-transfer bound, the half-space push, the vector irradiance, the oracle
     /// without the emitter's radiosity variation and judging unfilled near emitters by
-    /// their node bounds, curved emitters' nodes on their boxes' mid-rectangles, links
+    /// their node bounds, curved clusters' nodes on their boxes' mid-rectangles, the push
+    /// matrix alone (the report has no harmonics to push), links
     /// that read the emitter's own radiosity, one cubature rule for both sides of a link,
     /// and the multiresolution visibility.
     pub fn paper_literal(mut self) -> Self {
@@ -296,6 +316,7 @@ impl SolveOptions {
         self.emitter_variation = EmitterVariation::Off;
         self.unfilled_near = UnfilledNear::Accept;
         self.node_plane = NodePlane::Box;
+        self.harmonic_push = HarmonicPush::Basis;
         self.link_radiosity = LinkRadiosity::Element;
         self.link_cubature = LinkCubature::Equal;
         self.visibility = VisibilityKind::Multires;
@@ -381,6 +402,8 @@ mod tests {
         assert_eq!(SolveOptions::DEFAULT.unfilled_near, UnfilledNear::Refine);
         assert_eq!(o.node_plane, NodePlane::Box);
         assert_eq!(SolveOptions::DEFAULT.node_plane, NodePlane::Outline);
+        assert_eq!(o.harmonic_push, HarmonicPush::Basis);
+        assert_eq!(SolveOptions::DEFAULT.harmonic_push, HarmonicPush::Power);
         assert_eq!(o.link_orders(2, true), (2, 2));
         let receiver = SolveOptions {
             link_cubature: LinkCubature::Receiver,

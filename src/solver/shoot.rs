@@ -375,6 +375,7 @@ impl<'a, R: SubBasis<E>, E: Basis> Shooter<'a, '_, R, E> {
         }
         let views = self.child_views(node, &view);
         child_lists.resize(views.len(), Vec::new());
+        let de = view.data.to_push(self.ctx, &de);
         tally.add(&self.run_all(
             node.children_mut(),
             views,

@@ -138,6 +138,11 @@ pub struct Patch<'a> {
     /// (its nodes lie on the box's mid-rectangle, under or over its own surface); `None`
     /// for planar elements, whose nodes lie on their surface.
     pub shell: Option<Shell>,
+    /// How far a rectangle's cubature nodes beyond its inscribed ellipse move along its
+    /// normal, per unit of r² − 1 (r² = s² + t² > 1): onto the continuation of a spherical
+    /// cap whose rim is that ellipse (`docs/MATH.md` "A curved emitter's nodes"). 0 keeps
+    /// every node on the rectangle.
+    pub rim_bend: f64,
 }
 
 impl Patch<'static> {
@@ -152,6 +157,7 @@ impl Patch<'static> {
             },
             front: Some(a.normalize_or_zero()),
             shell: None,
+            rim_bend: 0.0,
         }
     }
 
@@ -165,11 +171,24 @@ impl Patch<'static> {
             },
             front: Some(frame.normal()),
             shell: None,
+            rim_bend: 0.0,
         }
     }
 }
 
 impl Patch<'_> {
+    /// The world point of the cubature node at domain coordinates `p`: on the domain, bent
+    /// by [`Patch::rim_bend`] beyond a rectangle's inscribed ellipse.
+    pub fn node(&self, p: [f64; 2]) -> DVec3 {
+        let x = self.shape.world(p);
+        match self.shape {
+            ElementShape::Rectangle(f) if self.rim_bend != 0.0 => {
+                x + self.rim_bend * (p[0] * p[0] + p[1] * p[1] - 1.0).max(0.0) * f.normal()
+            }
+            _ => x,
+        }
+    }
+
     /// Projected area towards unit direction `w`.
     pub fn projected_area(&self, w: DVec3) -> f64 {
         match &self.projection {
@@ -315,7 +334,7 @@ impl<R: Basis> EmitterNodes<R> {
             .into_iter()
             .map(|(p, w)| EmitterNode {
                 w,
-                y: emitter.shape.world(p),
+                y: emitter.node(p),
                 phi: R::eval(domain, p),
             })
             .collect();
@@ -657,7 +676,7 @@ pub fn coupling_observed<R: SubBasis<E>, E: Basis>(
         nodes.clear();
         rules.cell_nodes(&receiver.shape, &cell, inner.plane, tolerance, &mut nodes);
         for &(p, w) in &nodes {
-            let x = receiver.shape.world(p);
+            let x = receiver.node(p);
             let phi = E::eval(domain, p);
             observer.receiver_node(x, w, phi.as_ref());
             let want_sh = out_sh.is_some();

@@ -154,12 +154,12 @@ fn convergence_scaling_and_decomposition_write_their_files() {
     assert_chart(&out.join("convergence-plates"), "shoot constant/linear");
     assert_chart(&out.join("residual-plates"), "gather linear/quadratic");
     let md = std::fs::read_to_string(out.join("decomposition.md")).unwrap();
-    // Sixteen configurations for each of two pairs, then the error by object: both plates
+    // Eighteen configurations for each of two pairs, then the error by object: both plates
     // (the probes are uniform by area, so both hold some) for each pair; then by tilt: the
     // plates face up and down, for three configurations and two pairs; then the vertex error
     // by object: the built-in is one block, for two configurations and two pairs.
     let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| plates")).collect();
-    assert_eq!(rows.iter().filter(|l| l.contains(" pp |")).count(), 32);
+    assert_eq!(rows.iter().filter(|l| l.contains(" pp |")).count(), 36);
     assert_eq!(
         rows.iter().filter(|l| !l.contains(" pp |")).count(),
         4 + 12 + 4,

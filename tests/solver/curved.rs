@@ -120,7 +120,7 @@ fn bumpy_sphere_keeps_its_direct_light() {
 /// The same per tilt bin, and with the sphere's reflectance 0.7. The vector drops a leaf's
 /// self-transfer F_ii ρ B; the directional modes keep it, with F_ii by rays.
 #[test]
-#[ignore = "measured (hybrid, F_ii by rays, emitter variation, Â_ext, sheets' stretched shells, exact visibility) ρ 0.3: tilted up 1.063, up 0.977, mean 1.035; ρ 0.7: tilted up 1.023, up 0.945, mean 0.994 (multires visibility: 1.068, 0.977, 1.040 and 1.030, 0.945, 1.001; before the depth term: 1.069, 0.979, 1.038 and 1.018, 0.935, 0.989; before Â_ext and the shells: 1.029 and 0.956; vector: ρ 0.7 mean 0.896, up 0.851); bound 0.95–1.05 per bin, 0.98–1.02 mean"]
+#[ignore = "measured (hybrid, F_ii by rays, emitter variation, Â_ext, sheets' stretched shells, the power-keeping push, receivers' nodes on the outline, exact visibility) ρ 0.3: tilted up 1.065, up 0.978, mean 1.037; ρ 0.7: tilted up 1.028, up 0.946, mean 0.999 (before the push and the receivers' nodes: 1.063, 0.977, 1.035 and 1.023, 0.945, 0.994; multires visibility: 1.068, 0.977, 1.040 and 1.030, 0.945, 1.001; before the depth term: 1.069, 0.979, 1.038 and 1.018, 0.935, 0.989; before Â_ext and the shells: 1.029 and 0.956; vector: ρ 0.7 mean 0.896, up 0.851); bound 0.95–1.05 per bin, 0.98–1.02 mean"]
 fn bumpy_sphere_black_room_per_tilt() {
     let measured: Vec<(f32, Tilt)> = [0.3, 0.7]
         .into_iter()
@@ -145,7 +145,7 @@ fn bumpy_sphere_black_room_per_tilt() {
 /// into a coarse emitter: bumpy 0.888 0.507 0.560 0.914 0.885, smooth 1.778 0.508 0.488 0.913
 /// 0.978, down to up).
 #[test]
-#[ignore = "measured (hybrid, F_ii by rays, emitter variation, Â_ext, sheets' stretched shells, exact visibility) bumpy 0.986 0.933 0.956 1.025 0.955 (mean 0.984; multires visibility 1.213 0.996 0.993 1.032 0.954, mean 1.002; before the depth term 1.264 0.999 0.963 1.020 0.945), smooth 0.919 0.895 0.804 0.977 1.000 (mean 0.961; multires 1.148 0.929 0.805 0.977 1.000, mean 0.970) down to up; bound 0.95–1.05 per bin, 0.98–1.02 mean"]
+#[ignore = "measured (hybrid, F_ii by rays, emitter variation, Â_ext, sheets' stretched shells, the power-keeping push, receivers' nodes on the outline, exact visibility) bumpy 1.015 0.951 0.974 1.029 0.955 (mean 0.990), smooth 0.897 0.896 0.813 0.980 0.998 (mean 0.962) down to up; before the push and the receivers' nodes bumpy 0.986 0.933 0.956 1.025 0.955 (mean 0.984; multires visibility 1.213 0.996 0.993 1.032 0.954, mean 1.002; before the depth term 1.264 0.999 0.963 1.020 0.945), smooth 0.919 0.895 0.804 0.977 1.000 (mean 0.961; multires 1.148 0.929 0.805 0.977 1.000, mean 0.970) down to up; bound 0.95–1.05 per bin, 0.98–1.02 mean"]
 fn spheres_in_the_room_per_tilt() {
     let measured: Vec<(&str, Tilt)> = ["builtin:bumpy-sphere", "builtin:smooth-sphere"]
         .into_iter()

@@ -15,7 +15,7 @@ use hofcr::mesh::{Scene, load_scene};
 use hofcr::reference::{relative_surface_error, surface_probes};
 use hofcr::solution::{Probe, probe_irradiance};
 use hofcr::solver::{
-    IterationReport, LinkCubature, NodePlane, SolveOptions, SolverKind, UnfilledNear,
+    HarmonicPush, IterationReport, LinkCubature, NodePlane, SolveOptions, SolverKind, UnfilledNear,
     VisibilityKind,
 };
 use hofcr::visibility::ExactVisibility;
@@ -131,16 +131,9 @@ fn uneven_sphere(dir: &std::path::Path) -> (Scene, Vec<f32>) {
     (scene, band_e)
 }
 
-/// The closed sphere with uneven emission, every pair within 2%, and the error falling with
-/// the irradiance order (constant → linear → quadratic → cubic, constant radiosity).
-/// The error is a loss: at constant/linear the sphere absorbs 96.16% of what it emits (88.96%
-/// with `--node-plane box`); what is left is lost by the curved receivers (BENCHMARKS.md "The
-/// closed sphere: where a curved emitter's light leaves").
-#[test]
-#[ignore = "measured 1.96% (constant/linear, linear/linear) to 5.48% (constant/constant), not falling with the order (constant/quadratic 2.93%, constant/cubic 4.10%); bound 2%"]
-fn closed_sphere_with_uneven_emission() {
-    let dir = tempfile::tempdir().unwrap();
-    let (scene, _) = uneven_sphere(dir.path());
+/// The closed sphere's exact radiosity b = e + ρ ē / (1 − ρ) at the surface point nearest
+/// each probe.
+fn closed_sphere_exact(scene: &Scene) -> impl Fn(&Probe) -> [f64; 3] + '_ {
     let rho = 0.5f64;
     let inst = &scene.instances[0];
     let mesh = &scene.model_of(inst).mesh;
@@ -151,41 +144,74 @@ fn closed_sphere_with_uneven_emission() {
         area += a;
     }
     let e_mean = power / area;
-    let vis = ExactVisibility::build(&scene, None).unwrap();
-    let exact = |p: &Probe| {
+    let vis = ExactVisibility::build(scene, None).unwrap();
+    move |p: &Probe| {
         let mut c = hofcr::visibility::RayCounters::default();
         let n = vis.nearest_point(p.position, &mut c).unwrap();
         let e = f64::from(scene.material(inst, n.face as usize).emittance.0[0]);
         [e + rho * e_mean / (1.0 - rho); 3]
-    };
-    let mut by_order = Vec::new();
+    }
+}
+
+/// The closed sphere with uneven emission, every pair within 2% (shooting, the defaults).
+/// Every cluster is concave: they emit and receive on their outlines' planes (bent beyond
+/// their rims onto the cap's continuation) and their harmonics are pushed keeping their
+/// faces' power; with `--node-plane emitter --harmonic-push basis` (the rules before) the
+/// pairs measured 1.96–5.48%, with `--node-plane box` 5.50–8.61% (BENCHMARKS.md "The closed
+/// sphere: where a curved emitter's light leaves", "The closed sphere's receivers").
+#[test]
+fn closed_sphere_with_uneven_emission() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, _) = uneven_sphere(dir.path());
+    let exact = closed_sphere_exact(&scene);
+    let emitted = scene.emitted_power()[0];
     let mut all = Vec::new();
     for pair in BasisPair::ALL {
         let r = shoot(&scene, pair, &SolveOptions::default());
         let err = radiosity_error(&scene, &r.map, &exact);
         println!(
-            "sphere {pair}: {:.2}% ({} leaves)",
+            "sphere {pair}: {:.2}% ({} leaves), absorbed {:.2}% of the emitted",
             100.0 * err,
-            r.stats.leaf_elements
+            r.stats.leaf_elements,
+            100.0 * r.map.absorbed_power()[0] / emitted
         );
-        if pair.radiosity() == BasisKind::Constant {
-            by_order.push(err);
-        }
         all.push((pair, err));
     }
     for (pair, err) in all {
         assert!(err <= 0.02, "{pair}: {:.2}%", 100.0 * err);
     }
+}
+
+/// The closed sphere's error falling with the irradiance order (constant → linear →
+/// quadratic → cubic, constant radiosity).
+#[test]
+#[ignore = "measured constant/constant 1.44%, constant/linear 1.79%, constant/quadratic 1.54%, constant/cubic 1.02%; bound: falling with the order"]
+fn closed_sphere_error_falls_with_the_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, _) = uneven_sphere(dir.path());
+    let exact = closed_sphere_exact(&scene);
+    let mut by_order = Vec::new();
+    for e in [
+        BasisKind::Constant,
+        BasisKind::Linear,
+        BasisKind::Quadratic,
+        BasisKind::Cubic,
+    ] {
+        let pair = BasisPair::new(BasisKind::Constant, e).unwrap();
+        let r = shoot(&scene, pair, &SolveOptions::default());
+        by_order.push(radiosity_error(&scene, &r.map, &exact));
+    }
+    println!("closed sphere by order: {by_order:?}");
     for w in by_order.windows(2) {
         assert!(w[1] <= w[0], "error must fall with the order: {by_order:?}");
     }
 }
 
-/// A concave cluster emits from the plane of its outline (`--node-plane outline`,
-/// `docs/MATH.md` "A curved emitter's nodes"): inside the closed sphere every cluster is
-/// concave, and from their mid-rectangles, behind their rims, the sphere absorbed 88.96% of
-/// what it emits (constant/linear, shooting); from the outlines' planes 96.16%, the rest lost
-/// by the curved receivers.
+/// A concave cluster emits from the plane of its outline (`--node-plane emitter`, the
+/// emitter's half of `outline`; `docs/MATH.md` "A curved emitter's nodes"): inside the closed
+/// sphere every cluster is concave, and from their mid-rectangles, behind their rims, the
+/// sphere absorbed 88.96% of what it emits (constant/linear, shooting, the push matrix alone);
+/// from the outlines' planes 96.16%, the rest lost by the curved receivers.
 #[test]
 fn a_concave_emitter_sends_from_its_outline() {
     let dir = tempfile::tempdir().unwrap();
@@ -194,6 +220,7 @@ fn a_concave_emitter_sends_from_its_outline() {
     let absorbed = |node_plane| {
         let options = SolveOptions {
             node_plane,
+            harmonic_push: HarmonicPush::Basis,
             ..SolveOptions::default()
         };
         shoot(&scene, BasisPair::ConstantLinear, &options)
@@ -201,7 +228,7 @@ fn a_concave_emitter_sends_from_its_outline() {
             .absorbed_power()[0]
             / emitted
     };
-    let (outline, mid) = (absorbed(NodePlane::Outline), absorbed(NodePlane::Box));
+    let (outline, mid) = (absorbed(NodePlane::Emitter), absorbed(NodePlane::Box));
     println!(
         "closed sphere: absorbed {:.2}% of the emitted from the outlines, {:.2}% from the \
          mid-rectangles",

@@ -524,7 +524,7 @@ fn half_space_push_absorbed() -> (Vec<f64>, f64) {
 }
 
 /// Both rules lose energy (never create it), and the rule loses less than pushing the
-/// whole vector: measured losses 1.83%, 1.81% (on: multires, exact), 7.00%, 6.84% (off).
+/// whole vector: measured losses 1.83%, 1.81% (on: multires, exact), 4.68%, 4.58% (off).
 #[test]
 fn half_space_push_on_a_sphere_loses_energy_and_less_than_without_it() {
     let (absorbed, exact) = half_space_push_absorbed();
@@ -543,7 +543,7 @@ fn half_space_push_on_a_sphere_loses_energy_and_less_than_without_it() {
 /// noise the rule on loses 0.60%, in slot order 2.21%, in a hashed order 4.0% (before the
 /// oracle bounded the emitter's radiosity variation; with it, 1.83% in slot order).
 #[test]
-#[ignore = "measured 1.83%, 1.81%, 5.55%, 5.39%; bound 0.9%, 1.0%, 3.3%, 3.4%"]
+#[ignore = "measured 1.83%, 1.81%, 4.68%, 4.58% (5.55%, 5.39% without the power-keeping push); bound 0.9%, 1.0%, 3.3%, 3.4%"]
 fn half_space_push_on_a_sphere_loses_a_measured_fraction() {
     let (absorbed, exact) = half_space_push_absorbed();
     for (k, (p, bound)) in absorbed
@@ -598,7 +598,7 @@ fn vector_and_hybrid_create_no_energy_on_a_convex_sphere() {
 /// quantised merge keys, +1.83% and +1.65% now: the loss follows the contraction's
 /// tie-breaking on this regular sphere (see `half_space_push_on_a_sphere_loses_a_measured_fraction`).
 #[test]
-#[ignore = "measured loss vector +1.81%, hybrid +1.71%; bound 0–1%"]
+#[ignore = "measured loss vector +1.81%, hybrid +1.39% (+1.71% without the power-keeping push); bound 0–1%"]
 fn vector_and_hybrid_lose_at_most_1_percent_on_a_convex_sphere() {
     assert_losses_within_1_percent(&[Directional::Vector, Directional::Hybrid]);
 }
@@ -617,7 +617,7 @@ fn assert_losses_within_1_percent(modes: &[Directional]) {
 /// All the light in harmonics rings: order 2 gives 6–9% of a point light's peak on the faces
 /// that cannot see it, and the clamp at 0 keeps it.
 #[test]
-#[ignore = "measured loss: fluence −7.86%, harmonics −2.95% (created); bound 0–1%"]
+#[ignore = "measured loss: fluence −8.39%, harmonics −3.81% (created; −7.86%, −2.95% without the power-keeping push); bound 0–1%"]
 fn harmonics_and_fluence_create_no_energy_on_a_convex_sphere() {
     assert_losses_within_1_percent(&[Directional::Fluence, Directional::Harmonics]);
 }

@@ -375,3 +375,24 @@ fn a_receiver_cut_by_the_emitters_plane_gets_the_transfer_of_its_front_part() {
         assert!((f - e).abs() < 0.01 * e, "{name}: {f} vs exact {e}");
     }
 }
+
+/// A rectangle's nodes beyond its inscribed ellipse move by `rim_bend` (r² − 1) along its
+/// normal (`docs/MATH.md` "A curved emitter's nodes"); those inside, and every node with no
+/// bend, stay on the rectangle.
+#[test]
+fn nodes_beyond_the_rim_bend_along_the_normal() {
+    let mut p = rect(DVec3::new(1.0, 2.0, 3.0), DVec3::X, DVec3::Y, [2.0, 1.0]);
+    let plain = p.shape;
+    assert_eq!(p.node([1.0, 1.0]), plain.world([1.0, 1.0]));
+    p.rim_bend = 0.25;
+    for q in [[0.0, 0.0], [0.6, -0.7], [1.0, 0.0], [0.0, -1.0]] {
+        assert_eq!(p.node(q), plain.world(q), "{q:?}");
+    }
+    for (q, r2) in [([1.0, 1.0], 2.0), ([-0.9, 0.8], 1.45)] {
+        let moved = p.node(q) - plain.world(q);
+        assert!(
+            (moved - DVec3::Z * 0.25 * (r2 - 1.0)).length() < 1e-12,
+            "{q:?} {moved}"
+        );
+    }
+}

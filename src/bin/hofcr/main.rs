@@ -13,8 +13,8 @@ use clap::{Args, Parser, Subcommand};
 use hofcr::basis::{BasisKind, HalfSpaceRule};
 use hofcr::final_gather::{FinalGatherMode, GatherOptions};
 use hofcr::solver::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkCubature, LinkRadiosity,
-    NodePlane, SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, HarmonicPush, LinkCubature,
+    LinkRadiosity, NodePlane, SelfTransfer, SolveOptions, SolverKind, UnfilledNear, VisibilityKind,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -149,11 +149,17 @@ pub struct BakeArgs {
     /// report's).
     #[arg(long, default_value_t = DEFAULTS.unfilled_near, value_parser = parse_switch::<UnfilledNear>)]
     pub unfilled_near: UnfilledNear,
-    /// Where a concave cluster's cubature nodes lie when it emits: outline (on the plane of
-    /// its outline, estimated from its faces' curvature) or box (its box's mid-rectangle,
-    /// the report's; convex clusters keep it either way).
+    /// Where a concave cluster's cubature nodes lie: outline (on the plane of its outline,
+    /// estimated from its faces' curvature, when it emits and when it receives), emitter
+    /// (there when it emits only) or box (its box's mid-rectangle, the report's; convex
+    /// clusters keep it either way).
     #[arg(long, default_value_t = DEFAULTS.node_plane, value_parser = parse_switch::<NodePlane>)]
     pub node_plane: NodePlane,
+    /// How a curved parent's harmonics reach its children: power (the push matrix, then a
+    /// uniform irradiance that keeps the power its faces take) or basis (the push matrix
+    /// alone).
+    #[arg(long, default_value_t = DEFAULTS.harmonic_push, value_parser = parse_switch::<HarmonicPush>)]
+    pub harmonic_push: HarmonicPush,
     /// Which radiosity a link reads from an emitter with children: leaves (the finest under
     /// the coupling's nodes) or element (the report's).
     #[arg(long, default_value_t = DEFAULTS.link_radiosity, value_parser = parse_switch::<LinkRadiosity>)]
@@ -205,6 +211,7 @@ impl BakeArgs {
             emitter_variation: self.emitter_variation,
             unfilled_near: self.unfilled_near,
             node_plane: self.node_plane,
+            harmonic_push: self.harmonic_push,
             link_radiosity: self.link_radiosity,
             link_cubature: self.link_cubature,
             // A `.irrmap` keeps it too, so that a later gather can read it.

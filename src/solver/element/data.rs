@@ -7,8 +7,8 @@ use crate::basis::{Basis, ChildMap, HalfSpaceRule, PushPull, RectFrame, SubBasis
 use crate::cluster::{ClusterHierarchy, ClusterId, MaterialBounds, Outline};
 use crate::mesh::{Instance, Scene};
 use crate::rgb::Rgb;
-use crate::solver::Directional;
-use crate::solver::received::keeps_harmonics;
+use crate::solver::received::{PushTarget, Received, keeps_harmonics};
+use crate::solver::{Directional, HarmonicPush};
 use crate::transport::{ElementShape, TriangleRule, triangle_children};
 use glam::DVec3;
 use std::sync::{Arc, OnceLock};
@@ -47,6 +47,8 @@ pub struct TreeContext<'s, E: Basis> {
     pub(crate) half_space: HalfSpaceRule,
     /// How curved elements keep the direction of their light.
     pub(crate) directional: Directional,
+    /// How a curved parent's harmonics reach its children.
+    pub(crate) harmonic_push: HarmonicPush,
     /// Per model, F_CC per cluster id estimated by rays (empty where not estimated).
     pub(crate) self_transfer: &'s [Vec<f32>],
 }
@@ -66,8 +68,8 @@ pub struct ElementData<R: SubBasis<E>, E: Basis> {
     /// keeps harmonics (`docs/MATH.md` "Directional irradiance"); None otherwise.
     pub(crate) moments: Option<Box<[f32; SH_COUNT]>>,
     /// How far along its frame normal a concave cluster's nodes lie from its mid-rectangle
-    /// when it emits: on the plane of its outline, within its box (`docs/MATH.md` "A curved
-    /// emitter's nodes"; 0 for convex and planar elements).
+    /// with `--node-plane outline`: on the plane of its outline, within its box
+    /// (`docs/MATH.md` "A curved emitter's nodes"; 0 for convex and planar elements).
     pub(crate) node_shift: f32,
     pub(crate) children: OnceLock<DataChildren<R, E>>,
 }
@@ -116,6 +118,26 @@ impl<R: SubBasis<E>, E: Basis> ElementData<R, E> {
     /// The harmonic moments of a curved element that keeps harmonics.
     pub fn moments(&self) -> Option<[f32; SH_COUNT]> {
         self.moments.as_deref().copied()
+    }
+
+    /// What this element pushes to its children of the light `e` it received: with
+    /// [`HarmonicPush::Power`] on a curved element, its harmonics with the uniform
+    /// irradiance that keeps its faces' power ([`Received::keeping_power`]); `e` otherwise.
+    pub(crate) fn to_push(&self, ctx: &TreeContext<'_, E>, e: &Received<E>) -> Received<E> {
+        match (&self.moments, ctx.harmonic_push) {
+            (Some(m), HarmonicPush::Power) if e.sh.is_some() => e.keeping_power(
+                self.area,
+                m,
+                self.children(ctx).iter().map(|c| PushTarget {
+                    push: c.push_matrix(ctx),
+                    area: c.area,
+                    faces: c
+                        .moments()
+                        .ok_or_else(|| c.geometry(ctx).frame_normal.as_vec3()),
+                }),
+            ),
+            _ => *e,
+        }
     }
 
     /// The emittance coefficients (zero when the element emits nothing).

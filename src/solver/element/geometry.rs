@@ -61,8 +61,8 @@ pub struct ElementGeometry {
     pub shell: Option<Shell>,
     /// F_ii estimated by rays, where the solve estimated it (None for a sub-face element).
     pub self_transfer_rays: Option<f64>,
-    /// How far along `frame_normal` a concave cluster's nodes lie from its mid-rectangle when
-    /// it emits (`docs/MATH.md` "A curved emitter's nodes"; 0 for convex and planar elements).
+    /// How far along `frame_normal` a concave cluster's nodes lie from its mid-rectangle
+    /// (`docs/MATH.md` "A curved emitter's nodes"; 0 for convex and planar elements).
     pub node_shift: f64,
 }
 
@@ -113,11 +113,12 @@ impl ElementGeometry {
         self.height(p).clamp(lo, hi)
     }
 
-    /// The domain an emitter's cubature nodes lie on: a concave cluster's rectangle moved by
-    /// `node_shift` along its normal, to the plane of its outline (`docs/MATH.md` "A curved
-    /// emitter's nodes"); the domain itself otherwise. Only the nodes move: the basis
-    /// functions read a point's projection onto the plane, which the move keeps.
-    pub fn emitter_shape(&self) -> ElementShape {
+    /// The domain the cubature nodes lie on with `--node-plane outline`: a concave cluster's
+    /// rectangle moved by `node_shift` along its normal, to the plane of its outline
+    /// (`docs/MATH.md` "A curved emitter's nodes"); the domain itself otherwise. Only the
+    /// nodes move: the basis functions read a point's projection onto the plane, which the
+    /// move keeps.
+    pub fn outline_shape(&self) -> ElementShape {
         match self.shape {
             ElementShape::Rectangle(f) if self.node_shift != 0.0 => {
                 let [x, y] = f.axes();
@@ -130,6 +131,19 @@ impl ElementGeometry {
                 .map_or(self.shape, ElementShape::Rectangle)
             }
             _ => self.shape,
+        }
+    }
+
+    /// The [`Patch::rim_bend`] of a concave cluster's nodes on its outline: 2 `node_shift`.
+    /// For a spherical cap of rim radius a (its rectangle's half-extent), radius R and
+    /// sagitta σ = a²/(2R) the outline's plane lies σ/2 in front of the mid-rectangle, and
+    /// beyond the rim (at ρ = r a) the sphere continues (ρ² − a²)/(2R) = σ (r² − 1) in front
+    /// of that plane, where a node on the plane would lie outside the closed surface; 0 for
+    /// other elements.
+    pub fn rim_bend(&self) -> f64 {
+        match self.shape {
+            ElementShape::Rectangle(_) => 2.0 * self.node_shift,
+            ElementShape::Triangle(_) => 0.0,
         }
     }
 
@@ -178,6 +192,7 @@ impl ElementGeometry {
                 projection: Projection::Planar { normal },
                 front: Some(normal),
                 shell: None,
+                rim_bend: 0.0,
             },
             // A planar cluster's rectangle need not match its outline, so it keeps the
             // cluster projection (no polygon formula), but as a receiver it takes light
@@ -194,6 +209,7 @@ impl ElementGeometry {
                 },
                 front: Some(self.frame_normal),
                 shell: None,
+                rim_bend: 0.0,
             },
             _ => Patch {
                 shape: self.shape,
@@ -204,6 +220,7 @@ impl ElementGeometry {
                     .then(|| self.area_normal.try_normalize())
                     .flatten(),
                 shell: self.shell,
+                rim_bend: 0.0,
             },
         }
     }

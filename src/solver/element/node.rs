@@ -156,8 +156,8 @@ impl<R: SubBasis<E>, E: Basis> ElementNode<R, E> {
         if !self.children.is_empty() || self.data.children(ctx).is_empty() {
             return 0;
         }
-        let parent_e = self.received();
-        let parent_direct = self.direct.take();
+        let parent_e = self.received().map(|e| self.data.to_push(ctx, &e));
+        let parent_direct = self.direct.take().map(|d| self.data.to_push(ctx, &d));
         self.irradiance = None;
         self.sh = None;
         let kids: Vec<ElementNode<R, E>> = self

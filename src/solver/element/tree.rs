@@ -7,7 +7,7 @@ use crate::basis::{Basis, HalfSpaceRule, PushPull, SubBasis, TriangleChild};
 use crate::cluster::ClusterHierarchy;
 use crate::error::{Error, Result};
 use crate::mesh::Scene;
-use crate::solver::Directional;
+use crate::solver::{Directional, HarmonicPush};
 use std::sync::Arc;
 
 /// The element hierarchy of a solve, generic over the basis pair: one [`ElementNode`]
@@ -26,6 +26,7 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
         hierarchies: &'s [&'s ClusterHierarchy],
         half_space: HalfSpaceRule,
         directional: Directional,
+        harmonic_push: HarmonicPush,
         self_transfer: &'s [Vec<f32>],
     ) -> Result<Self> {
         if hierarchies.len() != scene.models.len() {
@@ -50,6 +51,7 @@ impl<'s, R: SubBasis<E>, E: Basis> ElementTree<'s, R, E> {
             triangle_push: TriangleChild::ALL.map(PushPull::triangle_child),
             half_space,
             directional,
+            harmonic_push,
             self_transfer,
         };
         let top = scene

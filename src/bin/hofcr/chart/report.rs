@@ -10,8 +10,9 @@ use hofcr::display::table::{Table, write_text};
 use hofcr::display::{automatic_camera, automatic_exposure, render, write_image};
 use hofcr::reference::TILT_BINS;
 use hofcr::solver::{
-    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, LinkCubature, LinkRadiosity,
-    NodePlane, PreparedScene, SelfTransfer, SolveOptions, UnfilledNear, VisibilityKind,
+    ClusterNormal, Directional, EmitterEstimate, EmitterVariation, HarmonicPush, LinkCubature,
+    LinkRadiosity, NodePlane, PreparedScene, SelfTransfer, SolveOptions, UnfilledNear,
+    VisibilityKind,
 };
 use std::time::Instant;
 
@@ -207,7 +208,7 @@ struct Config {
     apply: fn(SolveOptions) -> SolveOptions,
 }
 
-const CONFIGS: [Config; 16] = [
+const CONFIGS: [Config; 18] = [
     Config {
         name: "hofcr defaults",
         apply: |o| o,
@@ -276,9 +277,23 @@ const CONFIGS: [Config; 16] = [
         },
     },
     Config {
+        name: "--node-plane emitter",
+        apply: |o| SolveOptions {
+            node_plane: NodePlane::Emitter,
+            ..o
+        },
+    },
+    Config {
         name: "--node-plane box",
         apply: |o| SolveOptions {
             node_plane: NodePlane::Box,
+            ..o
+        },
+    },
+    Config {
+        name: "--harmonic-push basis",
+        apply: |o| SolveOptions {
+            harmonic_push: HarmonicPush::Basis,
             ..o
         },
     },
@@ -499,11 +514,11 @@ pub fn decomposition(args: &ChartArgs, benches: &[Bench]) -> hofcr::Result<()> {
          Each of the report's approximations (and each alternative of hofcr's own \
          switches) alone over hofcr's defaults (link error 1e-3, shooting, `--directional \
          hybrid`, `--self-transfer rays`, `--emitter-variation on`, `--unfilled-near \
-         refine`, `--node-plane outline`, `--link-radiosity leaves`, `--link-cubature \
-         equal`, `--visibility exact`), then `--paper-literal` (the emitter estimate, the \
-         cluster normal, the self-transfer bound, the irradiance vector, the oracle without \
-         the emitter's variation and judging unfilled near emitters by their node bounds, \
-         curved emitters' nodes on their boxes' mid-rectangles, links reading the emitter's \
+         refine`, `--node-plane outline`, `--harmonic-push power`, `--link-radiosity leaves`, \
+         `--link-cubature equal`, `--visibility exact`), then `--paper-literal` (the emitter \
+         estimate, the cluster normal, the self-transfer bound, the irradiance vector, the \
+         oracle without the emitter's variation and judging unfilled near emitters by their \
+         node bounds, curved clusters' nodes on their boxes' mid-rectangles, links reading the emitter's \
          own radiosity and the multiresolution visibility, all the report's; the \
          half-space push rule is on in both). \"change\" is the surface error \
          minus the defaults'; \"time ratio\" the solve time over the defaults'; \
