@@ -168,13 +168,15 @@ switch_enum! {
 }
 
 switch_enum! {
-    /// Where a curved cluster's cubature nodes lie when it emits (`docs/MATH.md` "A curved
-    /// emitter's nodes"): seen from outside, a surface of uniform radiosity sends what a
-    /// surface over its outline would, so the 1/r² of its nodes is measured from its outline.
+    /// Where a curved cluster's cubature nodes lie (`docs/MATH.md` "A curved emitter's
+    /// nodes"): seen from outside, a surface of uniform radiosity sends what a surface over
+    /// its outline would (and takes what it would take), so the 1/r² of its nodes is
+    /// measured from its outline.
     NodePlane {
         /// A concave cluster's on the plane of its outline, estimated from its faces'
         /// curvature ([`Outline`](crate::cluster::Outline)), within its box, when it emits
-        /// and when it receives.
+        /// and when it receives; the nodes beyond the rectangle's inscribed ellipse bent onto
+        /// the cap's continuation ([`Patch::rim_bend`](crate::transport::Patch::rim_bend)).
         Outline = "outline",
         /// On the outline's plane when it emits, on its box's mid-rectangle when it receives.
         Emitter = "emitter",
