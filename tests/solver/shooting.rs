@@ -207,6 +207,30 @@ fn closed_sphere_error_falls_with_the_order() {
     }
 }
 
+/// The closed sphere creates no light: it absorbs at most what it emits, within 2% below.
+/// What it creates is the light straight from the emitters, which `--directional hybrid`
+/// keeps in the vector (exact for one source; inside this sphere every face emits): with
+/// `--directional harmonics` constant/linear absorbs 100.87%, linear/quadratic 99.34%
+/// (BENCHMARKS.md "The closed sphere's receivers").
+#[test]
+#[ignore = "measured 103.26% (constant/linear), 102.23% (linear/quadratic) of the emitted; bound 98–100%"]
+fn the_closed_sphere_creates_no_light() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, _) = uneven_sphere(dir.path());
+    let emitted = scene.emitted_power()[0];
+    for pair in [BasisPair::ConstantLinear, BasisPair::LinearQuadratic] {
+        let absorbed = shoot(&scene, pair, &SolveOptions::default())
+            .map
+            .absorbed_power()[0]
+            / emitted;
+        println!(
+            "closed sphere {pair}: absorbed {:.2}% of the emitted",
+            100.0 * absorbed
+        );
+        assert!((0.98..=1.0).contains(&absorbed), "{pair}: {absorbed}");
+    }
+}
+
 /// A concave cluster emits from the plane of its outline (`--node-plane emitter`, the
 /// emitter's half of `outline`; `docs/MATH.md` "A curved emitter's nodes"): inside the closed
 /// sphere every cluster is concave, and from their mid-rectangles, behind their rims, the
