@@ -9,7 +9,7 @@
 //! and mesh files) → [`cluster`] (face cluster hierarchies) → [`model`] (`.hfc` model files
 //! and the scene loader) → [`basis`], [`visibility`], [`transport`], [`oracle`] → [`solver`]
 //! (one front door, [`solver::PreparedScene::run`]) → [`solution`] (the irradiance map and
-//! its files) → [`display`] (images, exports) and [`reference`] (the independent checks).
+//! its files) → [`display`] (images, exports) and [`reference`](mod@reference) (the independent checks).
 //!
 //! ```no_run
 //! # fn main() -> hofcr::Result<()> {

@@ -1,6 +1,6 @@
 //! [`Table`]: the storage of the big immutable tables of a mesh and of its cluster hierarchy,
 //! either owned by the heap or borrowed from a memory-mapped `.hfc` model file
-//! ([`crate::cluster::read_hfc`]), so that a model opened from disk is paged in only where it
+//! ([`crate::model::read_hfc`]), so that a model opened from disk is paged in only where it
 //! is read.
 //!
 //! A table is shared, never copied: [`Clone`] is an atomic reference-count increment for

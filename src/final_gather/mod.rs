@@ -1,7 +1,7 @@
 //! The final gather (`--final-gather`): the irradiance at the output points recomputed from
 //! the scene and the solved map — the light straight from the emitters exactly (Lambert's
-//! formula and shadow rays, [`direct`]), and one bounce gathered from the map's radiosity
-//! ([`indirect`]) — with a standard error per point. Build a [`FinalGather`] for a scene and
+//! formula and shadow rays, `direct`), and one bounce gathered from the map's radiosity
+//! (`indirect`) — with a standard error per point. Build a [`FinalGather`] for a scene and
 //! its map, then ask for [`FinalGather::vertices`], [`FinalGather::probes`] or
 //! [`FinalGather::surface_points`] (an image's pixels) with [`GatherOptions`]. The method
 //! and its error bar are in `docs/MATH.md` "Final gather".

@@ -439,7 +439,7 @@ fn sculpture_radius(d: Vec3) -> f32 {
     0.5 * r
 }
 
-/// The sculpture as mesh parts: [`sculpture_radius`] sampled on a warped cube lattice of
+/// The sculpture as mesh parts: `sculpture_radius` sampled on a warped cube lattice of
 /// 12 k² triangles, k = round(√(N/12)) (so the count is the nearest such number to N). Closed
 /// and wound outward; its base rests just above z = −0.55.
 pub fn sculpture_surface(n: usize) -> MeshParts {

@@ -30,7 +30,7 @@ pub struct VertexRow {
     pub position: Vec3,
     /// Normalised area-weighted sum of the adjacent faces' normals (zero when unused).
     pub normal: Vec3,
-    /// The adjacent faces, a range into [`VertexTable::faces`] (empty when unused).
+    /// The adjacent faces, a range into the table's faces ([`VertexTable::faces_of`]; empty when unused).
     pub faces: Range<u32>,
     /// e_v: the area-weighted mean emittance of the adjacent faces.
     pub emittance: Rgb,

@@ -47,7 +47,7 @@ impl MapElement {
     }
 
     /// The index of the first of an internal element's four consecutive children (in
-    /// [`TriangleChild::ALL`] order), or `None` for a leaf.
+    /// [`TriangleChild::ALL`](crate::basis::TriangleChild::ALL) order), or `None` for a leaf.
     pub fn first_child(&self) -> Option<u32> {
         (self.children != NONE).then_some(self.children)
     }
@@ -429,8 +429,9 @@ impl LeafTable {
         Ok(idx)
     }
 
-    /// Adds an internal triangle element whose four children (in [`TriangleChild::ALL`]
-    /// order) are the consecutive elements from `first_child`; returns its index.
+    /// Adds an internal triangle element whose four children (in
+    /// [`TriangleChild::ALL`](crate::basis::TriangleChild::ALL) order) are the consecutive
+    /// elements from `first_child`; returns its index.
     pub fn add_split(&mut self, element: LeafData, first_child: u32) -> Result<u32> {
         let ok = matches!(element.shape, ElementShape::Triangle(_))
             && (first_child as usize) + 4 <= self.elements.len();

@@ -4,7 +4,7 @@
 use crate::mesh::Scene;
 
 /// The sums over every placed triangle a solve needs: each is a pass over the triangles
-/// (30 ms for the largest object power at 1M triangles), so a [`PreparedScene`] makes them
+/// (30 ms for the largest object power at 1M triangles), so a [`PreparedScene`](super::PreparedScene) makes them
 /// once and its solves do not follow the input size.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SceneTotals {
