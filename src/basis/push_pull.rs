@@ -288,6 +288,13 @@ impl<E: Basis> PushPull<E> {
         child
     }
 
+    /// The child's first coefficient of the push, Σ_α P_0α parent_α (its mean over the child).
+    pub fn push_first<T: Coefficient>(&self, parent: &E::Array<T>) -> T {
+        let mut first = [T::default()];
+        self.apply(parent.as_ref(), &mut first);
+        first[0]
+    }
+
     /// child_α′ = Σ_α P_α′α parent_α over the leading block the two slices span.
     fn apply<T: Coefficient>(&self, parent: &[T], child: &mut [T]) {
         for (out, row) in child.iter_mut().zip(self.rows.as_ref()) {

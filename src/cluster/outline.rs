@@ -6,6 +6,7 @@
 //! # use glam::DVec3;
 //! // A flat square: its outline is in its plane, through its centroid.
 //! let (a, b, c, d) = (DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y);
+//! // Two faces of area 1/2: `of` finds an outline.
 //! let o = Outline::of([[a, b, c], [a, c, d]]).unwrap();
 //! assert!((o.point() - DVec3::new(0.5, 0.5, 0.0)).length() < 1e-12);
 //! assert!(!o.is_concave());

@@ -102,7 +102,7 @@ impl<E: Basis> Received<E> {
         let mut want = own.map(|e| area * f64::from(e));
         let mut child_area = 0.0;
         for c in children {
-            let first = c.push.push(&*sh).as_ref()[0];
+            let first = c.push.push_first(&*sh);
             let e = match &c.faces {
                 Ok(m) => first.mean_irradiance(m),
                 Err(n) => first.irradiance(*n),

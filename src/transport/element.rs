@@ -85,6 +85,15 @@ impl ElementShape {
         (c, r)
     }
 
+    /// The unit normal: a rectangle's x × y, a triangle's (p1 − p0) × (p2 − p0) normalised
+    /// (zero for a degenerate triangle); an element's `frame_normal`.
+    pub fn normal(&self) -> DVec3 {
+        match self {
+            ElementShape::Rectangle(f) => f.normal(),
+            ElementShape::Triangle([a, b, c]) => (*b - *a).cross(*c - *a).normalize_or_zero(),
+        }
+    }
+
     /// The world point at domain coordinates `p`.
     pub fn world(&self, p: [f64; 2]) -> DVec3 {
         match self {

@@ -10,7 +10,7 @@ use crate::common;
 
 use common::{probe_radiosity, radiosity_error, reference_error, shoot};
 
-use hofcr::basis::{BasisKind, BasisPair};
+use hofcr::basis::BasisPair;
 use hofcr::mesh::{Scene, load_scene};
 use hofcr::reference::{relative_surface_error, surface_probes};
 use hofcr::solution::{Probe, probe_irradiance};
@@ -131,6 +131,14 @@ fn uneven_sphere(dir: &std::path::Path) -> (Scene, Vec<f32>) {
     (scene, band_e)
 }
 
+/// Constant radiosity with the irradiance order rising: the pairs whose error should fall.
+const CONSTANT_RADIOSITY_BY_ORDER: [BasisPair; 4] = [
+    BasisPair::ConstantConstant,
+    BasisPair::ConstantLinear,
+    BasisPair::ConstantQuadratic,
+    BasisPair::ConstantCubic,
+];
+
 /// The closed sphere's exact radiosity b = e + ρ ē / (1 − ρ) at the surface point nearest
 /// each probe.
 fn closed_sphere_exact(scene: &Scene) -> impl Fn(&Probe) -> [f64; 3] + '_ {
@@ -191,13 +199,7 @@ fn closed_sphere_error_falls_with_the_order() {
     let (scene, _) = uneven_sphere(dir.path());
     let exact = closed_sphere_exact(&scene);
     let mut by_order = Vec::new();
-    for e in [
-        BasisKind::Constant,
-        BasisKind::Linear,
-        BasisKind::Quadratic,
-        BasisKind::Cubic,
-    ] {
-        let pair = BasisPair::new(BasisKind::Constant, e).unwrap();
+    for pair in CONSTANT_RADIOSITY_BY_ORDER {
         let r = shoot(&scene, pair, &SolveOptions::default());
         by_order.push(radiosity_error(&scene, &r.map, &exact));
     }
@@ -269,12 +271,7 @@ fn a_concave_emitter_sends_from_its_outline() {
 fn furnace_error_falls_with_the_irradiance_order() {
     let scene = load_scene("builtin:furnace").unwrap();
     let mut errors = Vec::new();
-    for pair in [
-        BasisPair::ConstantConstant,
-        BasisPair::ConstantLinear,
-        BasisPair::ConstantQuadratic,
-        BasisPair::ConstantCubic,
-    ] {
+    for pair in CONSTANT_RADIOSITY_BY_ORDER {
         let r = shoot(&scene, pair, &SolveOptions::default());
         let err = radiosity_error(&scene, &r.map, &|_| [2.0; 3]);
         println!("furnace {pair}: {:.2}%", 100.0 * err);

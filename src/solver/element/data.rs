@@ -131,9 +131,7 @@ impl<R: SubBasis<E>, E: Basis> ElementData<R, E> {
                 self.children(ctx).iter().map(|c| PushTarget {
                     push: c.push_matrix(ctx),
                     area: c.area,
-                    faces: c
-                        .moments()
-                        .ok_or_else(|| c.geometry(ctx).frame_normal.as_vec3()),
+                    faces: c.moments().ok_or_else(|| c.shape(ctx).normal().as_vec3()),
                 }),
             ),
             _ => *e,

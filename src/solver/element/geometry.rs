@@ -139,12 +139,9 @@ impl ElementGeometry {
     /// sagitta σ = a²/(2R) the outline's plane lies σ/2 in front of the mid-rectangle, and
     /// beyond the rim (at ρ = r a) the sphere continues (ρ² − a²)/(2R) = σ (r² − 1) in front
     /// of that plane, where a node on the plane would lie outside the closed surface; 0 for
-    /// other elements.
+    /// other elements (their `node_shift` is 0).
     pub fn rim_bend(&self) -> f64 {
-        match self.shape {
-            ElementShape::Rectangle(_) => 2.0 * self.node_shift,
-            ElementShape::Triangle(_) => 0.0,
-        }
+        2.0 * self.node_shift
     }
 
     /// True when the element's surface covers its domain to within 1% of its area (always
